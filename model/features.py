@@ -1,0 +1,161 @@
+"""Token features shared by every learned model, and the vocabulary that turns them into ids.
+
+Each token gets a list of feature strings, grouped in families (prefix before `=`):
+
+| family | example | why |
+| --- | --- | --- |
+| `bias` | `bias` | a per-label prior |
+| `w`, `lw` | `w=Left`, `lw=left` | the word itself, and lower-cased |
+| `shape` | `shape=Xx`, `shape=d`, `shape=.` | capitals, digits, punctuation (`2nd` -> `dx`) |
+| `pre`, `suf` | `pre2=le`, `suf3=eft` | affixes 1..3 of the lower-cased word: `second`/`2nd`, `hallway`/`hall` |
+| `lw[-2..+2]` | `lw[-1]=the` | neighbouring words (window of 2), `<s>`/`</s>` past the ends |
+| `bi` | `bi[-1]=the|left` | the bigram with the previous word |
+| `kw` | `kw=dir:left`, `kw[+1]=ord:2` | keyword classes: direction, ordinal, entity (door/hall), end, action verb, clause joiner |
+| `kwin` | `kwin[-3..+3]=ent:door` | keyword classes within 3 tokens (bag of classes) |
+| `sent` | `BOS`, `EOS`, `after_period`, `before_period` | instruction and sentence boundaries |
+
+Keyword classes are the same lists the heuristic uses (`KEYWORDS`). The vocabulary is a plain
+dict fixed at training time; unknown features are dropped when encoding.
+"""
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FEATURE_VERSION = 1
+"""Bump when `token_features` changes: model files record it and refuse a mismatch."""
+
+KEYWORDS: dict[str, dict[str, str]] = {
+    "dir": {
+        "left": "left", "lefthand": "left", "left-hand": "left",
+        "right": "right", "righthand": "right", "right-hand": "right",
+        "straight": "straight", "ahead": "straight", "forward": "straight", "front": "straight",
+    },
+    "ord": {
+        "first": "1", "1st": "1", "one": "1", "next": "1",
+        "second": "2", "2nd": "2", "two": "2",
+        "third": "3", "3rd": "3", "three": "3",
+        "last": "Z", "final": "Z", "end": "Z",
+    },
+    "ent": {
+        "door": "door", "doors": "door", "doorway": "door", "room": "door", "rooms": "door",
+        "office": "door", "entrance": "door", "lab": "door",
+        "hall": "hall", "halls": "hall", "hallway": "hall", "hallways": "hall", "corridor": "hall",
+        "corridors": "hall", "intersection": "hall", "junction": "hall", "corner": "hall",
+    },
+    "end": {"end": "end", "dead": "end", "until": "end", "all": "end", "way": "end"},
+    "verb": {
+        "enter": "enter", "go": "go", "walk": "go", "head": "go", "continue": "go", "proceed": "go",
+        "turn": "turn", "take": "take", "make": "take", "into": "enter", "in": "enter",
+    },
+    "join": {"then": "then", "and": "and", ",": "comma", ".": "period", "after": "then", "when": "then"},
+}
+SENTENCE_END = frozenset({".", "!", "?", ";"})
+WINDOW = 2
+KEYWORD_WINDOW = 3
+
+
+def keyword_classes(word: str) -> list[str]:
+    """`'second'` -> `['ord:2']`; a word can be in several classes (`end`: ordinal and end)."""
+    lw = word.lower()
+    return [f"{cls}:{value}" for cls, words in KEYWORDS.items() if (value := words.get(lw)) is not None]
+
+
+def word_shape(word: str) -> str:
+    """Collapsed character classes: `Left` -> `Xx`, `2nd` -> `dx`, `214` -> `d`, `.` -> `.`."""
+    out: list[str] = []
+    for ch in word:
+        c = "X" if ch.isupper() else "x" if ch.isalpha() else "d" if ch.isdigit() else ch
+        if not out or out[-1] != c:
+            out.append(c)
+    return "".join(out)
+
+
+def token_features(tokens: Sequence[str]) -> list[list[str]]:
+    """The feature strings of each token (families in the module docstring)."""
+    n = len(tokens)
+    lower = [t.lower() for t in tokens]
+    classes = [keyword_classes(t) for t in tokens]
+
+    def lw_at(j: int) -> str:
+        return "<s>" if j < 0 else "</s>" if j >= n else lower[j]
+
+    feats: list[list[str]] = []
+    for i, tok in enumerate(tokens):
+        lw = lower[i]
+        f = ["bias", f"w={tok}", f"lw={lw}", f"shape={word_shape(tok)}"]
+        for k in (1, 2, 3):
+            if len(lw) >= k:
+                f.append(f"pre{k}={lw[:k]}")
+                f.append(f"suf{k}={lw[-k:]}")
+        for d in range(-WINDOW, WINDOW + 1):
+            if d:
+                f.append(f"lw[{d:+d}]={lw_at(i + d)}")
+        f.append(f"bi[-1]={lw_at(i - 1)}|{lw}")
+        f.extend(f"kw={c}" for c in classes[i])
+        for d in (-1, 1):
+            if 0 <= i + d < n:
+                f.extend(f"kw[{d:+d}]={c}" for c in classes[i + d])
+        near: set[str] = set()
+        for j in range(max(0, i - KEYWORD_WINDOW), min(n, i + KEYWORD_WINDOW + 1)):
+            if j != i:
+                near.update(classes[j])
+        f.extend(f"kwin={c}" for c in sorted(near))
+        if i == 0:
+            f.append("BOS")
+        if i == n - 1:
+            f.append("EOS")
+        if i > 0 and lower[i - 1] in SENTENCE_END:
+            f.append("after_period")
+        if i + 1 < n and lower[i + 1] in SENTENCE_END:
+            f.append("before_period")
+        feats.append(f)
+    return feats
+
+
+@dataclass(frozen=True)
+class Vocabulary:
+    """Feature string -> id, fixed at training time (saved in model files as a JSON list)."""
+
+    names: tuple[str, ...]
+    index: dict[str, int] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        index = {name: i for i, name in enumerate(self.names)}
+        if len(index) != len(self.names):
+            raise ValueError("vocabulary: duplicate feature names")
+        object.__setattr__(self, "index", index)
+
+    @classmethod
+    def fit(cls, feature_lists: Iterable[Sequence[Sequence[str]]], min_count: int = 1) -> Vocabulary:
+        """From the token feature lists of many instructions; ids in first-seen order."""
+        counts: Counter[str] = Counter()
+        for sentence in feature_lists:
+            for token in sentence:
+                counts.update(token)
+        return cls(tuple(name for name, c in counts.items() if c >= min_count))
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def encode(self, feature_lists: Sequence[Sequence[str]]) -> tuple[np.ndarray, np.ndarray]:
+        """Token feature lists -> CSR `(indptr, indices)` (int64); unknown features dropped."""
+        index = self.index
+        indptr = np.zeros(len(feature_lists) + 1, dtype=np.int64)
+        ids: list[int] = []
+        for i, token in enumerate(feature_lists):
+            ids.extend(j for name in token if (j := index.get(name)) is not None)
+            indptr[i + 1] = len(ids)
+        return indptr, np.asarray(ids, dtype=np.int64)
+
+    def to_json(self) -> list[str]:
+        return list(self.names)
+
+    @classmethod
+    def from_json(cls, names: object) -> Vocabulary:
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise ValueError("vocabulary must be a JSON list of strings")
+        return cls(tuple(names))

@@ -1,0 +1,121 @@
+"""Collins' averaged perceptron over one flat weight vector (the paper's Algorithm 4.1).
+
+Instead of storing every weight vector w_k with its survival count c_k, we use the lazy-averaging
+trick: keep the current weights `w`, an accumulator `u` of step-weighted updates and the number of
+examples seen `c`. Then the average of the weight vectors in force after each example is
+`w - u / c`, and nothing is copied per example. The state can be saved and training resumed
+(online learning in the annotation UI) without losing the average.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import numpy as np
+
+E = TypeVar("E")
+SparseVector = tuple[np.ndarray, np.ndarray]
+"""(indices int64, values float64); indices may repeat and are summed."""
+
+
+@dataclass(slots=True)
+class PerceptronState:
+    """Mutable training state: weights `w`, averaging accumulator `u`, examples seen `c`."""
+
+    w: np.ndarray
+    u: np.ndarray
+    c: int = 0
+
+    @classmethod
+    def zeros(cls, dim: int) -> PerceptronState:
+        return cls(np.zeros(dim, dtype=np.float64), np.zeros(dim, dtype=np.float64), 0)
+
+    def averaged(self) -> np.ndarray:
+        """The average of the weight vectors after each example seen so far (w if none seen)."""
+        if self.c == 0:
+            return self.w.copy()
+        return self.w - self.u / self.c
+
+    def tick(self) -> None:
+        """One example predicted correctly: the current weights survive one more step."""
+        self.c += 1
+
+    def update(self, phi_gold: SparseVector, phi_pred: SparseVector) -> bool:
+        """One example: w += phi(gold) - phi(pred); counts the step. True if any weight changed."""
+        idx = np.concatenate([np.asarray(phi_gold[0], np.int64), np.asarray(phi_pred[0], np.int64)])
+        vals = np.concatenate([np.asarray(phi_gold[1], np.float64), -np.asarray(phi_pred[1], np.float64)])
+        changed = False
+        if idx.size:
+            uniq, inverse = np.unique(idx, return_inverse=True)
+            net = np.bincount(inverse, weights=vals, minlength=uniq.size)
+            keep = net != 0.0
+            if keep.any():
+                where, delta = uniq[keep], net[keep]
+                self.w[where] += delta
+                # The change is in force from example c+1 on; u remembers when it arrived.
+                self.u[where] += self.c * delta
+                changed = True
+        self.c += 1
+        return changed
+
+    def to_arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
+        return {f"{prefix}w": self.w, f"{prefix}u": self.u, f"{prefix}c": np.array([self.c], np.int64)}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], prefix: str = "") -> PerceptronState:
+        w = np.array(arrays[f"{prefix}w"], dtype=np.float64)
+        u = np.array(arrays[f"{prefix}u"], dtype=np.float64)
+        c = int(np.asarray(arrays[f"{prefix}c"]).reshape(-1)[0])
+        if w.shape != u.shape or w.ndim != 1 or c < 0:
+            raise ValueError(f"perceptron state: w {w.shape}, u {u.shape}, c {c} do not fit together")
+        return cls(w, u, c)
+
+
+def train_perceptron(
+    examples: Sequence[E],
+    dim: int,
+    decode: Callable[[np.ndarray, E], Any],
+    phi: Callable[[E, Any], SparseVector],
+    *,
+    epochs: int,
+    seed: int,
+    gold: Callable[[E], Any] | None = None,
+    state: PerceptronState | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> PerceptronState:
+    """Averaged perceptron: `epochs` passes in a seeded random order per epoch; deterministic.
+
+    `decode(w, example) -> y` is the same decoder prediction uses (with the map, for a backend
+    system); `gold(example) -> y` gives the reference structure (default: `example.y`, or
+    `example[1]` for a pair); `phi(example, y)` its sparse features. Stops early after an epoch
+    without mistakes. `progress(epoch, mistakes)` is called after each epoch. Pass `state` to
+    continue training.
+    """
+    st = state if state is not None else PerceptronState.zeros(dim)
+    if st.w.shape != (dim,):
+        raise ValueError(f"perceptron state has {st.w.shape[0]} weights, the features need {dim}")
+    get_gold = gold if gold is not None else _default_gold
+    rng = np.random.default_rng(seed)
+    for epoch in range(epochs):
+        mistakes = 0
+        for i in rng.permutation(len(examples)):
+            example = examples[int(i)]
+            y_gold = get_gold(example)
+            y = decode(st.w, example)
+            if y == y_gold:
+                st.tick()
+            else:
+                mistakes += 1
+                st.update(phi(example, y_gold), phi(example, y))
+        if progress is not None:
+            progress(epoch + 1, mistakes)
+        if mistakes == 0:
+            break
+    return st
+
+
+def _default_gold(example: Any) -> Any:
+    if hasattr(example, "y"):
+        return example.y
+    return example[1]
