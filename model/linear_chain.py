@@ -1,0 +1,279 @@
+"""Linear-chain decoding over the 37 IOB2 tags: plain Viterbi and the map-aware Viterbi, both k-best.
+
+Scores are the paper's section 3 form: a start score for the first tag, a state score per
+(token, tag) (`emit`, from the token features) and a transition score per pair of neighbouring tags:
+
+    V_m(0, L) = start[L] + emit[0, L]
+    V_m(i, L) = max_{L'} V_m(i - 1, L') + trans[L', L] + emit[i, L]
+
+With `constrained=True` the chain only produces well-formed IOB2 (`I-X` only after `B-X`/`I-X`,
+never first). The map-aware decoder puts the pose into the state, `V(i, L, p)`: `B-X` executes
+frame X from the pose left by the previous tag (`succ[p, X]`; infeasible -> never extended), `I-X`
+continues `B-X`/`I-X` at the same pose and `O` keeps the pose. For `O` and `B-X` the best over the
+previous tags is taken once per pose, then pushed along the pose graph, so the cost per token is
+O(active poses x 19 x 37 x k). Both decoders are exact: they return the k highest scoring (feasible)
+tag sequences, best first; distinct tag sequences are distinct analyses.
+
+`k` in 1..5. Tag ids index `schema.segments.TAGS`: 0 is `O`, `1 + 2f` is `B-` and `2 + 2f` is `I-`
+of frame f (`Frame.index`).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from schema.frames import VALID_FRAMES
+from schema.segments import TAGS
+
+N_TAGS = len(TAGS)
+N_FRAMES = len(VALID_FRAMES)
+OUT = 0
+MAX_K = 5
+NEG_INF = -np.inf
+
+TAG_KIND = np.array([0] + [1, 2] * N_FRAMES, dtype=np.int64)
+"""0 = O, 1 = B-, 2 = I-."""
+TAG_FRAME = np.array([-1] + [f for f in range(N_FRAMES) for _ in (0, 1)], dtype=np.int64)
+"""The frame index of each B-/I- tag, -1 for O."""
+TAG_ID = {tag: i for i, tag in enumerate(TAGS)}
+
+
+def _bio_masks() -> tuple[np.ndarray, np.ndarray]:
+    trans = np.zeros((N_TAGS, N_TAGS))
+    start = np.zeros(N_TAGS)
+    for t in range(N_TAGS):
+        if TAG_KIND[t] == 2:
+            start[t] = NEG_INF
+            for prev in range(N_TAGS):
+                if TAG_FRAME[prev] != TAG_FRAME[t]:
+                    trans[prev, t] = NEG_INF
+    return trans, start
+
+
+BIO_TRANS_MASK, BIO_START_MASK = _bio_masks()
+"""Added to transition/start scores: 0 where IOB2 allows the tag, -inf where it does not."""
+
+
+@njit(cache=True)
+def emissions(state_weights: np.ndarray, indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """emit[i, t] = sum of state_weights[f, t] over the features f of token i (CSR)."""
+    n = indptr.shape[0] - 1
+    n_tags = state_weights.shape[1]
+    emit = np.zeros((n, n_tags))
+    for i in range(n):
+        for j in range(indptr[i], indptr[i + 1]):
+            f = indices[j]
+            for t in range(n_tags):
+                emit[i, t] += state_weights[f, t]
+    return emit
+
+
+@njit(cache=True)
+def _insert(scores: np.ndarray, backs: np.ndarray, s: float, b: int) -> None:
+    """Insert (s, b) into the descending top-k list (scores, backs); ties keep the earlier entry."""
+    k = scores.shape[0]
+    if not s > scores[k - 1]:
+        return
+    j = k - 1
+    while j > 0 and s > scores[j - 1]:
+        scores[j] = scores[j - 1]
+        backs[j] = backs[j - 1]
+        j -= 1
+    scores[j] = s
+    backs[j] = b
+
+
+@njit(cache=True)
+def _viterbi(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, k: int):
+    n, n_tags = emit.shape
+    v = np.full((n, n_tags, k), -np.inf)
+    bp = np.full((n, n_tags, k), -1, dtype=np.int64)
+    for t in range(n_tags):
+        v[0, t, 0] = start[t] + emit[0, t]
+    for i in range(1, n):
+        for t in range(n_tags):
+            e = emit[i, t]
+            if e == -np.inf:
+                continue
+            for tp in range(n_tags):
+                tr = trans[tp, t]
+                if tr == -np.inf:
+                    continue
+                for r in range(k):
+                    s = v[i - 1, tp, r]
+                    if s == -np.inf:
+                        break
+                    _insert(v[i, t], bp[i, t], s + tr + e, tp * k + r)
+    best = np.full(k, -np.inf)
+    back = np.full(k, -1, dtype=np.int64)
+    for t in range(n_tags):
+        for r in range(k):
+            if v[n - 1, t, r] == -np.inf:
+                break
+            _insert(best, back, v[n - 1, t, r], t * k + r)
+    paths = np.full((k, n), -1, dtype=np.int64)
+    for a in range(k):
+        if back[a] < 0:
+            continue
+        t, r = back[a] // k, back[a] % k
+        for i in range(n - 1, -1, -1):
+            paths[a, i] = t
+            b = bp[i, t, r]
+            t, r = b // k, b % k
+    return best, paths
+
+
+@njit(cache=True)
+def _viterbi_backend(
+    emit: np.ndarray,
+    trans: np.ndarray,
+    start: np.ndarray,
+    tag_kind: np.ndarray,
+    tag_frame: np.ndarray,
+    succ: np.ndarray,
+    k: int,
+):
+    n, n_tags = emit.shape
+    n_poses = succ.shape[0]
+    v = np.full((n, n_tags, n_poses, k), -np.inf)
+    bp = np.full((n, n_tags, n_poses, k), -1, dtype=np.int64)
+    # position 0, from the start pose (id 0)
+    for t in range(n_tags):
+        s = start[t] + emit[0, t]
+        if s == -np.inf:
+            continue
+        if tag_kind[t] == 0:
+            v[0, t, 0, 0] = s
+        elif tag_kind[t] == 1:
+            q = succ[0, tag_frame[t]]
+            if q >= 0:
+                v[0, t, q, 0] = s
+    top_s = np.empty(k)
+    top_b = np.empty(k, dtype=np.int64)
+    live = np.empty(n_tags, dtype=np.int64)
+    for i in range(1, n):
+        for p in range(n_poses):
+            n_live = 0
+            for tp in range(n_tags):
+                if v[i - 1, tp, p, 0] > -np.inf:
+                    live[n_live] = tp
+                    n_live += 1
+            if n_live == 0:
+                continue
+            for t in range(n_tags):
+                e = emit[i, t]
+                if e == -np.inf:
+                    continue
+                kind = tag_kind[t]
+                q = p
+                if kind == 1:
+                    q = succ[p, tag_frame[t]]
+                    if q < 0:
+                        continue
+                # best over the previous tags at pose p (I-X: only B-X/I-X pass the trans mask)
+                top_s[:] = -np.inf
+                top_b[:] = -1
+                for j in range(n_live):
+                    tp = live[j]
+                    tr = trans[tp, t]
+                    if tr == -np.inf:
+                        continue
+                    for r in range(k):
+                        s = v[i - 1, tp, p, r]
+                        if s == -np.inf:
+                            break
+                        _insert(top_s, top_b, s + tr, (tp * n_poses + p) * k + r)
+                for r in range(k):
+                    if top_s[r] == -np.inf:
+                        break
+                    _insert(v[i, t, q], bp[i, t, q], top_s[r] + e, top_b[r])
+    best = np.full(k, -np.inf)
+    back = np.full(k, -1, dtype=np.int64)
+    for t in range(n_tags):
+        for p in range(n_poses):
+            for r in range(k):
+                if v[n - 1, t, p, r] == -np.inf:
+                    break
+                _insert(best, back, v[n - 1, t, p, r], (t * n_poses + p) * k + r)
+    paths = np.full((k, n), -1, dtype=np.int64)
+    for a in range(k):
+        if back[a] < 0:
+            continue
+        b = back[a]
+        for i in range(n - 1, -1, -1):
+            r = b % k
+            p = (b // k) % n_poses
+            t = b // (k * n_poses)
+            paths[a, i] = t
+            b = bp[i, t, p, r]
+    return best, paths
+
+
+def _check_k(k: int) -> int:
+    if not 1 <= k <= MAX_K:
+        raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
+    return int(k)
+
+
+def _results(best: np.ndarray, paths: np.ndarray) -> list[tuple[float, tuple[int, ...]]]:
+    return [(float(s), tuple(int(t) for t in p)) for s, p in zip(best, paths) if s > -np.inf]
+
+
+def decode(
+    emit: np.ndarray, trans: np.ndarray, start: np.ndarray, k: int = 1, *, constrained: bool = True
+) -> list[tuple[float, tuple[int, ...]]]:
+    """The k best tag sequences `(score, tag ids)`, best first. `emit[i, t] = -inf` forbids a tag.
+
+    `constrained=False` is the textbook Viterbi (CRFsuite's own decoder: it may emit `I-X` after
+    `O`); the systems always decode constrained.
+    """
+    k = _check_k(k)
+    n = emit.shape[0]
+    if n == 0:
+        return [(0.0, ())]
+    if constrained:
+        trans = trans + BIO_TRANS_MASK
+        start = start + BIO_START_MASK
+    best, paths = _viterbi(
+        np.ascontiguousarray(emit, np.float64), np.ascontiguousarray(trans, np.float64),
+        np.ascontiguousarray(start, np.float64), k,
+    )
+    return _results(best, paths)
+
+
+def decode_backend(
+    emit: np.ndarray, trans: np.ndarray, start: np.ndarray, succ: np.ndarray, k: int = 1
+) -> list[tuple[float, tuple[int, ...]]]:
+    """The k best well-formed tag sequences whose frames are feasible in turn from pose 0 of `succ`
+    (`PoseGraph.succ`: pose id x frame index -> next pose id or -1). Never empty: all-O is feasible
+    unless `emit` forbids it."""
+    k = _check_k(k)
+    n = emit.shape[0]
+    if n == 0:
+        return [(0.0, ())]
+    succ = np.ascontiguousarray(succ, np.int64)
+    if succ.ndim != 2 or succ.shape[1] != N_FRAMES or succ.shape[0] < 1:
+        raise ValueError(f"succ must be (poses, {N_FRAMES}), not {succ.shape}")
+    best, paths = _viterbi_backend(
+        np.ascontiguousarray(emit, np.float64),
+        np.ascontiguousarray(trans + BIO_TRANS_MASK, np.float64),
+        np.ascontiguousarray(start + BIO_START_MASK, np.float64),
+        TAG_KIND, TAG_FRAME, succ, k,
+    )
+    return _results(best, paths)
+
+
+def path_score(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, tags: tuple[int, ...]) -> float:
+    """The score of one tag sequence (for tests and for scoring a given annotation)."""
+    if not tags:
+        return 0.0
+    s = start[tags[0]] + sum(emit[i, t] for i, t in enumerate(tags))
+    return float(s + sum(trans[a, b] for a, b in zip(tags, tags[1:])))
+
+
+def tags_to_ids(tags: list[str] | tuple[str, ...]) -> tuple[int, ...]:
+    return tuple(TAG_ID[t] for t in tags)
+
+
+def ids_to_tags(ids: tuple[int, ...]) -> list[str]:
+    return [TAGS[i] for i in ids]
