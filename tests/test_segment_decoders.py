@@ -1,0 +1,117 @@
+"""The segment decoder kernel against brute-force enumeration of every structure."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from model.segment_decoders import NEG, decode, map_succ, outside_scores
+
+
+def enumerate_structures(seg, cls, trans, succ):
+    """Every structure (items covering all tokens) feasible in `succ`, with its score."""
+    n, dmax, nl = seg.shape
+    start, end = trans.shape[0] - 1, trans.shape[1] - 1
+    found = []
+
+    def rec(q, c, p, score, items):
+        if q == n:
+            found.append((score + trans[c, end], tuple(items)))
+            return
+        for lab in range(nl):
+            p2 = p if succ is None else succ[p, lab]
+            if p2 < 0:
+                continue
+            for d in range(1, min(dmax, n - q) + 1):
+                s = seg[q, d - 1, lab]
+                if s == NEG:
+                    continue
+                items.append((q, q + d, lab))
+                rec(q + d, cls[lab], p2, score + trans[c, cls[lab]] + s, items)
+                items.pop()
+
+    rec(0, start, 0, 0.0, [])
+    found.sort(key=lambda t: -t[0])
+    return found
+
+
+def structure_score(items, seg, cls, trans):
+    c = trans.shape[0] - 1
+    total = 0.0
+    for q, r, lab in items:
+        total += trans[c, cls[lab]] + seg[q, r - q - 1, lab]
+        c = cls[lab]
+    return total + trans[c, trans.shape[1] - 1]
+
+
+def random_problem(rng, *, factorized: bool, with_map: bool):
+    n = int(rng.integers(0, 7))
+    dmax = int(rng.integers(1, 7))
+    nl = int(rng.integers(2, 6))
+    seg = rng.normal(size=(n, dmax, nl))
+    seg[:, 1:, 0] = NEG  # O items are one token long
+    seg[rng.random(seg.shape) < 0.15] = NEG
+    seg[:, 0, 0] = rng.normal(size=n)  # O always possible, as in the models
+    if factorized:
+        cls = np.array([0] + [1] * (nl - 1))
+    else:
+        cls = np.arange(nl)
+    nc = int(cls.max()) + 1
+    trans = rng.normal(size=(nc + 1, nc + 1))
+    succ = None
+    if with_map:
+        npose = int(rng.integers(1, 6))
+        frame_succ = rng.integers(0, npose, size=(npose, nl - 1))
+        frame_succ[rng.random(frame_succ.shape) < 0.55] = -1
+        succ = map_succ(frame_succ)
+    return seg, cls, trans, succ
+
+
+@pytest.mark.parametrize("seed", range(120))
+@pytest.mark.parametrize("factorized", [False, True])
+@pytest.mark.parametrize("with_map", [False, True])
+def test_kbest_matches_brute_force(seed, factorized, with_map):
+    rng = np.random.default_rng(1000 * seed + 10 * factorized + with_map)
+    seg, cls, trans, succ = random_problem(rng, factorized=factorized, with_map=with_map)
+    truth = enumerate_structures(seg, cls, trans, succ)
+    k = int(rng.integers(1, 6))
+    for prune in (True, False):
+        got = decode(seg, cls, trans, succ, k, prune=prune)
+        assert len(got) == min(k, len(truth))
+        np.testing.assert_allclose([s for s, _ in got], [s for s, _ in truth[: len(got)]], rtol=0, atol=1e-9)
+        assert len({items for _, items in got}) == len(got)  # distinct
+        for score, items in got:
+            assert abs(structure_score(items, seg, cls, trans) - score) < 1e-9
+            if succ is not None:
+                p = 0
+                for _, _, lab in items:
+                    p = succ[p, lab]
+                    assert p >= 0
+            bounds = [0] + [r for _, r, _ in items]
+            assert [q for q, _, _ in items] == bounds[:-1] and bounds[-1] == seg.shape[0]
+
+
+def test_map_search_is_exact_where_the_free_best_is_infeasible():
+    # two tokens; label 1 alone is best but infeasible from the start pose, label 2 is feasible
+    seg = np.full((2, 2, 3), NEG)
+    seg[:, 0, 0] = 0.0
+    seg[0, 1, 1] = 10.0
+    seg[0, 1, 2] = 3.0
+    cls = np.array([0, 1, 1])
+    trans = np.zeros((3, 3))
+    succ = map_succ(np.array([[-1, 0]]))
+    assert decode(seg, cls, trans, None, 1)[0] == (10.0, ((0, 2, 1),))
+    assert decode(seg, cls, trans, succ, 2) == [(3.0, ((0, 2, 2),)), (0.0, ((0, 1, 0), (1, 2, 0)))]
+
+
+def test_outside_is_the_best_completion():
+    rng = np.random.default_rng(7)
+    for _ in range(30):
+        seg, cls, trans, _ = random_problem(rng, factorized=bool(rng.integers(2)), with_map=False)
+        n = seg.shape[0]
+        out = outside_scores(seg, cls, trans)
+        start = trans.shape[0] - 1
+        if n:
+            best = enumerate_structures(seg, cls, trans, None)[0][0]
+            assert abs(out[0, start] - best) < 1e-9
+        else:
+            assert out[0, start] == trans[start, -1]
