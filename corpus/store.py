@@ -1,0 +1,195 @@
+"""Atomic file writes and versioned Parquet tables.
+
+A write goes to a temporary file in the destination's folder, is flushed and fsynced, then renamed
+over the destination (and the folder is fsynced), so a crash leaves either the old file or the new
+one, never half of one. Parquet files carry `wayframe.schema` and `wayframe.schema_version`; reading
+refuses a missing or unknown version, a wrong layout or a corrupt file with one line naming the file.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from schema.errors import Problem, ValidationError, WayframeError
+from schema.tables import TABLES, schema_for, table_name_of
+from schema.validate import check_layout, loose_type
+
+
+def _fsync_folder(folder: Path) -> None:
+    """Make a rename durable. Not every platform can open a folder; there the rename is all we get."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Replace `path` with `data` atomically; on any failure the old file (if any) is untouched."""
+    target = Path(path)
+    folder = target.parent
+    if not folder.is_dir():
+        raise WayframeError(f"{target}: cannot write, folder {folder} does not exist")
+    fd, tmp_name = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
+    tmp = Path(tmp_name)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        if target.exists():
+            with contextlib.suppress(OSError):
+                os.chmod(tmp, target.stat().st_mode & 0o7777)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+    _fsync_folder(folder)
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "utf-8") -> None:
+    """`atomic_write_bytes` for text (no newline translation: what you pass is what is stored)."""
+    atomic_write_bytes(path, text.encode(encoding))
+
+
+def conform(table: pa.Table, name: str) -> pa.Table:
+    """`table` with exactly the named schema (column order, types, version metadata).
+
+    Columns are matched by name; extra columns are refused rather than dropped, so nothing is
+    silently lost on write."""
+    schema = schema_for(name)
+    problems = [p for p in check_layout(table.schema.with_metadata(schema.metadata), name, f"{name} table")]
+    extra = [c for c in table.column_names if c not in schema.names]
+    if extra:
+        problems.append(Problem(f"{name} table", f"unexpected column(s) {', '.join(extra)}"))
+    if problems:
+        raise ValidationError(problems)
+    columns = []
+    for field in schema:
+        column = table.column(field.name)
+        if not field.nullable and column.null_count:
+            raise ValidationError([Problem(f"{name} table, field {field.name}", f"{column.null_count} missing (null) value(s)")])
+        try:
+            columns.append(column.cast(field.type))
+        except (pa.ArrowException, ValueError) as err:
+            raise ValidationError([Problem(f"{name} table, field {field.name}", _one_line(err))]) from None
+    return pa.Table.from_arrays(columns, schema=schema)
+
+
+def table_to_bytes(table: pa.Table, name: str) -> bytes:
+    """The Parquet encoding of `table` conformed to the named schema (zstd, with statistics)."""
+    conformed = conform(table, name)
+    sink = pa.BufferOutputStream()
+    pq.write_table(conformed, sink, compression="zstd")
+    return sink.getvalue().to_pybytes()
+
+
+def write_table(table: pa.Table, path: str | os.PathLike[str], name: str) -> None:
+    """Write `table` as the named Wayframe table (version metadata added), atomically."""
+    atomic_write_bytes(path, table_to_bytes(table, name))
+
+
+def open_table(path: str | os.PathLike[str], name: str | None = None) -> tuple[pa.Table | None, list[Problem]]:
+    """Read a Wayframe Parquet file and report every layout problem instead of raising.
+
+    `name` None takes the table name from the file's metadata. Returns the table conformed to its
+    schema (None when it cannot be used) and the problems found."""
+    where = str(path)
+    p = Path(path)
+    if not p.exists():
+        return None, [Problem(where, "no such file")]
+    if p.is_dir():
+        return None, [Problem(where, "is a folder, expected a Parquet file")]
+    try:
+        file = pq.ParquetFile(p)
+        stored = file.schema_arrow
+    except (pa.ArrowException, OSError, ValueError) as err:
+        return None, [Problem(where, f"not a readable Parquet file (corrupt or truncated?): {_one_line(err)}")]
+    if name is None:
+        name = table_name_of(stored)
+        if name is None:
+            return None, [Problem(where, "no wayframe.schema in the Parquet metadata (not written by Wayframe?)")]
+        if name not in TABLES:
+            return None, [Problem(where, f"unknown table kind {name!r} (known: {', '.join(TABLES)})")]
+    problems = check_layout(stored, name, where)
+    if problems:
+        return None, problems
+    try:
+        table = file.read(columns=TABLES[name].names)
+    except (pa.ArrowException, OSError, ValueError) as err:
+        return None, [Problem(where, f"not a readable Parquet file (corrupt or truncated?): {_one_line(err)}")]
+    # Other writers differ in nullability flags and list item names; nulls are found by the row checks.
+    loose = pa.schema([pa.field(f.name, loose_type(f.type)) for f in TABLES[name]], metadata=schema_for(name).metadata)
+    try:
+        columns = [table.column(f.name).cast(f.type) for f in loose]
+    except (pa.ArrowException, ValueError) as err:
+        return None, [Problem(where, f"columns cannot be read as the {name} layout: {_one_line(err)}")]
+    return pa.Table.from_arrays(columns, schema=loose), []
+
+
+def read_table(path: str | os.PathLike[str], name: str) -> pa.Table:
+    """Read the named Wayframe table from `path`; ValidationError (one line, naming the file) if
+    the file is missing, corrupt, of another table, of a missing/unknown version or wrong layout."""
+    table, problems = open_table(path, name)
+    if problems or table is None:
+        raise ValidationError(problems or [Problem(str(path), "cannot be read")])
+    return table
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or type(err).__name__
+
+
+@contextlib.contextmanager
+def atomic_folder(dest: str | os.PathLike[str], *, replace: bool = False) -> Iterator[Path]:
+    """Build a folder beside `dest` and rename it into place when the block ends without error.
+
+    On error the half-built folder is removed and `dest` is untouched. If `dest` exists it is
+    refused unless `replace=True`, in which case the old folder is moved aside, the new one renamed
+    in, and only then the old one deleted (never a moment without one of them on disk)."""
+    target = Path(dest)
+    parent = target.parent
+    if not parent.is_dir():
+        raise WayframeError(f"{target}: cannot create, folder {parent} does not exist")
+    if target.exists() and not replace:
+        raise WayframeError(f"{target}: already exists (refusing to overwrite)")
+    build = Path(tempfile.mkdtemp(dir=parent, prefix=f".{target.name}.", suffix=".tmp"))
+    try:
+        yield build
+        for sub in [build, *(d for d in build.rglob("*") if d.is_dir())]:
+            _fsync_folder(sub)
+        if target.exists():
+            if not replace:
+                raise WayframeError(f"{target}: appeared while it was being built (refusing to overwrite)")
+            old = Path(tempfile.mkdtemp(dir=parent, prefix=f".{target.name}.", suffix=".old"))
+            os.replace(target, old / target.name)
+            try:
+                os.replace(build, target)
+            except BaseException:
+                os.replace(old / target.name, target)
+                shutil.rmtree(old, ignore_errors=True)
+                raise
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(build, target)
+    except BaseException:
+        shutil.rmtree(build, ignore_errors=True)
+        raise
+    _fsync_folder(parent)

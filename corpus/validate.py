@@ -1,0 +1,205 @@
+"""Validation of datasets, dataset files and map files: every problem, each with its place.
+
+`validate_path` takes what a user points at (a dataset folder, one Parquet table, a map JSON file
+or map folder); `validate_dataset` checks an in-memory Dataset, including that every gold annotation
+is follow-able: its frames, followed from the start pose on the instruction's map, end at the goal.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import networkx as nx
+
+from corpus.dataset import (
+    ANNOTATIONS_FILE,
+    INSTRUCTIONS_FILE,
+    MAPS_FOLDER,
+    Dataset,
+    annotations_from_table,
+    instructions_from_table,
+)
+from corpus.store import open_table
+from schema.errors import Problem, ValidationError, WayframeError
+from schema.validate import CHECKS, check_annotations, check_instructions
+
+DEFAULT_MAP_ID = "default"
+
+
+def _token_counts(table) -> dict[str, int]:  # type: ignore[no-untyped-def]
+    ids = table.column("id").to_pylist()
+    lengths = table.column("tokens").to_pylist()
+    return {i: len(t or ()) for i, t in zip(ids, lengths) if i is not None}
+
+
+def _load_map_file(path: Path) -> tuple[nx.Graph | None, list[Problem]]:
+    from corpus import floor
+
+    try:
+        return floor.load_map(path), []
+    except ValidationError as err:
+        return None, list(err.problems)
+    except WayframeError as err:
+        return None, [Problem(str(path), str(err))]
+
+
+def read_folder(folder: str | os.PathLike[str]) -> tuple[Dataset | None, list[Problem]]:
+    """Read a dataset folder, checking layouts, rows, maps and references (not follow-ability).
+    Returns the Dataset (None if anything is wrong) and every problem found."""
+    root = Path(folder)
+    i_where, a_where = str(root / INSTRUCTIONS_FILE), str(root / ANNOTATIONS_FILE)
+    instructions, problems = open_table(root / INSTRUCTIONS_FILE, "instructions")
+    annotations, a_problems = open_table(root / ANNOTATIONS_FILE, "annotations")
+    problems += a_problems
+    if instructions is not None:
+        problems += check_instructions(instructions, i_where)
+    if annotations is not None:
+        counts = _token_counts(instructions) if instructions is not None else None
+        problems += check_annotations(annotations, a_where, counts)
+    maps: dict[str, nx.Graph] = {}
+    maps_dir = root / MAPS_FOLDER
+    if maps_dir.is_dir():
+        for path in sorted(maps_dir.glob("*.json")):
+            graph, map_problems = _load_map_file(path)
+            problems += map_problems
+            if graph is not None:
+                maps[path.stem] = graph
+    if problems or instructions is None or annotations is None:
+        return None, problems
+    if DEFAULT_MAP_ID not in maps and DEFAULT_MAP_ID in set(instructions.column("map_id").to_pylist()):
+        from corpus import floor
+
+        maps[DEFAULT_MAP_ID] = floor.default_map()  # the bundled floor need not be copied into every folder
+    ds = Dataset(instructions_from_table(instructions), annotations_from_table(annotations), maps)
+    problems = reference_problems(ds, i_where, str(maps_dir))
+    return (None, problems) if problems else (ds, [])
+
+
+def reference_problems(ds: Dataset, where: str = "instructions", maps_where: str = "maps") -> list[Problem]:
+    """Each instruction's map is present, its start node is a hallway node of it, its goal a node of it."""
+    from corpus.floor import HALL_KINDS
+
+    problems: list[Problem] = []
+    for row, inst in enumerate(ds.instructions):
+        at = f"{where} row {row} (id {inst.id})"
+        graph = ds.maps.get(inst.map_id)
+        if graph is None:
+            problems.append(Problem(f"{at}, field map_id", f"map {inst.map_id!r} is not in {maps_where}"))
+            continue
+        node = inst.start.node
+        if node not in graph:
+            problems.append(Problem(f"{at}, field start_node", f"no node {node!r} in map {inst.map_id!r}"))
+        elif graph.nodes[node].get("kind") not in HALL_KINDS:
+            kind = graph.nodes[node].get("kind")
+            problems.append(Problem(f"{at}, field start_node", f"{node!r} is a {kind} node; a start pose stands on a hallway"))
+        if inst.goal is not None and inst.goal not in graph:
+            problems.append(Problem(f"{at}, field goal", f"no node {inst.goal!r} in map {inst.map_id!r}"))
+    return problems
+
+
+def _room(graph: nx.Graph, node: str) -> str:
+    label = graph.nodes[node].get("label", "") if node in graph else ""
+    return f"{node} (room {label})" if label else node
+
+
+def follow_problems(ds: Dataset, where: str = "annotations") -> list[Problem]:
+    """Every gold annotation whose frames, followed from the start pose, do not end at the goal:
+    where following fails and why, or which node it reaches instead."""
+    from corpus.simulator import Simulator
+
+    sims: dict[str, Simulator] = {}
+    results: dict[tuple[str, object, tuple[object, ...]], object] = {}
+    problems: list[Problem] = []
+    for row, ann in enumerate(ds.annotations):
+        if not ann.gold:
+            continue
+        at = f"{where} row {row} (instruction {ann.instruction_id}), field segments"
+        inst = ds._by_id.get(ann.instruction_id)
+        if inst is None or inst.map_id not in ds.maps:
+            continue  # reported by the row and reference checks
+        frames = ann.frames
+        shown = " ".join(str(f) for f in frames) or "(none)"
+        if inst.goal is None:
+            problems.append(Problem(at, "gold annotation, but the instruction has no goal to verify it against"))
+            continue
+        graph = ds.maps[inst.map_id]
+        sim = sims.get(inst.map_id) or sims.setdefault(inst.map_id, Simulator(graph))
+        key = (inst.map_id, inst.start, frames)
+        result = results.get(key)
+        if result is None:
+            try:
+                result = results[key] = sim.follow(inst.start, frames)
+            except WayframeError as err:
+                problems.append(Problem(at, f"gold frames {shown} cannot be followed from {inst.start}: {err}"))
+                continue
+        if result.failed_at is not None:  # type: ignore[attr-defined]
+            problems.append(Problem(at, f"gold frames {shown} are not follow-able: {result.reason}"))  # type: ignore[attr-defined]
+        elif result.destination != inst.goal:  # type: ignore[attr-defined]
+            reached = _room(graph, result.destination)  # type: ignore[attr-defined]
+            problems.append(
+                Problem(at, f"gold frames {shown} from {inst.start} reach {reached}, not the goal {_room(graph, inst.goal)}")
+            )
+    return problems
+
+
+def validate_dataset(ds: Dataset, where: str = "", *, follow: bool = True) -> list[Problem]:
+    """Every problem of an in-memory dataset: rows (as they would be stored), maps, references and,
+    with `follow`, gold follow-ability. `where` (a folder) prefixes the places."""
+    from corpus import floor
+
+    base = Path(where) if where else None
+    i_where = str(base / INSTRUCTIONS_FILE) if base else "instructions"
+    a_where = str(base / ANNOTATIONS_FILE) if base else "annotations"
+    m_where = str(base / MAPS_FOLDER) if base else "maps"
+    problems: list[Problem] = []
+    try:
+        instructions = ds.instructions_table()
+        annotations = ds.annotations_table()
+    except (TypeError, ValueError, OverflowError) as err:  # wrong Python types in the dataclasses
+        return [Problem(where or "dataset", f"cannot be stored: {err}")]
+    problems += check_instructions(instructions, i_where)
+    problems += check_annotations(annotations, a_where, _token_counts(instructions))
+    for map_id in sorted(ds.maps):
+        if not _safe_map_id(map_id):
+            problems.append(Problem(f"{m_where}/{map_id}", "a map id is used as a file name: letters, digits, '_', '-', '.' only"))
+        problems += floor.validate_map(ds.maps[map_id], f"{m_where}/{map_id}.json")
+    if problems:
+        return problems
+    problems += reference_problems(ds, i_where, m_where)
+    if follow and not problems:
+        problems += follow_problems(ds, a_where)
+    return problems
+
+
+def _safe_map_id(map_id: str) -> bool:
+    return bool(map_id) and not map_id.startswith(".") and all(c.isalnum() or c in "_-." for c in map_id)
+
+
+def validate_path(path: str | os.PathLike[str]) -> list[Problem]:
+    """Every problem of what `path` names: a dataset folder (with gold follow-ability), a single
+    Wayframe Parquet table, a map JSON file or a map folder (nodes.parquet + edges.parquet)."""
+    p = Path(path)
+    where = str(p)
+    if not p.exists():
+        return [Problem(where, "no such file or folder")]
+    if p.is_dir():
+        if (p / INSTRUCTIONS_FILE).exists() or (p / ANNOTATIONS_FILE).exists():
+            ds, problems = read_folder(p)
+            if ds is not None:
+                problems += follow_problems(ds, str(p / ANNOTATIONS_FILE))
+            return problems
+        if (p / "nodes.parquet").exists():
+            return _load_map_file(p)[1]
+        return [Problem(where, f"not a dataset folder (no {INSTRUCTIONS_FILE}) nor a map folder (no nodes.parquet)")]
+    suffix = p.suffix.lower()
+    if suffix == ".json":
+        return _load_map_file(p)[1]
+    if suffix == ".parquet":
+        table, problems = open_table(p, None)
+        if table is None:
+            return problems
+        from schema.tables import table_name_of
+
+        name = table_name_of(table.schema) or ""
+        return CHECKS[name](table, where)
+    return [Problem(where, "not a dataset folder, a .parquet table or a .json map")]
