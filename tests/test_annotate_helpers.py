@@ -1,0 +1,60 @@
+"""A tiny hand-made workspace shared by the annotation UI and workspace tests."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import networkx as nx
+import pyarrow as pa
+
+from corpus.floor import save_map, validate_map
+from corpus.store import write_table
+from corpus.tokenizer import tokenize
+
+TEXTS = {
+    "t1": ("enter the second door on the left", "R102"),
+    "t2": ("walk down the hall , take the first door on the rigth", "R103"),
+    "t3": ("go into the first door on the left", None),
+}
+
+
+def tiny_map() -> nx.Graph:
+    """A straight hall J0 -> E (east) with doors D1, D2 on the left (north), D3 on the right, and a
+    side hall north at J2."""
+    g = nx.Graph(name="tiny")
+    hall = {"J0": (0, 0), "D1": (4, 0), "D2": (8, 0), "J2": (10, 0), "D3": (12, 0), "E": (16, 0), "N": (10, 6)}
+    for n, (x, y) in hall.items():
+        kind = "door" if n.startswith("D") else ("end" if n in ("J0", "E", "N") else "junction")
+        g.add_node(n, kind=kind, x=float(x), y=float(y), label="", area="A")
+    for u, v in [("J0", "D1"), ("D1", "D2"), ("D2", "J2"), ("J2", "D3"), ("D3", "E"), ("J2", "N")]:
+        g.add_edge(u, v, kind="hall")
+    for room, door, (x, y) in [("R101", "D1", (4, 3)), ("R102", "D2", (8, 3)), ("R103", "D3", (12, -3))]:
+        g.add_node(room, kind="room", x=float(x), y=float(y), label=room[1:], area="A")
+        g.add_edge(door, room, kind="doorway")
+    return g
+
+
+def instructions_table(texts: dict[str, tuple[str, str | None]] = TEXTS) -> pa.Table:
+    rows = []
+    for iid, (text, goal) in texts.items():
+        toks = tokenize(text)
+        rows.append({
+            "id": iid, "text": text, "tokens": [t.text for t in toks],
+            "token_starts": [t.start for t in toks], "token_ends": [t.end for t in toks],
+            "giver": "g1", "route": "r1", "map_id": "tiny", "start_node": "J0", "start_heading": 0.0,
+            "goal": goal, "area": "A",
+        })
+    from schema.tables import INSTRUCTIONS
+
+    return pa.Table.from_pylist(rows, schema=INSTRUCTIONS)
+
+
+def make_tiny_workspace(folder: Path, texts: dict[str, tuple[str, str | None]] = TEXTS) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "maps").mkdir(exist_ok=True)
+    save_map(tiny_map(), folder / "maps" / "tiny.json")
+    write_table(instructions_table(texts), folder / "instructions.parquet", "instructions")
+    return folder
+
+
+def test_tiny_map_is_valid() -> None:
+    assert validate_map(tiny_map(), "tiny") == []
