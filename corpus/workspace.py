@@ -448,3 +448,149 @@ def _merge_annotations(base: pa.Table | None, views: dict[str, JournalView], fol
                 "gold": name == gold_name or name in kept_gold, "status": rec.status, "note": rec.note,
             })
     return pa.Table.from_pylist(kept + new_rows, schema=ANNOTATIONS)
+
+
+class Workspace:
+    """A workspace opened by one annotator: the dataset, their journal and what it says.
+
+    Every `save_*`/`open_instruction`/`pick_goal` call is on disk (fsynced) when it returns."""
+
+    def __init__(self, folder: Path, annotator: str, dataset: Any, journal: Journal) -> None:
+        self.folder = folder
+        self.annotator = annotator
+        self.dataset = dataset
+        self.journal = journal
+        self.view = view_of(journal.entries, str(journal.path))
+        self._sims: dict[str, Any] = {}
+
+    @classmethod
+    def open(
+        cls,
+        folder: str | os.PathLike[str] = DEFAULT_WORKSPACE,
+        annotator: str | None = None,
+        *,
+        create_from: str | os.PathLike[str] | None = None,
+        clock: Any = None,
+    ) -> Workspace:
+        """Open `folder` (created from `create_from`, default the bundled corpus, if missing)."""
+        from corpus.dataset import load_dataset
+
+        ws = Path(folder)
+        name = check_annotator(annotator or default_annotator())
+        if not ws.exists():
+            create_workspace(ws, create_from)
+        elif not is_workspace(ws):
+            raise WayframeError(f"{ws}: exists but is not a workspace (no instructions.parquet)")
+        dataset = load_dataset(ws)
+        journal = Journal(journal_path(ws, name), clock=clock)
+        try:
+            self = cls(ws, name, dataset, journal)
+            known = {i.id for i in dataset.instructions}
+            unknown = sorted(set(self.view.records) - known)
+            if unknown:
+                raise WayframeError(f"{journal.path}: annotates instruction {unknown[0]!r}, which is not in the workspace")
+        except BaseException:
+            journal.close()
+            raise
+        return self
+
+    # -- reading ---------------------------------------------------------------------------------
+    @property
+    def instructions(self) -> tuple[Any, ...]:
+        return self.dataset.instructions
+
+    def simulator(self, map_id: str) -> Any:
+        from corpus.simulator import Simulator
+
+        if map_id not in self._sims:
+            self._sims[map_id] = Simulator(self.dataset.maps[map_id])
+        return self._sims[map_id]
+
+    def goal_of(self, instruction: Any) -> str | None:
+        """The instruction's goal, or the room this annotator picked on the map for it."""
+        return instruction.goal or self.view.goals.get(instruction.id)
+
+    def record(self, instruction_id: str) -> Record | None:
+        return self.view.records.get(instruction_id)
+
+    def draft(self, instruction_id: str) -> Draft | None:
+        return self.view.drafts.get(instruction_id)
+
+    def status(self, instruction_id: str) -> str:
+        """`done`, `flagged`, `skipped`, `in progress` (a draft) or `to do`."""
+        rec = self.record(instruction_id)
+        if rec is not None:
+            return rec.status
+        return "in progress" if instruction_id in self.view.drafts else "to do"
+
+    def done_count(self) -> int:
+        return sum(1 for r in self.view.records.values() if r.status == "done")
+
+    def done_on(self, day: Any) -> int:
+        """Instructions this annotator finished on `day` (a date, in local time)."""
+        return sum(1 for r in self.view.records.values() if r.status == "done" and r.time.astimezone().date() == day)
+
+    def mean_seconds(self) -> float | None:
+        secs = [r.seconds for r in self.view.records.values() if r.status == "done"]
+        return sum(secs) / len(secs) if secs else None
+
+    # -- writing (each fsynced before returning) -------------------------------------------------
+    def _append(self, kind: str, instruction: str = "", **data: Any) -> Entry:
+        entry = self.journal.append(kind, instruction, **data)
+        self.view = _fold(self.view, entry, str(self.journal.path))
+        return entry
+
+    def open_instruction(self, instruction_id: str) -> None:
+        if self.view.position != instruction_id:
+            self._append("open", instruction_id)
+
+    def set_order(self, order: str) -> None:
+        if self.view.order != order:
+            self._append("order", order=order)
+
+    def save_draft(self, instruction_id: str, spans: tuple[SpanTuple, ...], cursor: int, suggested: bool) -> None:
+        self._append("draft", instruction_id, spans=[list(s) for s in spans], cursor=cursor, suggested=suggested)
+
+    def save_annotation(
+        self,
+        instruction_id: str,
+        segments: tuple[Segment, ...],
+        *,
+        status: str = "done",
+        note: str = "",
+        seconds: float = 0.0,
+        source: str = "edited",
+    ) -> Record:
+        if status not in FINAL_STATUSES:
+            raise ValueError(f"status {status!r}")
+        segs = [[s.start, s.end, str(s.frame)] for s in sorted(segments)]
+        self._append("annotation", instruction_id, status=status, segments=segs, note=note,
+                     seconds=round(float(seconds), 3), source=source)
+        return self.view.records[instruction_id]
+
+    def pick_goal(self, instruction_id: str, goal: str) -> None:
+        self._append("goal", instruction_id, goal=goal)
+
+    def compact(self) -> CompactResult:
+        return compact(self.folder)
+
+    def close(self, *, compact_now: bool = True) -> CompactResult | None:
+        """Compact (unless told not to) and release the journal."""
+        try:
+            return self.compact() if compact_now else None
+        finally:
+            self.journal.close()
+
+
+def _fold(view: JournalView, entry: Entry, where: str) -> JournalView:
+    """`view` updated with one new entry (what `view_of` would give for the longer journal)."""
+    new = view_of([entry], where)
+    records = dict(view.records)
+    drafts = dict(view.drafts)
+    goals = dict(view.goals)
+    records.update(new.records)
+    for iid in new.records:
+        drafts.pop(iid, None)
+    drafts.update(new.drafts)
+    goals.update(new.goals)
+    return JournalView(records, drafts, goals, new.position or view.position, new.order or view.order)

@@ -53,6 +53,9 @@ def make_tiny_workspace(folder: Path, texts: dict[str, tuple[str, str | None]] =
     (folder / "maps").mkdir(exist_ok=True)
     save_map(tiny_map(), folder / "maps" / "tiny.json")
     write_table(instructions_table(texts), folder / "instructions.parquet", "instructions")
+    from schema.tables import ANNOTATIONS
+
+    write_table(ANNOTATIONS.empty_table(), folder / "annotations.parquet", "annotations")
     return folder
 
 
