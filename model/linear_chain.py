@@ -19,11 +19,21 @@ of frame f (`Frame.index`).
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numba import njit
 
+from model.analysis import Analysis
+from model.features import Vocabulary, token_features
 from schema.frames import VALID_FRAMES
-from schema.segments import TAGS
+from schema.segments import TAGS, bio_to_segments
+
+if TYPE_CHECKING:
+    from corpus.simulator import Simulator
+    from schema.pose import Pose
 
 N_TAGS = len(TAGS)
 N_FRAMES = len(VALID_FRAMES)
@@ -277,3 +287,60 @@ def tags_to_ids(tags: list[str] | tuple[str, ...]) -> tuple[int, ...]:
 
 def ids_to_tags(ids: tuple[int, ...]) -> list[str]:
     return [TAGS[i] for i in ids]
+
+
+# ---- the linear-chain scorer shared by crf, crf-backend, perceptron, perceptron-backend ---------
+
+def frames_to_mask(frame_ids: set[int] | frozenset[int]) -> np.ndarray:
+    """The label set: O plus B-/I- of the given frames (the frames seen in training)."""
+    mask = np.zeros(N_TAGS, dtype=bool)
+    mask[OUT] = True
+    for f in frame_ids:
+        mask[1 + 2 * f] = mask[2 + 2 * f] = True
+    return mask
+
+
+@dataclass(frozen=True)
+class ChainScorer:
+    """Linear-chain weights over a fixed vocabulary: `state[feature, tag]`, `trans[tag, tag]`,
+    `start[tag]`; `labels` masks the tags the model may output (the frames seen in training)."""
+
+    vocabulary: Vocabulary
+    state: np.ndarray
+    trans: np.ndarray
+    start: np.ndarray
+    labels: np.ndarray
+
+    def __post_init__(self) -> None:
+        f = len(self.vocabulary)
+        if (self.state.shape != (f, N_TAGS) or self.trans.shape != (N_TAGS, N_TAGS)
+                or self.start.shape != (N_TAGS,) or self.labels.shape != (N_TAGS,)):
+            raise ValueError(
+                f"linear-chain weights: state {self.state.shape}, trans {self.trans.shape}, start "
+                f"{self.start.shape}, labels {self.labels.shape} do not fit {f} features x {N_TAGS} tags"
+            )
+
+    def encode(self, tokens: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        return self.vocabulary.encode(token_features(tokens))
+
+    def emit(self, encoded: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        e = emissions(self.state, encoded[0], encoded[1])
+        e[:, ~self.labels] = -np.inf
+        return e
+
+    def best(self, encoded: tuple[np.ndarray, np.ndarray], succ: np.ndarray | None, k: int = 1):
+        """k best `(score, tag ids)`: plain when `succ` is None, else map-aware from pose 0."""
+        e = self.emit(encoded)
+        if succ is None:
+            return decode(e, self.trans, self.start, k)
+        return decode_backend(e, self.trans, self.start, succ, k)
+
+    def analyses(self, tokens: Sequence[str], start: Pose, sim: Simulator | None, k: int, backend: bool) -> list[Analysis]:
+        succ = sim.pose_graph(start).succ if backend and sim is not None else None
+        if backend and sim is None:
+            raise ValueError("a backend system needs a simulator (the map) to decode")
+        out = []
+        for score, path in self.best(self.encode(list(tokens)), succ, k):
+            segments = tuple(bio_to_segments(ids_to_tags(path)))
+            out.append(Analysis(segments, score))
+        return out
