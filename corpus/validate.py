@@ -201,5 +201,9 @@ def validate_path(path: str | os.PathLike[str]) -> list[Problem]:
         from schema.tables import table_name_of
 
         name = table_name_of(table.schema) or ""
+        if name == "annotations" and p.name == ANNOTATIONS_FILE:
+            siblings, sibling_problems = open_table(p.parent / INSTRUCTIONS_FILE, "instructions")
+            if siblings is not None:  # check references against the dataset's own instructions
+                return check_annotations(table, where, _token_counts(siblings))
         return CHECKS[name](table, where)
     return [Problem(where, "not a dataset folder, a .parquet table or a .json map")]
