@@ -1,0 +1,68 @@
+"""`semimarkov`: the semi-Markov model of Cohen & Sarawagi (2004) with atomic frame labels, averaged
+perceptron, decoded with the paper's `V_sm` recursion (`model.segment_decoders`, no map).
+
+Labels are `O` (non-action text: one-token items) and the 18 frames as atomic labels. An item
+[q, r) with label L scores
+
+- `seg_state<L, q, r>`: the segment features (`model.segment_features`) x L;
+- `inside<L>`: the token features of every token in [q, r) x L (a bag over the segment; this is
+  the semi-Markov model's only view of the words inside, the frame-segment model factorizes it);
+- `seg_trans<L' -> L>` between neighbouring items, with START and END.
+
+Weight layout (F token features, S segment features, 19 labels):
+`inside[F, 19] | seg_state[S, 19] | seg_trans[20, 20]` (row 19 START, column 19 END).
+"""
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from model.perceptron import SparseVector
+from model.segment_decoders import NEG, Items
+from model.segment_features import csr_rows_sum, segment_feature_ids, segment_scores
+from model.segment_model import N_LABELS, Encoded, SegmentModel
+
+CLASSES = np.arange(N_LABELS, dtype=np.int64)
+"""Each label is its own class for the segment transitions."""
+N_TRANS = N_LABELS + 1
+
+
+class SemiMarkovModel(SegmentModel):
+    """Semi-Markov chain of atomically labelled segments (no map variant)."""
+
+    name: ClassVar[str] = "semimarkov"
+
+    @classmethod
+    def layout_dim(cls, n_token_features: int, n_segment_features: int) -> int:
+        return (n_token_features + n_segment_features) * N_LABELS + N_TRANS * N_TRANS
+
+    def _offsets(self) -> tuple[int, int]:
+        a = len(self.token_vocab) * N_LABELS
+        return a, a + len(self.segment_vocab) * N_LABELS
+
+    def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a, b = self._offsets()
+        state = csr_rows_sum(*x.tokens, w[:a].reshape(-1, N_LABELS))
+        cum = np.vstack([np.zeros((1, N_LABELS)), np.cumsum(state, axis=0)])
+        seg = segment_scores(x.segments, w[a:b].reshape(-1, N_LABELS), self.max_len)
+        n, dmax = x.n, self.max_len
+        q = np.arange(n)[:, None]
+        r = np.minimum(q + np.arange(1, dmax + 1)[None, :], n)
+        seg = seg + (cum[r] - cum[q])  # -inf past the end stays -inf
+        seg[:, 1:, 0] = NEG
+        return seg, CLASSES, w[b:b + N_TRANS * N_TRANS].reshape(N_TRANS, N_TRANS)
+
+    def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
+        a, b = self._offsets()
+        indptr, indices = x.tokens
+        idx: list[np.ndarray] = []
+        prev = N_LABELS  # START
+        for q, r, lab in items:
+            idx.append(np.array([b + prev * N_TRANS + lab], dtype=np.int64))
+            idx.append(indices[indptr[q]: indptr[r]] * N_LABELS + lab)
+            idx.append(a + segment_feature_ids(x.segments, q, r) * N_LABELS + lab)
+            prev = lab
+        idx.append(np.array([b + prev * N_TRANS + N_LABELS], dtype=np.int64))
+        out = np.concatenate(idx).astype(np.int64)
+        return out, np.ones(out.size)

@@ -1,0 +1,105 @@
+"""Helpers for the segment model tests: random small maps, random-weight models, tiny training sets."""
+from __future__ import annotations
+
+import numpy as np
+
+from corpus.dataset import Example, Instruction
+from model.features import Vocabulary, token_features
+from model.segment_features import fit_segment_vocabulary, segment_feature_lists
+from schema.frames import Frame
+from schema.pose import Pose
+from schema.segments import Segment
+from tests.sim_maps import make_map
+
+LEXICON = ("take", "the", "second", "door", "on", "left", ".", "turn", "right", "hall", "end", "then",
+           "go", "first", "and", "room", "straight")
+
+
+def random_floor(rng: np.random.Generator, name: str = "rand"):
+    """A west-east hall H0..Hk with, at each later point, nothing, a room on one side, a side hall
+    (sometimes with a room at its end) or both sides; sometimes a door straight ahead at the end."""
+    k = int(rng.integers(3, 7))
+    coords = {f"H{i}": (4.0 * i, 0.0) for i in range(k)}
+    halls = ["-".join(f"H{i}" for i in range(k))]
+    rooms: dict[str, tuple[str, float, float]] = {}
+    for i in range(1, k):
+        kind = int(rng.integers(0, 4))
+        side = float(rng.choice([-1.0, 1.0]))
+        if kind == 1:
+            rooms[f"R{i}"] = (f"H{i}", 4.0 * i, 2.0 * side)
+        elif kind in (2, 3):
+            coords[f"S{i}"] = (4.0 * i, 5.0 * side)
+            halls.append(f"H{i}-S{i}")
+            if kind == 3:
+                coords[f"T{i}"] = (4.0 * i, -5.0 * side)
+                halls.append(f"H{i}-T{i}")
+            elif rng.random() < 0.5:
+                coords[f"S{i}"] = (4.0 * i, 5.0 * side)
+                coords[f"U{i}"] = (4.0 * i, 9.0 * side)
+                halls[-1] = f"H{i}-S{i}-U{i}"
+                rooms[f"Q{i}"] = (f"S{i}", 4.0 * i + 2.0, 5.0 * side)
+    if rng.random() < 0.5:
+        coords[f"H{k}"] = (4.0 * k, 0.0)
+        halls[0] += f"-H{k}"
+        rooms["RZ"] = (f"H{k}", 4.0 * k + 2.0, 0.0)
+    return make_map(coords, halls, rooms, name=name)
+
+
+START = Pose("H0", 0.0)
+
+
+def vocabularies(words=LEXICON):
+    words = list(words)
+    return Vocabulary.fit([token_features(words)]), fit_segment_vocabulary([segment_feature_lists(words)])
+
+
+def random_model(cls, rng: np.random.Generator, *, backend: bool = False, max_len: int = 6):
+    tv, sv = vocabularies()
+    model = cls._empty(tv, sv, max_len, backend, 5)
+    model.state.w[:] = rng.normal(size=model.dim)
+    return model
+
+
+def enumerate_analyses(n: int, max_len: int, succ: np.ndarray | None):
+    """Every segmentation of n tokens into O tokens and action segments (<= max_len) with every
+    frame, feasible in sequence in the pose table `succ` (PoseGraph.succ) when given."""
+    from schema.frames import VALID_FRAMES
+
+    out: list[tuple[Segment, ...]] = []
+
+    def rec(q: int, pose: int, segs: list[Segment]) -> None:
+        if q == n:
+            out.append(tuple(segs))
+            return
+        rec(q + 1, pose, segs)  # token q is O
+        for d in range(1, min(max_len, n - q) + 1):
+            for f in VALID_FRAMES:
+                nxt = pose if succ is None else int(succ[pose, f.index])
+                if nxt < 0:
+                    continue
+                segs.append(Segment(q, q + d, f))
+                rec(q + d, nxt, segs)
+                segs.pop()
+
+    rec(0, 0, [])
+    return out
+
+
+def example(text: str, spans: list[tuple[str, str]], *, start: Pose = START, map_id: str = "hand",
+            ident: str = "x") -> Example:
+    """An instruction whose segments are given as (text of the segment, frame) in order."""
+    inst = Instruction.from_text(ident, text, giver="g1", route="r1", map_id=map_id, start=start,
+                                 goal=None, area="A")
+    words = [t.text for t in inst.tokens]
+    segs = []
+    pos = 0
+    for piece, frame in spans:
+        pw = piece.split()
+        for i in range(pos, len(words) - len(pw) + 1):
+            if [w.lower() for w in words[i:i + len(pw)]] == [w.lower() for w in pw]:
+                segs.append(Segment(i, i + len(pw), Frame.parse(frame)))
+                pos = i + len(pw)
+                break
+        else:
+            raise AssertionError(f"{piece!r} not in {words!r} after token {pos}")
+    return Example(inst, tuple(segs))
