@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections import defaultdict
 from collections.abc import Iterable
 from functools import cache
@@ -29,6 +28,7 @@ from typing import Any
 
 import networkx as nx
 
+from corpus.store import atomic_folder, atomic_write_bytes, atomic_write_text
 from schema.errors import Problem, ValidationError, WayframeError
 
 NODE_KINDS: tuple[str, ...] = ("junction", "end", "door", "room")
@@ -326,103 +326,77 @@ def map_to_json(graph: nx.Graph) -> str:
 def _read_parquet(folder: Path) -> tuple[nx.Graph, list[Problem]]:
     import pyarrow.parquet as pq
 
-    from schema.tables import KNOWN_VERSIONS, MAP_EDGES, MAP_NODES, table_name_of, version_of
+    from corpus.store import open_table
 
-    tables = {}
-    for name, schema, table in ((NODES_FILE, MAP_NODES, "map_nodes"), (EDGES_FILE, MAP_EDGES, "map_edges")):
+    rows = {}
+    for name, table_name in ((NODES_FILE, "map_nodes"), (EDGES_FILE, "map_edges")):
         file = folder / name
         if not file.is_file():
             raise WayframeError(f"{folder}: a map folder needs {NODES_FILE} and {EDGES_FILE}; {name} is missing")
-        try:
-            stored = pq.read_schema(file)
-        except Exception as err:  # pyarrow raises several types for a damaged file
-            raise WayframeError(f"{file}: not a readable Parquet file ({err})") from None
-        version = version_of(stored)
-        if version is None:
-            raise WayframeError(f"{file}: no wayframe.schema_version in the file metadata")
-        if version not in KNOWN_VERSIONS:
-            raise WayframeError(f"{file}: unknown schema version {version!r} (known: {', '.join(sorted(KNOWN_VERSIONS))})")
-        if table_name_of(stored) not in (None, table):
-            raise WayframeError(f"{file}: holds table {table_name_of(stored)!r}, expected {table!r}")
-        missing = [f.name for f in schema if f.name not in stored.names]
-        if missing:
-            raise WayframeError(f"{file}: missing column {missing[0]!r}")
-        tables[name] = (file, pq.read_table(file, columns=schema.names).to_pylist(), stored)
-
-    nodes_file, node_rows, node_schema = tables[NODES_FILE]
-    edges_file, edge_rows, _ = tables[EDGES_FILE]
-    meta = (node_schema.metadata or {}).get(GRAPH_META_KEY)
+        table, problems = open_table(file, table_name)
+        if problems or table is None:
+            raise ValidationError(problems or [Problem(str(file), "cannot be read")], "unreadable map")
+        rows[name] = table.to_pylist()
+    nodes_file, edges_file = folder / NODES_FILE, folder / EDGES_FILE
+    meta = (pq.read_schema(nodes_file).metadata or {}).get(GRAPH_META_KEY)
     try:
         graph_attrs = json.loads(meta) if meta else {}
     except json.JSONDecodeError as err:
         raise WayframeError(f"{nodes_file}: metadata wayframe.graph is not valid JSON ({err.msg})") from None
-    ids = {r["map_id"] for r in node_rows + edge_rows}
+    if not isinstance(graph_attrs, dict):
+        raise WayframeError(f"{nodes_file}: metadata wayframe.graph must be a JSON object")
+    ids = {r["map_id"] for r in rows[NODES_FILE] + rows[EDGES_FILE] if r["map_id"] is not None}
     if len(ids) > 1:
-        raise WayframeError(f"{folder}: rows of several maps ({_list(i for i in ids if i is not None)})")
+        raise WayframeError(f"{folder}: rows of several maps ({_list(ids)}); a map folder holds one map")
     if ids and "name" not in graph_attrs:
         graph_attrs["name"] = next(iter(ids))
     graph_attrs.setdefault("name", folder.name)
 
     def node_records() -> Iterable[tuple[str, Any, dict[str, Any]]]:
-        for i, row in enumerate(node_rows):
+        for i, row in enumerate(rows[NODES_FILE]):
             attrs = {f: row[f] for f in NODE_FIELDS if row[f] is not None}
-            yield f"{nodes_file}: row {i}", row["id"], attrs
+            yield f"{nodes_file} row {i}", row["id"], attrs
 
     def edge_records() -> Iterable[tuple[str, Any, Any, dict[str, Any]]]:
-        for i, row in enumerate(edge_rows):
+        for i, row in enumerate(rows[EDGES_FILE]):
             attrs = {"kind": row["kind"]} if row["kind"] is not None else {}
-            yield f"{edges_file}: row {i}", row["source"], row["target"], attrs
+            yield f"{edges_file} row {i}", row["source"], row["target"], attrs
 
     return _graph_from_records(graph_attrs, node_records(), edge_records())
 
 
-def _write_parquet(graph: nx.Graph, folder: Path) -> None:
+def _parquet_payloads(graph: nx.Graph, folder: Path) -> dict[str, bytes]:
+    """The bytes of nodes.parquet and edges.parquet; graph attributes go in the nodes file metadata."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from schema.tables import schema_for
+    from corpus.store import conform
+    from schema.tables import MAP_EDGES, MAP_NODES
 
     map_id = str(graph.graph.get("name", folder.name))
-    nodes = {"map_id": [], "id": [], **{f: [] for f in NODE_FIELDS}}
+    nodes: dict[str, list[Any]] = {f.name: [] for f in MAP_NODES}
     for n, data in graph.nodes(data=True):
         nodes["map_id"].append(map_id)
         nodes["id"].append(n)
         for f in NODE_FIELDS:
-            nodes[f].append(data.get(f, "" if f in ("label", "area") else None))
-    edges = {"map_id": [], "source": [], "target": [], "kind": []}
+            nodes[f].append(data.get(f, "" if f == "label" else None))
+    edges: dict[str, list[Any]] = {f.name: [] for f in MAP_EDGES}
     for u, v, kind in graph.edges(data="kind"):
-        for col, val in zip(edges, (map_id, u, v, kind)):
+        for col, val in zip(("map_id", "source", "target", "kind"), (map_id, u, v, kind)):
             edges[col].append(val)
-    node_schema = schema_for("map_nodes")
-    node_schema = node_schema.with_metadata(
-        {**node_schema.metadata, GRAPH_META_KEY: json.dumps(graph.graph, sort_keys=True).encode()}
-    )
-    folder.mkdir(parents=True, exist_ok=True)
-    for name, columns, schema in (
-        (NODES_FILE, nodes, node_schema),
-        (EDGES_FILE, edges, schema_for("map_edges")),
-    ):
-        table = pa.table(columns, schema=schema)
+    out = {}
+    for name, columns, table_name in ((NODES_FILE, nodes, "map_nodes"), (EDGES_FILE, edges, "map_edges")):
+        table = conform(pa.table(columns), table_name)
+        if name == NODES_FILE:
+            meta = {**table.schema.metadata, GRAPH_META_KEY: json.dumps(graph.graph, sort_keys=True).encode()}
+            table = table.replace_schema_metadata(meta)
         sink = pa.BufferOutputStream()
-        pq.write_table(table, sink)
-        _atomic_write_bytes(folder / name, sink.getvalue().to_pybytes())
+        pq.write_table(table, sink, compression="zstd")
+        out[name] = sink.getvalue().to_pybytes()
+    return out
 
 
 # ---------------------------------------------------------------- load / save
-
-
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Temp file in the same folder, fsync, rename: a crash leaves the old file or the new one."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def load_map(path: str | os.PathLike[str], *, validate: bool = True) -> nx.Graph:
@@ -449,7 +423,17 @@ def save_map(graph: nx.Graph, path: str | os.PathLike[str]) -> Path:
     check_map(graph, str(p))
     if p.suffix.lower() == ".json":
         p.parent.mkdir(parents=True, exist_ok=True)
-        _atomic_write_bytes(p, map_to_json(graph).encode("utf-8"))
-    else:
-        _write_parquet(graph, p)
+        atomic_write_text(p, map_to_json(graph))
+        return p
+    payloads = _parquet_payloads(graph, p)
+    if p.exists():
+        if not p.is_dir():
+            raise WayframeError(f"{p}: exists and is not a folder; a Parquet map is a folder (or name a .json file)")
+        other = sorted(f.name for f in p.iterdir() if f.name not in payloads)
+        if other:
+            raise WayframeError(f"{p}: folder holds other files ({_list(other, 3)}); refusing to replace it")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_folder(p, replace=True) as build:
+        for name, data in payloads.items():
+            atomic_write_bytes(build / name, data)
     return p
