@@ -1,0 +1,464 @@
+"""Dataset versions: immutable, hashed snapshots of a workspace under `exports/<name>/v<N>/`.
+
+```
+exports/<name>/v3/
+  instructions.parquet  annotations.parquet  maps/<map_id>.json     (a dataset folder)
+  manifest.json     schema and wayframe versions, parent, time, message, row counts, frame
+                    distribution, annotators, the SHA-256 of every file, one content hash
+```
+
+A version is written into a hidden folder beside its final place and renamed into place in one
+step (`corpus.store.atomic_folder`), so a crash leaves the complete version or nothing; its files
+are then made read-only. Exporting content identical to the latest version (same
+`Dataset.content_hash()`) makes no new version. `verify` recomputes every file's hash and names
+each file changed, missing or added since export. The exports root is `./exports` unless
+`WAYFRAME_EXPORTS` or an explicit root says otherwise. A version is named `NAME@vN`
+(`NAME@latest` for the newest).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import stat
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from schema.errors import WayframeError
+from schema.frames import VALID_FRAMES
+
+EXPORTS_ENV = "WAYFRAME_EXPORTS"
+MANIFEST = "manifest.json"
+MANIFEST_FORMAT = "wayframe-dataset-version/1"
+NAME_PATTERN = re.compile(r"^[A-Za-z0-9][\w.-]*$")
+SPEC_PATTERN = re.compile(r"^(?P<name>[A-Za-z0-9][\w.-]*)@(?:v(?P<n>\d+)|(?P<latest>latest))$")
+_VERSION_DIR = re.compile(r"^v(\d+)$")
+
+
+# ----------------------------------------------------------------------------- names and places
+
+
+def exports_root(root: str | os.PathLike[str] | None = None) -> Path:
+    """The folder holding every exported dataset: `root`, else `$WAYFRAME_EXPORTS`, else `./exports`."""
+    if root is not None:
+        return Path(root)
+    return Path(os.environ.get(EXPORTS_ENV) or "exports")
+
+
+def is_spec(text: str) -> bool:
+    """Does `text` name a version (`NAME@vN` or `NAME@latest`)?"""
+    return SPEC_PATTERN.match(text) is not None
+
+
+def parse_spec(spec: str) -> tuple[str, int | None]:
+    """`"corpus@v3"` -> ("corpus", 3); `"corpus@latest"` -> ("corpus", None)."""
+    m = SPEC_PATTERN.match(spec.strip())
+    if m is None:
+        raise WayframeError(f"{spec!r}: not a dataset version; write NAME@vN (e.g. corpus@v2) or NAME@latest")
+    return m["name"], None if m["latest"] else int(m["n"])
+
+
+def check_name(name: str) -> str:
+    if not NAME_PATTERN.match(name):
+        raise WayframeError(f"dataset name {name!r}: use letters, digits, '.', '_' or '-', starting with a letter or digit")
+    return name
+
+
+def version_numbers(name: str, root: str | os.PathLike[str] | None = None) -> list[int]:
+    """The version numbers of `name` present on disk, ascending (hidden half-built folders ignored)."""
+    folder = exports_root(root) / name
+    if not folder.is_dir():
+        return []
+    found = []
+    for child in folder.iterdir():
+        m = _VERSION_DIR.match(child.name)
+        if m and (child / MANIFEST).is_file():
+            found.append(int(m[1]))
+    return sorted(found)
+
+
+def resolve(spec: str, root: str | os.PathLike[str] | None = None) -> Path:
+    """The folder of version `NAME@vN` (or `NAME@latest`); WayframeError naming what exists if absent."""
+    name, number = parse_spec(spec)
+    numbers = version_numbers(name, root)
+    base = exports_root(root)
+    if not numbers:
+        names = sorted(p.name for p in base.iterdir() if p.is_dir() and version_numbers(p.name, root)) \
+            if base.is_dir() else []
+        known = f"exported datasets: {', '.join(names)}" if names else "nothing has been exported there yet"
+        raise WayframeError(f"{spec}: no dataset named {name!r} in {base} ({known})")
+    if number is None:
+        number = numbers[-1]
+    if number not in numbers:
+        raise WayframeError(f"{spec}: {name} has no version {number} (versions: {', '.join(f'v{n}' for n in numbers)})")
+    return base / name / f"v{number}"
+
+
+def read_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
+    path = Path(folder) / MANIFEST
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise WayframeError(f"{path}: no manifest (not an exported dataset version)") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise WayframeError(f"{path}: not a readable manifest ({err})") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != MANIFEST_FORMAT:
+        raise WayframeError(f"{path}: not a {MANIFEST_FORMAT} manifest")
+    return manifest
+
+
+def version_info(spec: str, root: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+    """What an evaluation report records about the version it ran on: spec, path, content hash."""
+    folder = resolve(spec, root)
+    m = read_manifest(folder)
+    return {"spec": m["spec"], "name": m["name"], "version": m["version"], "path": str(folder),
+            "content_hash": m["content_hash"], "created": m["created"]}
+
+
+@dataclass(frozen=True, slots=True)
+class VersionSummary:
+    spec: str
+    path: Path
+    created: str
+    message: str
+    instructions: int
+    annotations: int
+    gold: int
+    content_hash: str
+
+
+def list_versions(root: str | os.PathLike[str] | None = None, name: str | None = None) -> list[VersionSummary]:
+    """Every version under the exports root (or of one dataset), by name then number."""
+    base = exports_root(root)
+    names = [name] if name else sorted(p.name for p in base.iterdir() if p.is_dir()) if base.is_dir() else []
+    out = []
+    for n in names:
+        for v in version_numbers(n, root):
+            folder = base / n / f"v{v}"
+            m = read_manifest(folder)
+            rows = m.get("rows", {})
+            out.append(VersionSummary(m["spec"], folder, m["created"], m.get("message", ""),
+                                      rows.get("instructions", 0), rows.get("annotations", 0),
+                                      rows.get("gold", 0), m["content_hash"]))
+    return out
+
+
+# ----------------------------------------------------------------------------- hashing
+
+
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _data_files(folder: Path) -> Iterator[str]:
+    """Relative paths (POSIX) of the files of a version, the manifest excluded."""
+    for p in sorted(folder.rglob("*")):
+        if p.is_file() and p.name != MANIFEST:
+            yield p.relative_to(folder).as_posix()
+
+
+def files_hash(files: dict[str, dict[str, Any]]) -> str:
+    """One SHA-256 over the sorted `path sha256` lines of the files."""
+    h = hashlib.sha256()
+    for rel in sorted(files):
+        h.update(f"{rel} {files[rel]['sha256']}\n".encode())
+    return h.hexdigest()
+
+
+# ----------------------------------------------------------------------------- export
+
+
+@dataclass(frozen=True, slots=True)
+class ExportResult:
+    spec: str
+    path: Path
+    created: bool        # False: the content equals the latest version, nothing was written
+    manifest: dict[str, Any]
+
+
+def export_version(workspace: str | os.PathLike[str], *, name: str | None = None, message: str = "",
+                   root: str | os.PathLike[str] | None = None, now: datetime | None = None) -> ExportResult:
+    """Freeze a workspace (its journals compacted first) or dataset folder as the next version of
+    `name` (default: the folder's name). Checks the data as `load_dataset` does; writes nothing
+    when it is invalid or unchanged since the latest version."""
+    from corpus.dataset import load_dataset, save_dataset
+    from corpus.store import atomic_folder, atomic_write_text
+
+    source = Path(workspace)
+    if not source.is_dir():
+        raise WayframeError(f"{source}: no such workspace or dataset folder")
+    if (source / "journals").is_dir():
+        from corpus.workspace import compact
+
+        compact(source)
+    name = check_name(name or source.resolve().name)
+    ds = load_dataset(source)
+    content = ds.content_hash()
+    base = exports_root(root)
+    numbers = version_numbers(name, root)
+    if numbers:
+        latest = base / name / f"v{numbers[-1]}"
+        previous = read_manifest(latest)
+        if previous.get("content_hash") == content:
+            return ExportResult(previous["spec"], latest, False, previous)
+    number = numbers[-1] + 1 if numbers else 1
+    spec = f"{name}@v{number}"
+    (base / name).mkdir(parents=True, exist_ok=True)
+    target = base / name / f"v{number}"
+    with atomic_folder(target) as build:
+        save_dataset(ds, build, verify=False)  # load_dataset has just verified it
+        files = {rel: {"sha256": file_sha256(build / rel), "bytes": (build / rel).stat().st_size}
+                 for rel in _data_files(build)}
+        manifest = _manifest(ds, name=name, number=number, parent=f"{name}@v{numbers[-1]}" if numbers else None,
+                             message=message, source=source, files=files, content=content, now=now)
+        atomic_write_text(build / MANIFEST, json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
+        _make_read_only(build)
+    return ExportResult(spec, target, True, manifest)
+
+
+def _manifest(ds: Any, *, name: str, number: int, parent: str | None, message: str, source: Path,
+              files: dict[str, dict[str, Any]], content: str, now: datetime | None) -> dict[str, Any]:
+    from schema.tables import SCHEMA_VERSION
+
+    gold = [a for a in ds.annotations if a.gold]
+    frames = Counter(str(s.frame) for a in gold for s in a.segments)
+    return {
+        "format": MANIFEST_FORMAT,
+        "name": name,
+        "version": number,
+        "spec": f"{name}@v{number}",
+        "parent": parent,
+        "created": (now or datetime.now(timezone.utc)).astimezone(timezone.utc).isoformat(timespec="seconds"),
+        "message": message,
+        "source": str(source.resolve()),
+        "schema_version": SCHEMA_VERSION,
+        "wayframe_version": _wayframe_version(),
+        "rows": {"instructions": len(ds.instructions), "annotations": len(ds.annotations), "gold": len(gold),
+                 "gold_segments": sum(frames.values()), "maps": len(ds.maps)},
+        "frames": {str(f): frames[str(f)] for f in VALID_FRAMES if frames[str(f)]},
+        "annotators": dict(sorted(Counter(a.annotator for a in ds.annotations).items())),
+        "files": files,
+        "files_hash": files_hash(files),
+        "content_hash": content,
+    }
+
+
+def _wayframe_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("wayframe")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+def _make_read_only(folder: Path) -> None:
+    for p in folder.rglob("*"):
+        if p.is_file():
+            p.chmod(p.stat().st_mode & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
+
+
+# ----------------------------------------------------------------------------- verify
+
+
+@dataclass(frozen=True, slots=True)
+class VerifyResult:
+    spec: str
+    path: Path
+    checked: int
+    changed: tuple[str, ...] = ()
+    missing: tuple[str, ...] = ()
+    added: tuple[str, ...] = ()
+    manifest_problems: tuple[str, ...] = field(default=())
+
+    @property
+    def ok(self) -> bool:
+        return not (self.changed or self.missing or self.added or self.manifest_problems)
+
+    def problems(self) -> list[str]:
+        out = [f"{self.path / rel}: changed since export (SHA-256 differs)" for rel in self.changed]
+        out += [f"{self.path / rel}: missing (listed in the manifest)" for rel in self.missing]
+        out += [f"{self.path / rel}: added after export (not in the manifest)" for rel in self.added]
+        out += [f"{self.path / MANIFEST}: {p}" for p in self.manifest_problems]
+        return out
+
+
+def verify_version(spec: str, root: str | os.PathLike[str] | None = None) -> VerifyResult:
+    """Recompute the hash of every file of a version and compare with its manifest."""
+    folder = resolve(spec, root)
+    m = read_manifest(folder)
+    listed: dict[str, dict[str, Any]] = m.get("files", {})
+    changed, missing = [], []
+    for rel, entry in sorted(listed.items()):
+        p = folder / rel
+        if not p.is_file():
+            missing.append(rel)
+        elif p.stat().st_size != entry.get("bytes") or file_sha256(p) != entry.get("sha256"):
+            changed.append(rel)
+    added = [rel for rel in _data_files(folder) if rel not in listed]
+    manifest_problems = []
+    if files_hash(listed) != m.get("files_hash"):
+        manifest_problems.append("the file list does not match the manifest's files_hash (manifest edited?)")
+    return VerifyResult(m["spec"], folder, len(listed), tuple(changed), tuple(missing), tuple(added),
+                        tuple(manifest_problems))
+
+
+# ----------------------------------------------------------------------------- diff
+
+
+def dataset_folder(spec: str | os.PathLike[str], root: str | os.PathLike[str] | None = None) -> Path:
+    """A version spec (under `root`) or a dataset folder path -> the folder."""
+    text = os.fspath(spec)
+    if not Path(text).exists() and is_spec(text):
+        return resolve(text, root)
+    folder = Path(text)
+    if not (folder / "instructions.parquet").is_file():
+        raise WayframeError(f"{text}: neither a dataset version (NAME@vN) nor a dataset folder")
+    return folder
+
+
+@dataclass(frozen=True, slots=True)
+class AnnotationChange:
+    """One (instruction, annotator) annotation that differs between two datasets."""
+
+    instruction_id: str
+    annotator: str
+    kind: str                      # "added", "removed" or "changed"
+    removed: tuple[str, ...]       # segments only before, as "EDL2[3:7]"
+    added: tuple[str, ...]         # segments only after
+    gold: tuple[bool | None, bool | None]
+    status: tuple[str | None, str | None]
+
+    def describe(self) -> str:
+        parts = [f"-{s}" for s in self.removed] + [f"+{s}" for s in self.added]
+        before, after = self.gold
+        if before != after and before is not None and after is not None:
+            parts.append("now gold" if after else "no longer gold")
+        elif after and self.kind == "added":
+            parts.append("gold")
+        if self.status[0] != self.status[1] and None not in self.status:
+            parts.append(f"status {self.status[0]} -> {self.status[1]}")
+        what = {"added": "new annotation", "removed": "annotation removed", "changed": ""}[self.kind]
+        body = " ".join(parts) or "(no segments)"
+        return f"{self.instruction_id} {self.annotator}: {what + ': ' if what else ''}{body}"
+
+
+@dataclass(frozen=True)
+class DatasetDiff:
+    a: str
+    b: str
+    added: tuple[str, ...]          # instruction ids only in b
+    removed: tuple[str, ...]        # instruction ids only in a
+    edited: tuple[tuple[str, tuple[str, ...]], ...]   # (id, fields whose value changed)
+    reannotated: tuple[AnnotationChange, ...]
+
+    @property
+    def empty(self) -> bool:
+        return not (self.added or self.removed or self.edited or self.reannotated)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "a": self.a, "b": self.b, "added": list(self.added), "removed": list(self.removed),
+            "edited": [{"id": i, "fields": list(f)} for i, f in self.edited],
+            "reannotated": [{"id": c.instruction_id, "annotator": c.annotator, "kind": c.kind,
+                             "removed": list(c.removed), "added": list(c.added),
+                             "gold": list(c.gold), "status": list(c.status)} for c in self.reannotated],
+        }
+
+
+_COMPARED = ("text", "tokens", "token_starts", "token_ends", "giver", "route", "map_id", "start_node",
+             "start_heading", "goal", "area")
+
+
+def diff_datasets(a: str | os.PathLike[str], b: str | os.PathLike[str],
+                  root: str | os.PathLike[str] | None = None) -> DatasetDiff:
+    """Instructions added, removed and edited, and annotations added, removed or re-annotated
+    (with the segments that changed) between two versions or dataset folders. Column-wise: only
+    the rows that differ are looked at one by one."""
+    import numpy as np
+    import pandas as pd
+
+    from corpus.agreement import annotation_rows
+    from corpus.store import read_table
+
+    fa, fb = dataset_folder(a, root), dataset_folder(b, root)
+    ia, ib = read_table(fa / "instructions.parquet", "instructions"), read_table(fb / "instructions.parquet", "instructions")
+    ids_a = pd.Index(ia.column("id").to_pylist())
+    ids_b = pd.Index(ib.column("id").to_pylist())
+    added = tuple(sorted(ids_b.difference(ids_a)))
+    removed = tuple(sorted(ids_a.difference(ids_b)))
+
+    da, db = _instruction_strings(ia), _instruction_strings(ib)
+    both = da.merge(db, on="id", suffixes=("_a", "_b"))
+    edited = []
+    if len(both):
+        differs = np.column_stack([(both[f"{c}_a"] != both[f"{c}_b"]).to_numpy() for c in _COMPARED])
+        for row in np.flatnonzero(differs.any(axis=1)):
+            edited.append((both["id"].iat[row], tuple(c for c, d in zip(_COMPARED, differs[row]) if d)))
+    edited.sort()
+
+    def table(folder: Path, inst: Any) -> pd.DataFrame:
+        path = folder / "annotations.parquet"
+        if not path.exists():
+            return pd.DataFrame(columns=["instruction_id", "annotator", "key", "gold", "status"])
+        rows, _ = annotation_rows(inst, read_table(path, "annotations"), statuses=None)
+        return rows[["instruction_id", "annotator", "key", "gold", "status"]]
+
+    ra, rb = table(fa, ia), table(fb, ib)
+    common = set(ids_a.intersection(ids_b))
+    ra = ra[ra["instruction_id"].isin(common)]
+    rb = rb[rb["instruction_id"].isin(common)]
+    m = ra.merge(rb, on=["instruction_id", "annotator"], how="outer", suffixes=("_a", "_b"), indicator="side")
+    differ = (m["side"] != "both") | (m["key_a"] != m["key_b"]) | (m["gold_a"] != m["gold_b"]) \
+        | (m["status_a"] != m["status_b"])
+    changes = []
+    for r in m[differ].sort_values(["instruction_id", "annotator"]).itertuples(index=False):
+        kind = {"both": "changed", "left_only": "removed", "right_only": "added"}[r.side]
+        before = set(_key_segments(r.key_a)) if kind != "added" else set()
+        after = set(_key_segments(r.key_b)) if kind != "removed" else set()
+        changes.append(AnnotationChange(
+            r.instruction_id, r.annotator, kind,
+            tuple(_show(s) for s in sorted(before - after)), tuple(_show(s) for s in sorted(after - before)),
+            (None if kind == "added" else bool(r.gold_a), None if kind == "removed" else bool(r.gold_b)),
+            (None if kind == "added" else r.status_a, None if kind == "removed" else r.status_b),
+        ))
+    return DatasetDiff(str(a), str(b), added, removed, tuple(edited), tuple(changes))
+
+
+def _instruction_strings(table: Any) -> Any:
+    """The compared instruction fields as plain comparable scalars (lists joined)."""
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    cols: dict[str, Any] = {"id": table.column("id").to_numpy(zero_copy_only=False)}
+    for c in _COMPARED:
+        col = table.column(c)
+        if pa.types.is_list(col.type):
+            col = pc.binary_join(pc.cast(col, pa.list_(pa.string())), "\x1f")
+        values = col.to_pandas()
+        cols[c] = values.fillna("\x00<none>") if values.dtype == object else values
+    return pd.DataFrame(cols)
+
+
+def _key_segments(key: Any) -> list[tuple[int, int, str]]:
+    if not isinstance(key, str) or not key:
+        return []
+    out = []
+    for piece in key.split():
+        s, e, f = piece.split(":")
+        out.append((int(s), int(e), f))
+    return out
+
+
+def _show(seg: tuple[int, int, str]) -> str:
+    return f"{seg[2]}[{seg[0]}:{seg[1]}]"
