@@ -94,6 +94,18 @@ def test_first_step_only_within_30_degrees() -> None:
     assert sim.why_infeasible(Pose("A", 90), F("EDL1")) == "no hallway within 30 degrees of heading 90 from A"
 
 
+@pytest.mark.parametrize("angle", range(0, 360, 13))
+def test_thresholds_hold_exactly_despite_float_noise(angle: int) -> None:
+    # on a rotated map, edge directions carry ~1e-12 degrees of noise and poses round to 1e-6:
+    # a heading exactly 30 off the hall still advances, a door exactly 45 off is still a side door
+    coords = {"A": (0, 0), "D": (10, 0), "B": (20, 0)}
+    g = transformed(make_map(coords, ["A-D-B"], {"R": ("D", *polar(10, 0, 3, -45))}), rotate=angle)
+    sim = Simulator(g)
+    assert sim.walk(Pose("A", angle + 30)) is not None
+    assert sim.walk(Pose("A", angle - 30)) is not None
+    assert sim.step(Pose("A", angle + 30), F("EDR1")).pose.node == "R"
+
+
 def test_first_step_takes_the_closest_hall() -> None:
     #      N
     #      |
@@ -208,7 +220,7 @@ def test_cross_junction() -> None:
 # counts as straight ahead, one 40 degrees off is neither ahead (> 30) nor to a side (< 45).
 #
 #  A-------D-------X ==R (room 3 m beyond the end X)        A-------E   (plain dead end)
-@pytest.mark.parametrize("angle, ahead", [(0, True), (25, True), (-25, True), (40, False), (-40, False)])
+@pytest.mark.parametrize("angle, ahead", [(0, True), (25, True), (-25, True), (30, True), (33, False), (40, False), (-40, False)])
 def test_dead_end_door_straight_ahead(angle: float, ahead: bool) -> None:
     r = polar(20, 0, 3, angle)
     sim = Simulator(make_map({"A": (0, 0), "D": (10, 0), "X": (20, 0)}, ["A-D-X"], {"R": ("X", *r), "Q": ("D", 10, 3)}))
