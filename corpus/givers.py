@@ -108,7 +108,7 @@ def make_givers(n: int, seed: int) -> tuple[Style, ...]:
                 habit=float(rng.choice([0.15, 0.3, 0.6, 1.2])),
                 verbosity=float(rng.lognormal(0.0, 0.5)),
                 chatty=float(rng.lognormal(0.0, 0.6)),
-                typo_rate=float(rng.beta(1.2, 14.0) * (3.0 if careless else 1.0)),
+                typo_rate=float(rng.beta(1.2, 40.0) * (3.0 if careless else 1.0)),
                 typos=typos,
                 punctuation=float(rng.beta(2.0, 3.5) if careless else rng.beta(8.0, 1.5)),
                 lowercase=bool(careless and rng.random() < 0.6),

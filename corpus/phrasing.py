@@ -117,6 +117,8 @@ class Target:
 
     text: str
     verb: bool
+    enters: bool = True
+    """False for a door named without saying to go in ("it's the second door"): a tail may add it."""
 
 
 def _fill(template: str, **slots: str) -> str:
@@ -140,13 +142,13 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
             "go all the way to the end, the {n} is straight ahead", "{v} the {n} at the end of the corridor",
             "at the end of the hall there is a {n}, {a}",
         ))
-        return Target(_fill(t, v=v, n=noun, a=after), t.startswith(("{v}", "go", "walk")))
+        return Target(_fill(t, v=v, n=noun, a=after), t.startswith(("{v}", "go", "walk")), _enters(t))
     if omit.entity:
         seen["ambiguous_entity"] += 1
         o = ch.ordinal(k)
         t = ch.pick("e.noentity", ("take the {o} {s}", "it's the {o} {s}", "go into the {o} {s}", "{v} at the {o} {s}",
                                    "your room is the {o} {s}"))
-        return Target(_fill(t, o=o, s=SIDE[side], v=v), not t.startswith(("it's", "your")))
+        return Target(_fill(t, o=o, s=SIDE[side], v=v), not t.startswith(("it's", "your")), _enters(t))
     if omit.side:
         seen["ambiguous_side"] += 1
         o = ch.ordinal(k)
@@ -158,12 +160,13 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
         t = ch.pick(f"e.noside{k}", options)
         b = BEFORE[k][0] if k in BEFORE else ""
         return Target(_fill(t, v=v, o=o, n=noun, ns=PLURAL[noun] if k != "2" else noun, b=b),
-                      not t.startswith("it's"))
+                      not t.startswith("it's"), _enters(t))
     sp = side_phrase(ch, side)
     if omit.ordinal:
         seen["ambiguous_ordinal"] += 1
         t = ch.pick("e.noord", ("{v} the {n} {sp}", "it's the {n} {sp}", "turn {s} into the {n}", "there's a {n} {sp}, {a}"))
-        return Target(_fill(t, v=v, n=noun, sp=sp, s=SIDE[side], a=after), not t.startswith(("it's", "there's")))
+        return Target(_fill(t, v=v, n=noun, sp=sp, s=SIDE[side], a=after), not t.startswith(("it's", "there's")),
+                      _enters(t))
     o = ch.ordinal(k)
     sa = side_adj(ch, side)
     if k == "Z":
@@ -173,7 +176,7 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
             "it's the {o} {n} {sp}", "all the way at the end, {v} the {n} {sp}", "{v} the {o} {sa} {n}",
             "at the very end of the hall, the {n} {sp}, {a}", "{v} the {n} {sp} at the very end",
         ))
-        return Target(_fill(t, v=v, o=o, n=noun, sp=sp, sa=sa, a=after), t.startswith(("{v}", "go")))
+        return Target(_fill(t, v=v, o=o, n=noun, sp=sp, sa=sa, a=after), t.startswith(("{v}", "go")), _enters(t))
     options = [
         "{v} the {o} {n} {sp}", "{v} the {o} {sa} {n}", "it's the {o} {n} {sp}", "the {n} you want is the {o} one {sp}",
         "{v} the {o} one {sp}", "turn {s} into the {o} {n}", "{o} {n} {sp}, {a}",
@@ -198,7 +201,12 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
         seen[f"counting_{kinds[i]}"] += 1
     t = options[i]
     text = _fill(t, v=v, o=o, n=noun, ns=nouns, sp=sp, sa=sa, s=SIDE[side], a=after)
-    return Target(text, t.startswith(("{v}", "turn", "pass", "skip", "go")))
+    return Target(text, t.startswith(("{v}", "turn", "pass", "skip", "go")), _enters(t))
+
+
+def _enters(template: str) -> bool:
+    """Whether a door template already says to go in (an entering verb, or the after-verb slot)."""
+    return "{v}" in template or "{a}" in template or template.startswith(("take", "go into", "turn"))
 
 
 def _pick_index(ch: Chooser, family: str, options: Sequence[str]) -> int:
@@ -270,7 +278,7 @@ NEXT_APPROACH = (
     "keep walking", "walk a bit", "go straight again", "head straight again", "follow that hallway",
 )
 CONNECTORS = ("then", "and", "and then", "after that", "next", "now", "from there", "once you're there,", "then")
-OPENERS = ("first,", "ok,", "so", "just", "alright,")
+OPENERS = ("first,", "ok,", "so", "alright,", "well,")
 PARTICIPIAL = (
     "ignoring the rooms to the left and right of you", "ignoring the doors on both sides", "passing a few offices",
     "past the water fountain", "past the elevators", "past the restrooms", "past the stairs", "for a little while",
@@ -296,7 +304,7 @@ def distractor(frame: Frame, ch: Chooser) -> str | None:
         options = [f"ignoring the {PLURAL[noun]} on the {other}", f"ignoring the first {noun} on your {other}",
                    f"past the {noun} on the {other}"]
         if frame.ordinal == "2":
-            options += [f"ignoring the first {noun} on the {side}", f"not the first {noun} on the {side} but"]
+            options += [f"ignoring the first {noun} on the {side}", f"past the first {noun} on the {side}"]
         if frame.ordinal == "3":
             options += [f"ignoring the first two {PLURAL[noun]} on the {side}"]
         if frame.ordinal == "Z":
@@ -304,7 +312,7 @@ def distractor(frame: Frame, ch: Chooser) -> str | None:
     else:
         options = [f"ignoring the hallway on the {other}", "ignoring the doors", "past the rooms on both sides"]
         if frame.ordinal in ("2", "3"):
-            options += [f"past the first hallway on the {side}", f"not the first {side} but"]
+            options += [f"past the first hallway on the {side}", f"ignoring the first {side}"]
     return ch.pick(f"dis.{frame.entity}{frame.ordinal}", options)
 
 
@@ -318,7 +326,9 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
     target = hall_target(frame, ctx.omit, ch, seen) if frame.action == "G" else door_target(frame, ctx.omit, ch, seen)
     far = frame.ordinal in ("2", "3", "Z") or frame.side == "S"
     v = ctx.verbosity
-    p_approach = min(0.95, (0.55 if ctx.index == 0 else 0.35) + (0.3 if far else 0.0)) * min(1.5, 0.6 + 0.4 * v)
+    door = frame.action == "E"
+    base = (0.4 if ctx.index == 0 else 0.2) if door else (0.55 if ctx.index == 0 else 0.35)
+    p_approach = min(0.95, base + (0.15 if door else 0.3) * far) * min(1.5, 0.6 + 0.4 * v)
     approach = None
     if ctx.period_inside or ch.chance(p_approach):
         approach = ch.pick("approach0" if ctx.index == 0 else "approach1",
@@ -326,18 +336,18 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
                            else NEXT_APPROACH)
     clauses: list[str] = []
     if approach is not None:
-        p_part = min(0.9, (0.25 + (0.25 if far else 0.0)) * v)
+        p_part = min(0.9, (0.15 + 0.15 * far if door else 0.25 + 0.25 * far) * v)
         if ch.chance(p_part):
             pool = PARTICIPIAL + (PARTICIPIAL_END if frame.ordinal == "Z" else ())
             clauses.append(ch.pick("part", pool))
             seen["verbose_inside"] += 1
-        if ch.chance(min(0.8, 0.18 * v * (1.6 if far else 1.0))):
+        if ch.chance(min(0.8, (0.1 if door else 0.18) * v * (1.6 if far else 1.0))):
             d = distractor(frame, ch)
             if d is not None:
                 clauses.append(d)
                 seen["distractor"] += 1
     sentence_clause = None
-    if ch.chance(min(0.6, 0.1 * v * (1.5 if far else 1.0))):
+    if ch.chance(min(0.6, (0.05 if door else 0.1) * v * (1.5 if far else 1.0))):
         sentence_clause = ch.pick("vsent", VERBOSE_SENTENCES)
         seen["verbose_inside"] += 1
 
@@ -354,7 +364,7 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
         if sentence_clause is not None:
             first = f"{first}. {sentence_clause}"
             second = target.text
-        elif frame.action == "E" and not target.verb and ch.chance(0.5):
+        elif frame.action == "E" and not target.enters and ch.chance(0.6):
             first = f"{first}, {target.text}" if ch.chance(0.4) else target.text
             second = ch.pick("after", AFTER_VERBS)
         else:
@@ -370,7 +380,7 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
         body = f"{lead}{join}{target.text}"
     elif sentence_clause is not None:
         body = f"{target.text}, {sentence_clause}" if frame.action == "E" else f"{sentence_clause}, {target.text}"
-    if frame.action == "E" and not target.verb and ch.chance(0.35):
+    if frame.action == "E" and not target.enters and ch.chance(0.4):
         body = f"{body}, {ch.pick('after', AFTER_VERBS)}"
     if ctx.room is not None and ch.chance(0.08 * v):
         body = f"{body}, room {ctx.room}"

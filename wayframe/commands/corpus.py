@@ -1,0 +1,128 @@
+"""`wayframe corpus ...`: synthesize the default corpus, print its statistics, validate data, import."""
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+_KNOB_HELP = {
+    "ambiguity": "probability of leaving out a slot the map resolves ('the second right' for a door)",
+    "noise": "multiplier on every giver's keyword typo rate",
+    "verbosity": "multiplier on clauses that describe no action inside segments",
+    "period_inside_rate": "fraction of segments with a sentence boundary inside",
+    "non_action_rate": "scale of text outside segments (greetings, room numbers, sign-offs)",
+    "paraphrase": "probability of drawing a phrasing from all paraphrases instead of the canonical one",
+}
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser("corpus", help="synthesize, inspect, validate and import corpora",
+                                   description="Synthesize, inspect, validate and import corpora.")
+    sub = parser.add_subparsers(dest="corpus_command", metavar="SUBCOMMAND", required=True)
+
+    syn = sub.add_parser(
+        "synthesize", help="write a synthetic corpus (default: the bundled one, from seed 0)",
+        description="Write a synthetic corpus: routes from the planner, text from giver styles. Without --out, "
+        "the default configuration rewrites the bundled corpus (corpus/data/default). Defaults of every "
+        "option are those of corpus.synthesize.SynthesisConfig (listed in docs/corpus.md).",
+    )
+    syn.add_argument("--seed", type=int, help="random seed (default 0)")
+    syn.add_argument("--out", metavar="DIR", help="dataset folder to write (default: the bundled corpus)")
+    syn.add_argument("--instructions", type=int, metavar="N", help="number of instructions (default 840)")
+    syn.add_argument("--givers", type=int, metavar="N", help="number of givers (default 40)")
+    syn.add_argument("--start-poses", type=int, metavar="N", help="start poses (default 15)")
+    syn.add_argument("--routes-per-start", type=int, metavar="N", help="goal rooms per start pose (default 3)")
+    for knob, text in _KNOB_HELP.items():
+        syn.add_argument(f"--{knob.replace('_', '-')}", type=float, metavar="X", help=text)
+    syn.set_defaults(run=run_synthesize)
+
+    stats = sub.add_parser("stats", help="Table 1's columns and the corpus figures, next to the paper's",
+                           description="Statistics of a dataset next to the paper's corpus (Table 1, section 3).")
+    stats.add_argument("dataset", nargs="?", metavar="DATASET",
+                       help="a dataset folder or NAME@vN (default: the bundled corpus)")
+    stats.set_defaults(run=run_stats)
+
+    val = sub.add_parser("validate", help="list every problem of a dataset, a table or a map",
+                         description="Validate a dataset folder, one Parquet table, or a map file/folder; "
+                         "prints every problem, one per line, and exits 1 when there are any.")
+    val.add_argument("path", metavar="PATH")
+    val.set_defaults(run=run_validate)
+
+    try:
+        from corpus.importing import add_import_arguments, run_import
+    except ModuleNotFoundError as err:
+        if err.name != "corpus.importing":
+            raise
+        return
+    imp = sub.add_parser("import", help="import instructions or annotations from other formats")
+    add_import_arguments(imp)
+    imp.set_defaults(run=run_import)
+
+
+def run_synthesize(args: argparse.Namespace) -> int:
+    import time
+    from dataclasses import replace
+
+    from corpus.dataset import DEFAULT_FOLDER, save_dataset
+    from corpus.synthesize import SynthesisConfig, synthesize
+    from schema.errors import WayframeError
+
+    names = ("seed", "instructions", "givers", "start_poses", "routes_per_start", *_KNOB_HELP)
+    config = replace(SynthesisConfig(), **{k: getattr(args, k) for k in names if getattr(args, k) is not None})
+    out = args.out
+    if out is None:
+        if config != SynthesisConfig():
+            raise WayframeError("corpus synthesize: a non-default configuration needs --out DIR "
+                                "(the bundled corpus is written only from the default one)")
+        out = DEFAULT_FOLDER
+    t0 = time.perf_counter()
+    result = synthesize(config)
+    folder = save_dataset(result.dataset, out)
+    seconds = time.perf_counter() - t0
+    ds = result.dataset
+    print(f"wrote {len(ds.instructions)} instructions ({result.segments} segments, {len(result.routes)} routes, "
+          f"{len(result.givers)} givers) to {folder} in {seconds:.1f}s")
+    print(f"content hash {ds.content_hash()}")
+    return 0
+
+
+def run_stats(args: argparse.Namespace) -> int:
+    from corpus.dataset import load_dataset, resolve_spec
+    from corpus.stats import corpus_stats, format_stats
+
+    folder = resolve_spec(args.dataset)
+    ds = load_dataset(args.dataset)
+    title = (f"dataset {folder}: {len(ds.instructions)} instructions\n"
+             "paper = Shimizu & Haas (2009), Table 1 and section 3, on their own corpus\n")
+    print(format_stats(corpus_stats(ds), title=title))
+    return 0
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    from corpus.validate import validate_path
+
+    problems = validate_path(args.path)
+    for problem in problems:
+        print(problem)
+    if problems:
+        print(f"{args.path}: {len(problems)} problem(s)", file=sys.stderr)
+        return 1
+    print(f"{args.path}: valid ({_describe(args.path)})")
+    return 0
+
+
+def _describe(path: str) -> str:
+    """A few words on what a valid path holds, read from file metadata only."""
+    from pathlib import Path
+
+    import pyarrow.parquet as pq
+
+    p = Path(path)
+    if p.is_dir() and (p / "instructions.parquet").exists():
+        n_i = pq.read_metadata(p / "instructions.parquet").num_rows
+        n_a = pq.read_metadata(p / "annotations.parquet").num_rows
+        n_m = len(list((p / "maps").glob("*.json"))) if (p / "maps").is_dir() else 0
+        return f"dataset: {n_i} instructions, {n_a} annotations, {n_m} map file(s); every gold annotation follow-able"
+    if p.suffix.lower() == ".parquet":
+        return f"table: {pq.read_metadata(p).num_rows} rows"
+    return "map"
