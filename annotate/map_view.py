@@ -1,0 +1,122 @@
+"""The map panel: the floor drawn by `corpus.render.render_map`, coloured from its style grid,
+with the start pose, the route of the current segments, the goal, and the verdict line."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from rich.console import Group
+from rich.style import Style
+from rich.text import Text
+from textual.widgets import Static
+
+from schema.frames import Frame
+from schema.pose import Pose
+
+STYLE_OF: dict[str, Style] = {
+    "hall": Style(color="#808080"),
+    "door": Style(color="#d7af5f"),
+    "room": Style(color="#5f87af"),
+    "label": Style(color="#87afd7"),
+    "pose": Style(color="#ffff00", bold=True),
+    "route": Style(color="#5fff5f", bold=True),
+    "goal": Style(color="#ff5fff", bold=True),
+    "end": Style(color="#ff5f5f", bold=True),
+    "highlight": Style(color="#000000", bgcolor="#ff5fff", bold=True),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Verdict:
+    """What the current segments do on the map: `kind` is ok, elsewhere, impossible, nogoal, empty."""
+
+    kind: str
+    text: str
+    route: tuple[str, ...]
+    destination: str | None
+
+
+def room_name(graph: Any, node: str | None) -> str:
+    if node is None:
+        return "nowhere"
+    attrs = graph.nodes[node]
+    if attrs.get("kind") == "room":
+        return f"room {attrs.get('label') or node}"
+    return f"the hall at {node}"
+
+
+def verdict(graph: Any, sim: Any, start: Pose, frames: tuple[Frame, ...], goal: str | None, *, unframed: int = 0) -> Verdict:
+    """The verdict line: reaches the goal / reaches room 214 instead / frame 2 (EDL3) is impossible here: ..."""
+    if not frames:
+        extra = f" ({unframed} segment(s) still without a frame)" if unframed else ""
+        goal_text = f"; the goal is {room_name(graph, goal)}" if goal else ""
+        return Verdict("empty", f"no frames yet{extra}{goal_text}", (), None)
+    result = sim.follow(start, list(frames))
+    route: list[str] = []
+    for path in result.paths:
+        route.extend(path if not route else path[1:])
+    pending = f" ({unframed} segment(s) without a frame are not followed)" if unframed else ""
+    if result.failed_at is not None:
+        k = result.failed_at
+        reason = result.reason or sim.why_infeasible(result.poses[-1] if result.poses else start, frames[k])
+        text = f"frame {k + 1} ({frames[k]}) is impossible here: {reason}{pending}"
+        return Verdict("impossible", text, tuple(route), None)
+    dest = result.destination
+    if goal is None:
+        return Verdict("nogoal", f"ends at {room_name(graph, dest)}; this instruction has no goal yet: press G to pick it{pending}", tuple(route), dest)
+    if dest == goal:
+        return Verdict("ok", f"reaches the goal, {room_name(graph, goal)}{pending}", tuple(route), dest)
+    return Verdict("elsewhere", f"reaches {room_name(graph, dest)} instead of {room_name(graph, goal)}{pending}", tuple(route), dest)
+
+
+VERDICT_STYLE = {
+    "ok": Style(color="#00ff87", bold=True),
+    "elsewhere": Style(color="#ffaf00", bold=True),
+    "impossible": Style(color="#ff5f5f", bold=True),
+    "nogoal": Style(color="#87d7ff", bold=True),
+    "empty": Style(color="#8a8a8a"),
+}
+VERDICT_MARK = {"ok": "✓ ", "elsewhere": "✗ ", "impossible": "✗ ", "nogoal": "? ", "empty": "· "}
+
+
+def render_floor(graph: Any, width: int, height: int, pose: Pose | None, route: tuple[str, ...],
+                 goal: str | None, highlight: str | None = None) -> Text:
+    """The floor as coloured text (the renderer knows nothing of Rich; we map its style classes)."""
+    from corpus.render import MIN_HEIGHT, MIN_WIDTH, render_map
+
+    rendered = render_map(graph, width=max(MIN_WIDTH, width), height=max(MIN_HEIGHT, height), pose=pose,
+                          route=route, goal=goal, highlight=(highlight,) if highlight else ())
+    out = Text(no_wrap=True, overflow="crop")
+    for row in range(rendered.height):
+        if row:
+            out.append("\n")
+        for chunk, style in rendered.runs(row):
+            out.append(chunk, STYLE_OF.get(style, Style()))
+    return out
+
+
+class MapView(Static):
+    """The app sets `graph`, `start`, `route`, `goal`, `verdict` and calls `refresh_view`."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__("", **kwargs)  # type: ignore[arg-type]
+        self.graph: Any = None
+        self.start: Pose | None = None
+        self.goal: str | None = None
+        self.highlight: str | None = None
+        self.verdict: Verdict | None = None
+
+    def on_resize(self) -> None:
+        self.refresh_view()
+
+    def refresh_view(self) -> None:
+        if self.graph is None:
+            self.update("")
+            return
+        v = self.verdict
+        line = Text(VERDICT_MARK[v.kind] + v.text, VERDICT_STYLE[v.kind]) if v is not None else Text("")
+        width = self.content_size.width or 60
+        verdict_rows = max(1, -(-line.cell_len // max(1, width)))
+        height = (self.content_size.height or 20) - verdict_rows
+        floor = render_floor(self.graph, width, height, self.start, v.route if v else (), self.goal, self.highlight)
+        self.update(Group(floor, line))

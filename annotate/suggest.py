@@ -1,0 +1,124 @@
+"""The model in the loop: k-best suggestions with where they end on the map, online learning.
+
+No Textual here: the app calls these methods from thread workers. One lock serialises every use
+of the model, because `learn` updates the weights that `predict` reads. Suggestions are cached per
+(instruction, model version); learning bumps the version, so the next request sees the new weights.
+"""
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from schema.errors import WayframeError
+from schema.segments import Segment
+
+MAX_K = 5
+
+
+@dataclass(frozen=True, slots=True)
+class Suggestion:
+    """One of the model's k best analyses, with its outcome on the map.
+
+    `margin`: for the best, its score minus the second's (how sure the model is); for the others,
+    how far below the best they score."""
+
+    rank: int
+    segments: tuple[Segment, ...]
+    score: float
+    margin: float
+    destination: str | None
+    failed_at: int | None
+    reaches_goal: bool
+
+
+class Suggester:
+    """Wraps a segmenter with `predict(tokens, start, sim, k)` and, optionally, `learn(...)`."""
+
+    def __init__(self, model: Any, simulator: Callable[[str], Any], *, k: int = MAX_K, name: str = "") -> None:
+        self.model = model
+        self.name = name or type(model).__name__
+        self._simulator = simulator
+        self.k = max(1, min(MAX_K, k))
+        self._lock = threading.Lock()
+        self.version = 0
+        self._cache: dict[tuple[str, int], tuple[Suggestion, ...]] = {}
+        self.learned = 0
+
+    @property
+    def can_learn(self) -> bool:
+        return callable(getattr(self.model, "learn", None))
+
+    def cached(self, instruction_id: str) -> tuple[Suggestion, ...] | None:
+        return self._cache.get((instruction_id, self.version))
+
+    def suggest(self, instruction: Any, goal: str | None) -> tuple[Suggestion, ...]:
+        """The k best analyses of `instruction` (a `corpus.dataset.Instruction`), best first."""
+        key = (instruction.id, self.version)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        sim = self._simulator(instruction.map_id)
+        words = [t.text for t in instruction.tokens]
+        with self._lock:
+            version = self.version
+            analyses = self.model.predict(words, instruction.start, sim, self.k) if words else []
+        out = []
+        for rank, a in enumerate(analyses, 1):
+            if rank == 1:
+                margin = a.score - analyses[1].score if len(analyses) > 1 else float("inf")
+            else:
+                margin = analyses[0].score - a.score
+            result = sim.follow(instruction.start, [s.frame for s in a.segments])
+            out.append(Suggestion(rank, tuple(a.segments), float(a.score), float(margin), result.destination,
+                                  result.failed_at, goal is not None and result.reaches(goal)))
+        suggestions = tuple(out)
+        if version == self.version:
+            self._cache[(instruction.id, version)] = suggestions
+        return suggestions
+
+    def margin(self, instruction: Any) -> float:
+        """Best minus second-best score (inf when there is a single analysis): uncertainty order."""
+        s = self.suggest(instruction, None) if self.cached(instruction.id) is None else self.cached(instruction.id)
+        return s[0].margin if s else float("inf")
+
+    def learn(self, instruction: Any, segments: tuple[Segment, ...]) -> bool:
+        """One online step from an accepted annotation; True when the weights changed."""
+        if not self.can_learn or not segments:
+            return False
+        sim = self._simulator(instruction.map_id)
+        with self._lock:
+            changed = bool(self.model.learn([t.text for t in instruction.tokens], instruction.start, sim, segments))
+            self.learned += 1
+            if changed:
+                self.version += 1
+                self._cache.clear()
+        return changed
+
+
+def load_suggestion_model(path: str | None) -> tuple[Any | None, str]:
+    """The model named on the command line, else the bundled warm start (`fs-backend`), else the
+    rule heuristic; `(None, why)` when none is available. Returns (model, description)."""
+    if path:
+        if not Path(path).exists():
+            raise WayframeError(f"--model {path}: no such model file")
+        from model.modelfile import load_model
+
+        return load_model(path), f"{Path(path).name}"
+    try:
+        from model.default_model import default_model
+
+        return default_model("fs-backend"), "fs-backend (bundled)"
+    except ImportError:
+        pass
+    try:
+        from model import heuristic
+
+        make = getattr(heuristic, "HeuristicSegmenter", None) or getattr(heuristic, "Heuristic", None)
+        if make is not None:
+            return make(), "heuristic"
+    except ImportError:
+        pass
+    return None, "no model available"

@@ -1,0 +1,63 @@
+"""The suggestions panel: the model's k best analyses with their frames, where each ends and its
+score margin; the one applied to the instruction is marked."""
+from __future__ import annotations
+
+from typing import Any
+
+from rich.style import Style
+from rich.text import Text
+from textual.widgets import Static
+
+from annotate.instruction_view import frame_colour
+from annotate.suggest import Suggestion
+
+
+def short_place(graph: Any, node: str | None) -> str:
+    """`102` for a room, `hall J2` for a hallway node."""
+    if node is None:
+        return "nowhere"
+    attrs = graph.nodes[node]
+    return str(attrs.get("label") or node) if attrs.get("kind") == "room" else f"hall {node}"
+
+
+def outcome(graph: Any, s: Suggestion) -> tuple[str, Style]:
+    if s.failed_at is not None:
+        return f"impossible at {s.failed_at + 1}", Style(color="#ff5f5f")
+    where = short_place(graph, s.destination)
+    if s.reaches_goal:
+        return f"→ {where} ✓", Style(color="#00ff87")
+    return f"→ {where}", Style(color="#ffaf00")
+
+
+def render_suggestions(graph: Any, suggestions: tuple[Suggestion, ...], applied: int | None, status: str) -> Text:
+    text = Text()
+    if status:
+        text.append(status + "\n", Style(color="#8a8a8a"))
+    if suggestions:
+        text.append("#  frames → ends · margin\n", Style(color="#6c6c6c"))
+    for s in suggestions:
+        mine = applied == s.rank
+        text.append(f"{'▶' if mine else ' '}{s.rank} ", Style(bold=True, reverse=mine))
+        if not s.segments:
+            text.append("(no action)", Style(dim=True))
+        for seg in s.segments:
+            text.append(f"{seg.frame} ", Style(color=frame_colour(seg.frame), bold=True))
+        where, style = outcome(graph, s)
+        text.append(where, style)
+        margin = "∞" if s.margin == float("inf") else f"{s.margin:.1f}"
+        text.append(f"  {'' if s.rank == 1 else '-'}{margin}\n", Style(color="#8a8a8a"))
+    return text
+
+
+class SuggestionsView(Static):
+    """The app sets `graph`, `suggestions`, `applied`, `status` and calls `refresh_view`."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__("", **kwargs)  # type: ignore[arg-type]
+        self.graph: Any = None
+        self.suggestions: tuple[Suggestion, ...] = ()
+        self.applied: int | None = None
+        self.status = ""
+
+    def refresh_view(self) -> None:
+        self.update(render_suggestions(self.graph, self.suggestions, self.applied, self.status))
