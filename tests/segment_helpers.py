@@ -103,3 +103,47 @@ def example(text: str, spans: list[tuple[str, str]], *, start: Pose = START, map
         else:
             raise AssertionError(f"{piece!r} not in {words!r} after token {pos}")
     return Example(inst, tuple(segs))
+
+
+def hand_floor():
+    """A west-east hall A..E: side halls at J (north, with a door K whose room is east; and south),
+    doors on the left at D1 and D3, on the right at D2 and D4, and a door straight ahead at E.
+
+                U
+                |
+                K--RK      R1            R3
+                |          |             |
+        A-------J----------D1-----D2-----D3-----D4-----E--RZ
+        0       |5         10     15     20     25     30
+                V                 R2            R4
+    """
+    coords = {"A": (0, 0), "J": (5, 0), "K": (5, 4), "U": (5, 8), "V": (5, -8), "D1": (10, 0),
+              "D2": (15, 0), "D3": (20, 0), "D4": (25, 0), "E": (30, 0)}
+    rooms = {"RK": ("K", 7, 4), "R1": ("D1", 10, 3), "R2": ("D2", 15, -3), "R3": ("D3", 20, 3),
+             "R4": ("D4", 25, -3), "RZ": ("E", 32, 0)}
+    return make_map(coords, ["A-J-D1-D2-D3-D4-E", "V-J-K-U"], rooms, name="hand")
+
+
+HAND_EXAMPLES = [
+    ("take the first door on the left", [("take the first door on the left", "EDL1")]),
+    ("enter the second door on the left", [("enter the second door on the left", "EDL2")]),
+    ("go into the first room on the right", [("go into the first room on the right", "EDR1")]),
+    ("turn left at the first hallway", [("turn left at the first hallway", "GHL1")]),
+    ("walk to the end of the hall and enter the door in front of you",
+     [("walk to the end of the hall and enter the door in front of you", "EDSZ")]),
+    ("turn left into the hall. take the first door on the right",
+     [("turn left into the hall .", "GHL1"), ("take the first door on the right", "EDR1")]),
+    ("go down the hall and take the last door on the left",
+     [("go down the hall and take the last door on the left", "EDLZ")]),
+    ("please go straight, then enter the second door on the left",
+     [("then enter the second door on the left", "EDL2")]),
+    ("turn right at the first hallway", [("turn right at the first hallway", "GHR1")]),
+    ("take the second door on the right", [("take the second door on the right", "EDR2")]),
+]
+
+
+def hand_examples():
+    return [example(text, spans, ident=f"h{i}", start=Pose("A", 0.0)) for i, (text, spans) in enumerate(HAND_EXAMPLES)]
+
+
+HAND_START = Pose("A", 0.0)
