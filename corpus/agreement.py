@@ -19,9 +19,11 @@ Measures (per annotator pair and pooled over all pairs):
 """
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from itertools import combinations
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -107,6 +109,13 @@ def instruction_frame(instructions: pa.Table) -> pd.DataFrame:
         "start_heading": instructions.column("start_heading").to_numpy(zero_copy_only=False).astype(float),
         "goal": instructions.column("goal").to_pylist(),
     })
+
+
+def folder_maps(folder: str | os.PathLike[str]) -> dict[str, object]:
+    """The maps of a dataset folder (`maps/<id>.json`), by map id."""
+    from corpus.floor import load_map
+
+    return {p.stem: load_map(p) for p in sorted((Path(folder) / "maps").glob("*.json"))}
 
 
 def destinations(rows: pd.DataFrame, maps: Mapping[str, object]) -> pd.Series:

@@ -226,7 +226,7 @@ class _Checker:
         if out:
             return record, out
         self.ids.add(inst.id)
-        if not inst.area and g.nodes[node].get("area"):
+        if "area" in record.absent and g.nodes[node].get("area"):
             record = replace(record, instruction=replace(inst, area=str(g.nodes[node]["area"])))
         return record, out
 

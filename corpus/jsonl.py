@@ -47,6 +47,7 @@ class Record:
     instruction: Instruction
     annotations: tuple[Annotation, ...]
     raw: str  # the record as it stood in the file (for a rejects file)
+    absent: frozenset[str] = frozenset()  # optional fields the file did not give (defaults used)
 
 
 @dataclass(frozen=True, slots=True)
@@ -117,7 +118,8 @@ def build_record(fields: Mapping[str, Any], *, line: int, raw: str, where: str,
         bad("annotations", "more than one annotation is marked gold")
     if problems:
         return Rejected(line, raw, tuple(problems))
-    return Record(line, instruction, tuple(annotations), raw)
+    absent = frozenset(k for k in ("giver", "route", "map", "area", "goal") if k not in fields)
+    return Record(line, instruction, tuple(annotations), raw, absent)
 
 
 def _string(fields: Mapping[str, Any], key: str, bad: _Checker, *, required: bool = False) -> str:
