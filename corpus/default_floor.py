@@ -13,9 +13,10 @@ Geometry chosen with the simulator rules (SPEC §3) in mind:
   so that no two doors share a position; each room sits 2.5 m off its door, perpendicular to the
   hall (doorway turns 90 degrees: clearly left or right);
 - a hall that ends in a door continues into its room straight ahead (`EDSZ`);
-- the diagonal connector runs at about 60 degrees (7 m east, 12 m north) and meets east-west
-  halls at T-junctions only, so every turn onto or off it is 60 or 120 degrees: far from both the
-  30-degree continuation limit and the 45-degree side limit, never ambiguous.
+- the diagonal connector runs 9 m east and 12 m north (a 3-4-5 triangle: 15 m long, 53.13
+  degrees), so doors every 1.5 m along it land on millimetre coordinates exactly in line; it meets
+  east-west halls at T-junctions only, so every turn onto or off it is 53 or 127 degrees: clear of
+  both the 30-degree continuation limit and the 45-degree side limit, never ambiguous.
 """
 from __future__ import annotations
 
@@ -74,7 +75,7 @@ POINTS: tuple[Point, ...] = (
     Point("X2", 28, 36, "door"),  # short hall ends in a room
     Point("J10", 40, 44),        # L corner: north hall meets the central hall
     # wing B
-    Point("J15", 59, 37),        # T: top of the diagonal
+    Point("J15", 61, 37),        # T: top of the diagonal
     Point("E1", 44, 37, "end"),  # dead end
     Point("J16", 70, 37),        # T, hall north
     Point("J17", 78, 37),        # L corner
@@ -107,9 +108,9 @@ HALLS: tuple[Hall, ...] = (
     # wing B (north-east)
     Hall("J6", "J10", left=(3, 5), right=(4.5, 3)),
     Hall("J6", "J7", left=(3, 3), right=(4.5, 2)),
-    Hall("J7", "J15", left=(4, 2), right=(5.5, 2)),     # the diagonal connector
+    Hall("J7", "J15", left=(4.5, 2), right=(6, 2)),     # the diagonal connector
     Hall("E1", "J15", left=(3, 4), right=(4.5, 3)),
-    Hall("J15", "J16", left=(3, 3), right=(4.5, 2)),
+    Hall("J15", "J16", left=(3, 2), right=(4.5, 1)),
     Hall("J16", "J17", right=(2.5, 2)),
     Hall("J17", "J18", left=(3, 2)),
     Hall("J18", "J19", right=(2.5, 2)),
