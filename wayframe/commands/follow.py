@@ -1,0 +1,115 @@
+"""`wayframe follow`: segment one instruction into action frames and follow them on the map."""
+from __future__ import annotations
+
+import argparse
+
+DEFAULT_POSE = "J6@0"
+"""The default start pose: the central cross junction of the default floor (40, 25), facing east."""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "follow",
+        help="segment an instruction into action frames and follow it on the map",
+        description="Print the segments the model finds with their frames, the route on the map and "
+                    "the destination room, or at which frame following fails and why. Without --model "
+                    "the default model (fs-backend trained on the bundled corpus, cached) is used.",
+    )
+    p.add_argument("text", help='the instruction, e.g. "take the second door on the left"')
+    p.add_argument("--pose", metavar="NODE@HEADING", default=None,
+                   help=f"start pose, heading in degrees counter-clockwise from east "
+                        f"(default {DEFAULT_POSE} on the default floor: the central junction facing east)")
+    p.add_argument("--map", metavar="PATH", default=None, help="a map file or folder (default: the default floor)")
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--model", metavar="PATH", default=None, help="a model file written by `wayframe train`")
+    source.add_argument("--system", metavar="NAME", default=None,
+                        help="use the default model of this system (trained on the bundled corpus, cached)")
+    p.add_argument("-k", type=int, default=1, metavar="N", help="also list the N best analyses (1..5)")
+    p.add_argument("--width", type=int, default=100, help="map width in characters (default 100)")
+    p.add_argument("--height", type=int, default=40, help="map height in characters (default 40)")
+    p.add_argument("--no-map", action="store_true", help="do not draw the map")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+
+    from corpus.floor import default_map, load_map
+    from corpus.simulator import Simulator
+    from corpus.tokenizer import token_texts
+    from model.default_model import DEFAULT_SYSTEM, default_model
+    from model.modelfile import load_model
+    from schema.errors import WayframeError
+    from schema.pose import Pose
+
+    if not 1 <= args.k <= 5:
+        raise WayframeError(f"-k {args.k}: must be between 1 and 5")
+    tokens = list(token_texts(args.text))
+    if not tokens:
+        raise WayframeError("the instruction is empty: nothing to follow")
+    if args.map is not None and args.pose is None:
+        raise WayframeError(f"--map {args.map}: give the start pose with --pose NODE@HEADING")
+    graph = load_map(args.map) if args.map is not None else default_map()
+    pose = Pose.parse(args.pose or DEFAULT_POSE)
+    if pose.node not in graph:
+        raise WayframeError(f"--pose {pose}: map {graph.graph.get('name', '?')!r} has no node {pose.node!r}")
+    if graph.nodes[pose.node].get("kind") == "room":
+        raise WayframeError(f"--pose {pose}: {pose.node} is a room; start poses are on hallway nodes")
+    if args.model is not None:
+        model = load_model(args.model)
+    else:
+        def say(message: str) -> None:
+            print(message, file=sys.stderr, flush=True)
+
+        model = default_model(args.system or DEFAULT_SYSTEM, on_train=say)
+    sim = Simulator(graph)
+    analyses = model.predict(tokens, pose, sim, k=args.k)
+    best = analyses[0]
+    print(f"{model.system} from {pose}" + (" (default start: central junction, facing east)"
+                                           if args.pose is None else ""))
+    print("segments:")
+    if not best.segments:
+        print("  (none: no action found in the instruction)")
+    for seg in best.segments:
+        print(f"  {seg.frame}  {' '.join(tokens[seg.start:seg.end])!r:60}  {seg.frame.describe()}")
+    result = sim.follow(pose, best.frames)
+    route = _route(pose, result.paths)
+    if not args.no_map:
+        from corpus.render import render_map
+
+        picture = render_map(graph, width=args.width, height=args.height, pose=pose, route=route,
+                             goal=result.destination if result.ok else None)
+        print("\n".join(picture.lines))
+    print(f"route: {' -> '.join(route)}")
+    if result.ok:
+        print(f"destination: {_place(graph, result.destination)}")
+    else:
+        seg = best.segments[result.failed_at]
+        print(f"following fails at {result.reason} [{' '.join(tokens[seg.start:seg.end])!r}]")
+    if args.k > 1:
+        print(f"{len(analyses)} best analyses:")
+        for i, a in enumerate(analyses, 1):
+            r = sim.follow(pose, a.frames)
+            where = _place(graph, r.destination) if r.ok else f"fails at {r.reason}"
+            parts = " | ".join(f"{s.frame} {' '.join(tokens[s.start:s.end])!r}" for s in a.segments) or "(no action)"
+            print(f"  {i}. score {a.score:10.3f}  {parts}  -> {where}")
+    return 0 if result.ok else 1
+
+
+def _route(start, paths) -> list[str]:
+    """The nodes walked, in order, without repeating a node where one frame hands over to the next."""
+    route = [start.node]
+    for path in paths:
+        for node in path:
+            if node != route[-1]:
+                route.append(node)
+    return route
+
+
+def _place(graph, node: str | None) -> str:
+    if node is None:
+        return "(none)"
+    data = graph.nodes[node]
+    if data.get("kind") == "room":
+        return f"room {data.get('label') or node} (node {node})"
+    return f"{data.get('kind', 'node')} {node}"
