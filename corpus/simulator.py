@@ -154,6 +154,13 @@ class PoseGraph:
 
 
 @dataclass(frozen=True, slots=True)
+class _Arrival:
+    node: WalkNode  # the walked node reached along one hall edge
+    next: str | None  # the straight continuation, if any
+    stop: str  # why the walk ends here when there is none: "end" or "tie"
+
+
+@dataclass(frozen=True, slots=True)
 class _NodeGeo:
     kind: str
     halls: tuple[tuple[str, float], ...]  # (neighbour, direction) along hall edges
@@ -167,6 +174,7 @@ class Simulator:
         self.graph = graph
         self.name: str = str(graph.graph.get("name", "map"))
         self._geo: dict[str, _NodeGeo] = _precompute(graph, self.name)
+        self._arrivals: dict[tuple[str, str], _Arrival] = {}
         self._walks: dict[Pose, Walk | None] = {}
         self._succ: dict[Pose, Mapping[Frame, Pose]] = {}
         self._steps: dict[Pose, Mapping[Frame, Step]] = {}
@@ -192,24 +200,36 @@ class Simulator:
         if first is None or first == "tie":
             return None
         visited = {pose.node}
-        prev, (cur, travel) = pose.node, first
+        edge = (pose.node, first[0])
         nodes: list[WalkNode] = []
         while True:
-            visited.add(cur)
-            g = self._geo[cur]
-            nxt = _straightest(g.halls, travel, CONTINUE_LIMIT, exclude=prev)
-            halls = _side_halls(g.halls, travel, prev, None if nxt in (None, "tie") else nxt[0])
-            doors = tuple(
-                Door(s, cur, room, d) for room, d in g.doorways if (s := side_of(travel, d, SIDE_MIN_TURN))
-            )
-            nodes.append(WalkNode(cur, travel, halls, doors))
-            if nxt is None or nxt == "tie" or nxt[0] in visited:
-                stop = "end" if nxt is None else "tie" if nxt == "tie" else "loop"
+            arrival = self._arrivals.get(edge) or self._arrive(*edge)
+            nodes.append(arrival.node)
+            visited.add(edge[1])
+            if arrival.next is None:
+                stop = arrival.stop
                 break
-            prev, (cur, travel) = cur, nxt
-        ahead = _straightest(self._geo[cur].doorways, travel, AHEAD_LIMIT, exclude=None)
-        door = Door("S", cur, ahead[0], ahead[1]) if ahead not in (None, "tie") else None
+            if arrival.next in visited:
+                stop = "loop"
+                break
+            edge = (edge[1], arrival.next)
+        end = nodes[-1]
+        ahead = _straightest(self._geo[end.node].doorways, end.travel, AHEAD_LIMIT, exclude=None)
+        door = Door("S", end.node, ahead[0], ahead[1]) if ahead not in (None, "tie") else None
         return Walk(pose, tuple(nodes), door, stop)
+
+    def _arrive(self, prev: str, cur: str) -> _Arrival:
+        """What the walk sees on reaching `cur` from `prev`, and where it goes next (cached per hall edge)."""
+        g = self._geo[cur]
+        travel = dict(self._geo[prev].halls)[cur]
+        nxt = _straightest(g.halls, travel, CONTINUE_LIMIT, exclude=prev)
+        straight = None if nxt is None or nxt == "tie" else nxt[0]
+        halls = _side_halls(g.halls, travel, prev, straight)
+        doors = tuple(Door(s, cur, room, d) for room, d in g.doorways if (s := side_of(travel, d, SIDE_MIN_TURN)))
+        stop = "end" if nxt is None else "tie" if nxt == "tie" else ""
+        arrival = _Arrival(WalkNode(cur, travel, halls, doors), straight, stop)
+        self._arrivals[prev, cur] = arrival
+        return arrival
 
     # ---- frames ------------------------------------------------------------------------------
 
@@ -233,13 +253,7 @@ class Simulator:
         except KeyError:
             pass
         w = self.walk(pose)
-        out: dict[Frame, Step] = {}
-        if w is not None:
-            for frame in VALID_FRAMES:
-                s = _execute(w, frame)
-                if s is not None:
-                    out[frame] = s
-        proxy = MappingProxyType(out)
+        proxy = MappingProxyType(_execute_all(w) if w is not None else {})
         self._steps[pose] = proxy
         return proxy
 
@@ -254,7 +268,7 @@ class Simulator:
             if first == "tie":
                 return f"two hallways are equally close to heading {_deg(pose.heading)} from {pose.node}: the way ahead is ambiguous"
             return f"no hallway within 30 degrees of heading {_deg(pose.heading)} from {pose.node}"
-        if _execute(w, frame) is not None:
+        if frame in self._all_steps(pose):
             return ""
         end = w.end.node
         if frame.side == "S":  # GHSZ is always feasible once the walk exists, so this is EDSZ
@@ -439,29 +453,37 @@ def _side_halls(
     return tuple(SideHall(s, d, to) for s, _, to, d in found)
 
 
-def _execute(w: Walk, frame: Frame) -> Step | None:
-    """The step a frame makes along walk `w`, or None when it names nothing there."""
-    start = (w.start.node,)
-    if frame.side == "S":
-        if frame.entity == "H":
-            return Step(Pose(w.end.node, w.end.travel), start + tuple(n.node for n in w.nodes))
-        if w.ahead is None:
-            return None
-        return Step(Pose(w.ahead.room, w.ahead.heading), start + tuple(n.node for n in w.nodes) + (w.ahead.room,))
-    found = w.entities(frame.entity, frame.side)
-    if not found:
-        return None
-    if frame.ordinal == "Z":
-        i, item = found[-1]
-    else:
-        k = int(frame.ordinal)
-        if len(found) < k:
-            return None
-        i, item = found[k - 1]
-    path = start + tuple(n.node for n in w.nodes[: i + 1])
-    if isinstance(item, Door):
-        return Step(Pose(item.room, item.heading), path + (item.room,))
-    return Step(Pose(w.nodes[i].node, item.heading), path)
+def _execute_all(w: Walk) -> dict[Frame, Step]:
+    """Every feasible frame along walk `w` and its step, in VALID_FRAMES order (one pass over the walk)."""
+    full = (w.start.node,) + tuple(n.node for n in w.nodes)
+    found: dict[tuple[str, str], list[tuple[int, SideHall | Door]]] = {k: [] for k in _KINDS}
+    for i, wn in enumerate(w.nodes):
+        for hall in wn.halls:
+            found["H", hall.side].append((i, hall))
+        for door in wn.doors:
+            found["D", door.side].append((i, door))
+    out: dict[Frame, Step] = {}
+    for frame in VALID_FRAMES:
+        if frame.side == "S":
+            if frame.entity == "H":
+                out[frame] = Step(Pose(w.end.node, w.end.travel), full)
+            elif w.ahead is not None:
+                out[frame] = Step(Pose(w.ahead.room, w.ahead.heading), full + (w.ahead.room,))
+            continue
+        items = found[frame.entity, frame.side]
+        k = len(items) if frame.ordinal == "Z" else int(frame.ordinal)
+        if not items or k > len(items):
+            continue
+        i, item = items[k - 1]
+        path = full[: i + 2]
+        if isinstance(item, Door):
+            out[frame] = Step(Pose(item.room, item.heading), path + (item.room,))
+        else:
+            out[frame] = Step(Pose(full[i + 1], item.heading), path)
+    return out
+
+
+_KINDS = (("H", "L"), ("H", "R"), ("D", "L"), ("D", "R"))
 
 
 def _deg(h: float) -> str:
