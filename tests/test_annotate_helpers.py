@@ -61,3 +61,36 @@ def make_tiny_workspace(folder: Path, texts: dict[str, tuple[str, str | None]] =
 
 def test_tiny_map_is_valid() -> None:
     assert validate_map(tiny_map(), "tiny") == []
+
+
+class StandInModel:
+    """A tiny deterministic segmenter for the UI tests (the real models are tested elsewhere):
+    every analysis is one segment over all tokens, one per frame feasible from the start, scored by
+    how many of the frame's English words appear in the text, plus what `learn` taught it."""
+
+    def __init__(self) -> None:
+        self.bias: dict[str, float] = {}
+        self.learned: list[tuple[str, ...]] = []
+
+    def predict(self, tokens, start, sim, k=1):
+        from model.analysis import Analysis
+        from schema.segments import Segment
+
+        words = {t.lower() for t in tokens}
+        scored = []
+        for frame in sorted(sim.successors(start), key=str):
+            gloss = set(frame.describe().split())
+            score = len(gloss & words) + self.bias.get(str(frame), 0.0)
+            scored.append((score, str(frame), frame))
+        scored.sort(key=lambda t: (-t[0], t[1]))
+        return [Analysis((Segment(0, len(tokens), f),), float(s)) for s, _, f in scored[:k]]
+
+    def learn(self, tokens, start, sim, gold) -> bool:
+        self.learned.append(tuple(str(s.frame) for s in gold))
+        for s in gold:
+            self.bias[str(s.frame)] = self.bias.get(str(s.frame), 0.0) + 1.0
+        return True
+
+
+def stand_in_loader():
+    return StandInModel(), "stand-in"

@@ -1,0 +1,60 @@
+"""`wayframe annotate [WORKSPACE]`: the keyboard-only annotation UI, plus `--compact` to fold journals."""
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "annotate",
+        help="segment instructions into action frames in the terminal UI (live model suggestions)",
+        description=(
+            "Open the annotation UI on WORKSPACE (default ./workspace; created from the bundled corpus and "
+            "map when it does not exist). Every change is appended to journals/ANNOTATOR.jsonl and fsynced; "
+            "quitting compacts the journals into annotations.parquet. Press ? in the UI for every key."
+        ),
+    )
+    parser.add_argument("workspace", nargs="?", default="workspace", metavar="WORKSPACE",
+                        help="workspace folder (default: ./workspace)")
+    parser.add_argument("--annotator", metavar="NAME", help="whose journal to write (default: the login name)")
+    parser.add_argument("--model", metavar="PATH",
+                        help="model file for suggestions (default: the bundled fs-backend model)")
+    parser.add_argument("--order", choices=("corpus", "uncertainty"),
+                        help="queue order (default: the last one used, else corpus); o switches it in the UI")
+    parser.add_argument("--from", dest="source", metavar="DATASET",
+                        help="dataset folder to create a new workspace from (default: the bundled corpus)")
+    parser.add_argument("--compact", action="store_true",
+                        help="do not open the UI: fold every journal into the Parquet tables and exit")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from corpus.workspace import Workspace, compact, is_workspace
+
+    if args.compact:
+        if not is_workspace(args.workspace):
+            from schema.errors import WayframeError
+
+            raise WayframeError(f"{args.workspace}: not a workspace (no instructions.parquet)")
+        result = compact(args.workspace)
+        print(f"{args.workspace}: {result.rows} annotation rows written "
+              f"({result.from_journals} from journals of {', '.join(result.annotators) or 'nobody'}); "
+              f"{result.goals} goal(s) set")
+        return 0
+
+    from pathlib import Path
+
+    from annotate.app import AnnotateApp
+    from annotate.suggest import load_suggestion_model
+    from schema.errors import WayframeError
+
+    if args.model and not Path(args.model).is_file():
+        raise WayframeError(f"--model {args.model}: no such model file")
+    ws = Workspace.open(args.workspace, args.annotator, create_from=args.source)
+    app = AnnotateApp(ws, model_loader=lambda: load_suggestion_model(args.model), order=args.order)
+    try:
+        app.run()
+    finally:
+        ws.close(compact_now=not app.compacted_on_exit)
+    return 0
