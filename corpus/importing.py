@@ -21,12 +21,14 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
-import networkx as nx
-
-from corpus.jsonl import Record, Rejected
 from schema.errors import Problem, ValidationError, WayframeError
+
+if TYPE_CHECKING:  # kept light: `wayframe --help` imports this module to register `corpus import`
+    import networkx as nx
+
+    from corpus.jsonl import Record, Rejected
 
 FORMATS = ("conll", "jsonl", "raw")
 DEFAULT_WORKSPACE = "workspace"
@@ -101,6 +103,9 @@ def import_file(file: str | os.PathLike[str], workspace: str | os.PathLike[str] 
                 now: datetime | None = None) -> ImportResult:
     """Import `file` into `workspace` (see the module doc). Strict: raises ValidationError with
     every problem and changes nothing when a record is bad."""
+    from corpus.exporting import atomic_text_file
+    from corpus.jsonl import Record, Rejected
+
     source = Path(file)
     if not source.is_file():
         raise WayframeError(f"{source}: no such file")
@@ -137,7 +142,7 @@ def import_file(file: str | os.PathLike[str], workspace: str | os.PathLike[str] 
                         report(p)
                 if skip_bad:
                     if rejected is None:
-                        rejected = stack.enter_context(_atomic_text(rejects_path))
+                        rejected = stack.enter_context(atomic_text_file(rejects_path))
                         if fmt == "raw" and read.__name__ == "read_raw_csv":
                             rejected.write(_csv_header(source) + "\n")
                     rejected.write(item.raw + ("\n\n" if fmt == "conll" else "\n"))
@@ -286,22 +291,6 @@ class _Staged:
 
     def path(self, name: str) -> Path:
         return self.staging / f"{name}.parquet"
-
-
-@contextlib.contextmanager
-def _atomic_text(path: Path) -> Iterator[TextIO]:
-    """A text file written in place of `path` only when the block succeeds (temp file, fsync, rename)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
 
 
 def _concatenate(target: Path, parts: list[Path], name: str) -> None:

@@ -1,0 +1,267 @@
+"""`wayframe dataset ...`: versions (export, versions, show, diff, verify), agreement, adjudication,
+format conversion."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+DEFAULT_WORKSPACE = "workspace"
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "dataset", help="dataset versions, agreement, adjudication, format conversion",
+        description="Freeze workspaces as immutable dataset versions (exports/NAME/vN), compare and verify "
+        "them, measure agreement between annotators, adjudicate gold, convert between formats.")
+    sub = parser.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND", required=True)
+    roots = argparse.ArgumentParser(add_help=False)
+    roots.add_argument("--exports", metavar="DIR",
+                       help="exports root (default: $WAYFRAME_EXPORTS, else ./exports)")
+
+    p = sub.add_parser("export", parents=[roots], help="freeze a workspace as the next version NAME@vN",
+                       description="Compact the workspace's journals and freeze its instructions, maps and "
+                       "annotations as exports/NAME/vN (Parquet, maps, manifest.json). Nothing is written "
+                       "when the content equals the latest version.")
+    p.add_argument("workspace", nargs="?", default=DEFAULT_WORKSPACE, metavar="WORKSPACE",
+                   help=f"workspace or dataset folder (default: ./{DEFAULT_WORKSPACE})")
+    p.add_argument("--name", help="dataset name (default: the folder's name)")
+    p.add_argument("--message", "-m", default="", help="what changed, kept in the manifest")
+    p.set_defaults(run=run_export)
+
+    p = sub.add_parser("versions", parents=[roots], help="list exported versions")
+    p.add_argument("name", nargs="?", help="only this dataset")
+    p.set_defaults(run=run_versions)
+
+    p = sub.add_parser("show", parents=[roots], help="a version's manifest and Table 1 statistics")
+    p.add_argument("spec", metavar="NAME@vN")
+    p.add_argument("--json", action="store_true", help="print the manifest as JSON")
+    p.set_defaults(run=run_show)
+
+    p = sub.add_parser("diff", parents=[roots], help="instructions added, removed, re-annotated between two datasets")
+    p.add_argument("a", metavar="OLD", help="NAME@vN or a dataset folder")
+    p.add_argument("b", metavar="NEW", help="NAME@vN or a dataset folder")
+    p.add_argument("--limit", type=int, default=50, metavar="N", help="list at most N items per section (default 50; 0: all)")
+    p.add_argument("--json", action="store_true", help="the whole difference as JSON")
+    p.set_defaults(run=run_diff)
+
+    p = sub.add_parser("verify", parents=[roots], help="recompute a version's hashes; name every changed file")
+    p.add_argument("spec", metavar="NAME@vN")
+    p.set_defaults(run=run_verify)
+
+    p = sub.add_parser("agreement", help="inter-annotator agreement of a workspace",
+                       description="For instructions finished (status done) by two or more annotators: segment "
+                       "F1 (exact, overlap), token Cohen's kappa (Fleiss' for 3+), frame confusion, agreement on "
+                       "the reached destination; per pair and overall.")
+    p.add_argument("workspace", nargs="?", default=DEFAULT_WORKSPACE, metavar="WORKSPACE",
+                   help=f"workspace, dataset folder or NAME@vN (default: ./{DEFAULT_WORKSPACE})")
+    p.add_argument("--exports", metavar="DIR", help="exports root for NAME@vN")
+    p.add_argument("--include-adjudicator", action="store_true",
+                   help="count the adjudicator's annotations as an annotator's")
+    p.add_argument("--json", action="store_true", help="the report as JSON (with the full confusion matrix)")
+    p.set_defaults(run=run_agreement)
+
+    p = sub.add_parser("adjudicate", help="decide gold per instruction; queue the disagreements",
+                       description="For instructions finished by two or more annotators: the adjudicator's "
+                       "annotation wins, else the rule decides; the winner must reach the goal. Gold flags are "
+                       "written to annotations.parquet; the rest goes to WORKSPACE/queues/adjudication.jsonl, "
+                       "which the annotation UI opens as a queue.")
+    p.add_argument("workspace", nargs="?", default=DEFAULT_WORKSPACE, metavar="WORKSPACE")
+    p.add_argument("--rule", choices=("unanimous", "majority"), default="unanimous",
+                   help="unanimous (default): every annotator identical; majority: more than half")
+    p.add_argument("--adjudicator", default="adjudicator", metavar="NAME",
+                   help="annotator whose annotation settles an instruction (default: adjudicator)")
+    p.add_argument("--queue", metavar="PATH", help="queue file (default: WORKSPACE/queues/adjudication.jsonl)")
+    p.add_argument("--dry-run", action="store_true", help="report, write nothing")
+    p.set_defaults(run=run_adjudicate)
+
+    p = sub.add_parser("convert", parents=[roots], help="write a dataset or file as conll, jsonl, raw CSV or parquet",
+                       description="SOURCE is NAME@vN, a dataset folder, or a CoNLL/JSONL/raw file. CoNLL and JSONL "
+                       "are lossless; raw CSV keeps only the instructions; parquet writes a dataset folder.")
+    p.add_argument("source", metavar="SOURCE")
+    p.add_argument("--to", required=True, choices=("conll", "jsonl", "raw", "parquet"))
+    p.add_argument("--out", required=True, metavar="PATH")
+    p.add_argument("--format", choices=("conll", "jsonl", "raw"), help="format of a SOURCE file (default: from its suffix)")
+    p.set_defaults(run=run_convert)
+
+
+def _pct(x: float) -> str:
+    return "   n/a" if x != x else f"{100 * x:5.1f}%"
+
+
+def run_export(args: argparse.Namespace) -> int:
+    from corpus.versions import export_version
+
+    r = export_version(args.workspace, name=args.name, message=args.message, root=args.exports)
+    rows = r.manifest["rows"]
+    if not r.created:
+        print(f"no change since {r.spec} ({r.path}); nothing written")
+        return 0
+    print(f"exported {r.spec} to {r.path}")
+    print(f"  {rows['instructions']} instructions, {rows['annotations']} annotations ({rows['gold']} gold), "
+          f"{rows['maps']} map(s); parent {r.manifest['parent'] or '-'}")
+    print(f"  content hash {r.manifest['content_hash']}")
+    return 0
+
+
+def run_versions(args: argparse.Namespace) -> int:
+    from corpus.versions import exports_root, list_versions
+
+    found = list_versions(args.exports, args.name)
+    if not found:
+        print(f"no exported versions under {exports_root(args.exports)}")
+        return 0
+    width = max(len(v.spec) for v in found)
+    print(f"{'version':<{width}}  {'created':<25}  {'instr':>7}  {'annot':>7}  {'gold':>7}  hash          message")
+    for v in found:
+        print(f"{v.spec:<{width}}  {v.created:<25}  {v.instructions:>7}  {v.annotations:>7}  {v.gold:>7}  "
+              f"{v.content_hash[:12]}  {v.message}")
+    return 0
+
+
+def run_show(args: argparse.Namespace) -> int:
+    from corpus.stats import format_stats, table_stats
+    from corpus.store import read_table
+    from corpus.versions import read_manifest, resolve
+
+    folder = resolve(args.spec, args.exports)
+    m = read_manifest(folder)
+    if args.json:
+        print(json.dumps(m, indent=2, ensure_ascii=False))
+        return 0
+    rows = m["rows"]
+    print(f"{m['spec']}  ({folder})")
+    print(f"  created   {m['created']}   parent {m['parent'] or '-'}")
+    print(f"  message   {m['message'] or '-'}")
+    print(f"  wayframe  {m['wayframe_version']}   schema version {m['schema_version']}")
+    print(f"  rows      {rows['instructions']} instructions, {rows['annotations']} annotations, "
+          f"{rows['gold']} gold ({rows['gold_segments']} segments), {rows['maps']} map(s)")
+    print("  annotators " + ", ".join(f"{k} {v}" for k, v in m["annotators"].items()))
+    print(f"  content   {m['content_hash']}")
+    print("  files     " + "\n            ".join(f"{rel}  {e['bytes']:>10} B  {e['sha256'][:16]}"
+                                              for rel, e in m["files"].items()))
+    print()
+    stats = table_stats(read_table(folder / "instructions.parquet", "instructions"),
+                        read_table(folder / "annotations.parquet", "annotations"))
+    print(format_stats(stats, title=f"{m['spec']}: Table 1 and corpus figures"))
+    return 0
+
+
+def run_diff(args: argparse.Namespace) -> int:
+    from corpus.versions import diff_datasets
+
+    d = diff_datasets(args.a, args.b, args.exports)
+    if args.json:
+        print(json.dumps(d.to_dict(), indent=2, ensure_ascii=False))
+        return 0
+    limit = args.limit or None
+    print(f"{args.a} -> {args.b}: {len(d.added)} added, {len(d.removed)} removed, {len(d.edited)} edited, "
+          f"{len(d.reannotated)} annotation change(s)")
+
+    def section(title: str, lines: list[str]) -> None:
+        if not lines:
+            return
+        print(f"{title}:")
+        for line in lines[:limit]:
+            print(f"  {line}")
+        if limit is not None and len(lines) > limit:
+            print(f"  ... and {len(lines) - limit} more (--limit 0 lists all)")
+
+    section("added", list(d.added))
+    section("removed", list(d.removed))
+    section("edited", [f"{i}: {', '.join(f)}" for i, f in d.edited])
+    section("re-annotated", [c.describe() for c in d.reannotated])
+    return 0
+
+
+def run_verify(args: argparse.Namespace) -> int:
+    from corpus.versions import verify_version
+
+    r = verify_version(args.spec, args.exports)
+    if r.ok:
+        print(f"{r.spec}: ok, {r.checked} file(s) match the manifest")
+        return 0
+    for line in r.problems():
+        print(line, file=sys.stderr)
+    print(f"{r.spec}: {len(r.problems())} problem(s): the version was changed after export")
+    return 1
+
+
+def run_agreement(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    import pyarrow.compute as pc
+
+    from corpus.agreement import agreement, folder_maps
+    from corpus.store import read_table
+    from corpus.versions import dataset_folder
+
+    folder = Path(dataset_folder(args.workspace, args.exports))
+    if (folder / "journals").is_dir():
+        from corpus.workspace import compact
+
+        compact(folder)
+    instructions = read_table(folder / "instructions.parquet", "instructions")
+    annotations = read_table(folder / "annotations.parquet", "annotations")
+    if not args.include_adjudicator:
+        annotations = annotations.filter(pc.not_equal(annotations.column("annotator"), "adjudicator"))
+    report = agreement(instructions, annotations, folder_maps(folder))
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2, ensure_ascii=False))
+        return 0
+    print(format_agreement(report, str(folder)))
+    return 0
+
+
+def format_agreement(report: Any, where: str) -> str:
+    finished = ", ".join(f"{k} {v}" for k, v in sorted(report.counts.items())) or "none"
+    lines = [f"agreement in {where}: {report.multi_annotated} instruction(s) finished by 2+ annotators "
+             f"(finished per annotator: {finished})"]
+    if report.overall is None:
+        lines.append("nothing to compare: no instruction has two finished annotations")
+        return "\n".join(lines)
+    head = f"{'pair':<20} {'instr':>6} {'identical':>9} {'exact F1':>8} {'overlap F1':>10} {'kappa':>6} {'same dest':>9} {'both reach':>10}"
+    lines += ["", head]
+    for p in (*report.pairs, report.overall):
+        name = "overall" if p is report.overall else f"{p.a} ~ {p.b}"
+        reach = p.both_reach_goal / p.with_goal if p.with_goal else float("nan")
+        lines.append(f"{name:<20} {p.instructions:>6} {_pct(p.identical / p.instructions):>9} {_pct(p.exact_f1):>8} "
+                     f"{_pct(p.overlap_f1):>10} {p.kappa:>6.3f} {_pct(p.destination_agreement):>9} {_pct(reach):>10}")
+    if report.fleiss is not None:
+        lines.append(f"\nFleiss' kappa over all annotators ({report.fleiss_instructions} instructions): {report.fleiss:.3f}")
+    conf = report.confusion
+    off = [(int(conf.loc[r, c]), r, c) for r in conf.index for c in conf.columns if r != c and conf.loc[r, c]]
+    if off:
+        lines.append("\nframe confusion between annotators (first of a pair -> second; '-' = no segment), most frequent:")
+        for n, r, c in sorted(off, key=lambda t: (-t[0], t[1], t[2]))[:15]:
+            lines.append(f"  {r:>4} -> {c:<4} {n:>6}")
+    return "\n".join(lines)
+
+
+def run_adjudicate(args: argparse.Namespace) -> int:
+    from corpus.adjudicate import adjudicate_workspace
+
+    result, queue = adjudicate_workspace(args.workspace, rule=args.rule, adjudicator=args.adjudicator,
+                                         queue=args.queue, dry_run=args.dry_run)
+    how: dict[str, int] = {}
+    for d in result.decisions:
+        how[d.how] = how.get(d.how, 0) + 1
+    print(f"{result.considered} instruction(s) with 2+ finished annotations; rule {result.rule}")
+    print(f"  gold decided: {len(result.decisions)} (" + ", ".join(f"{k} {v}" for k, v in sorted(how.items())) + ")"
+          if result.decisions else "  gold decided: 0")
+    print(f"  to resolve:   {len(result.disagreements)}" + ("" if args.dry_run else f" -> {queue}"))
+    print(f"  gold flags changed: {result.changed}" + (" (dry run: nothing written)" if args.dry_run else ""))
+    for d in result.disagreements[:10]:
+        print(f"    {d.instruction_id}: {d.reason}")
+    if len(result.disagreements) > 10:
+        print(f"    ... and {len(result.disagreements) - 10} more in the queue")
+    return 0
+
+
+def run_convert(args: argparse.Namespace) -> int:
+    from corpus.exporting import convert
+
+    r = convert(args.source, args.out, args.to, source_format=args.format, root=args.exports)
+    print(f"wrote {r.instructions} instruction(s) as {r.fmt} to {r.out}")
+    return 0
