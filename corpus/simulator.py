@@ -1,9 +1,9 @@
 """The back end (SPEC §3): follow action frames on a building map, list feasible frames, plan routes.
 
 A map is a networkx Graph (docs/architecture.md). `Simulator(graph)` precomputes, per node, the hall
-neighbours with their directions and the doorway edges; every query after that is pure Python on
-small tuples, and `successors` / `pose_graph` are cached because decoders call them in their inner
-loops.
+neighbours with their directions and the doorway edges, and caches per directed hall edge what the
+walk sees on arriving (side halls, doors, the straight continuation); walks, `successors` and
+`pose_graph` are cached per pose because decoders call them in their inner loops.
 
 Choices where SPEC §3 leaves room:
 - Angles compare with a tolerance of `geometry.EPS_DEG` (1e-6 degrees, the resolution of Pose).
@@ -277,9 +277,9 @@ class Simulator:
         one, many = _ENTITY_WORDS[frame.entity]
         side = _SIDE_WORDS[frame.side]
         if found == 0:
-            return f"no {one} on the {side} before the end of the hall ({end})"
+            return f"no {one} on the {side} along the hall to {end}"
         count = _NUMBER_WORDS[found] if found < len(_NUMBER_WORDS) else str(found)
-        return f"only {count} {one if found == 1 else many} on the {side} before the end of the hall ({end})"
+        return f"only {count} {one if found == 1 else many} on the {side} along the hall to {end}"
 
     def follow(self, start: Pose, frames: Sequence[Frame]) -> FollowResult:
         """Follow `frames` from `start` frame by frame; stops at the first infeasible one."""

@@ -57,7 +57,7 @@ def test_walking_the_other_way_swaps_sides_and_skips_the_start_node() -> None:
     assert outcomes(sim, Pose("D4", 180)) == {
         "EDR1": "R3@90", "EDR2": "R2@90", "EDR3": "R1@90", "EDRZ": "R1@90", "GHSZ": "A@180",
     }
-    assert sim.why_infeasible(Pose("D4", 180), F("EDL1")) == "no door on the left before the end of the hall (A)"
+    assert sim.why_infeasible(Pose("D4", 180), F("EDL1")) == "no door on the left along the hall to A"
 
 
 def test_infeasible_counts_explained() -> None:
@@ -148,7 +148,7 @@ def test_t_junction_in_the_middle() -> None:
     a = Pose("A", 0)
     assert outcomes(sim, a) == {"GHL1": "J@90", "GHLZ": "J@90", "GHSZ": "E@0"}
     assert [n.node for n in sim.walk(a).nodes] == ["J", "E"]
-    assert sim.why_infeasible(a, F("GHR1")) == "no hallway on the right before the end of the hall (E)"
+    assert sim.why_infeasible(a, F("GHR1")) == "no hallway on the right along the hall to E"
 
 
 # L-corner at 90 degrees: the walk ends at the corner and offers the turn as a side hall.
@@ -364,7 +364,7 @@ def test_follow_fails_at_the_right_index() -> None:
     assert r.failed_at == 1
     assert r.poses == (Pose("J", 270),) and len(r.paths) == 1
     assert r.destination is None and not r.reaches("R6")
-    assert r.reason == "frame 2 (EDL2) from J@270: only one door on the left before the end of the hall (E1)"
+    assert r.reason == "frame 2 (EDL2) from J@270: only one door on the left along the hall to E1"
     # the frame after a room always fails
     r2 = sim.follow(Pose("A", 0), [F("EDL1"), F("GHSZ")])
     assert r2.failed_at == 1 and "is a room" in r2.reason
