@@ -1,0 +1,59 @@
+"""Map rendering speed: the UI redraws the map and route on every edit.
+
+Figures, on the default floor, per size (100x40 and 60x24):
+- cold: building the static layer (halls, doors, labels) for a fresh graph object, once per size;
+- warm: a cached render with pose, a two-frame route and the goal overlaid (what each UI edit costs);
+- reference: `"\\n".join` of the cached lines alone (copying the picture, the floor for any overlay).
+Ratios are against the reference measured in the same run.
+Run: `.venv/bin/python bench/bench_render.py`.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from corpus.floor import DEFAULT_MAP_PATH, default_map, load_map
+from corpus.render import render_map
+from corpus.simulator import Simulator
+from schema.frames import Frame
+from schema.pose import Pose
+
+
+def per_call(fn: Callable[[], object], min_seconds: float = 0.3) -> float:
+    """Seconds per call, best of three rounds of at least `min_seconds` each."""
+    best = float("inf")
+    for _ in range(3):
+        n, start = 0, time.perf_counter()
+        while True:
+            fn()
+            n += 1
+            elapsed = time.perf_counter() - start
+            if elapsed >= min_seconds:
+                break
+        best = min(best, elapsed / n)
+    return best
+
+
+def main() -> None:
+    graph = default_map()
+    start = Pose("J2", 0)
+    result = Simulator(graph).follow(start, [Frame.parse("GHL2"), Frame.parse("EDR2")])
+    route = [n for i, path in enumerate(result.paths) for n in (path if i == 0 else path[1:])]
+    print(f"default floor: {graph.number_of_nodes()} nodes, {graph.number_of_edges()} edges; route of {len(route)} nodes")
+    for width, height in ((100, 40), (60, 24)):
+        fresh = [load_map(DEFAULT_MAP_PATH) for _ in range(5)]
+        t0 = time.perf_counter()
+        for g in fresh:
+            render_map(g, width=width, height=height)
+        cold = (time.perf_counter() - t0) / len(fresh)
+        warm = per_call(lambda: render_map(graph, width=width, height=height, pose=start, route=route, goal=result.destination))
+        lines = render_map(graph, width=width, height=height).lines
+        reference = per_call(lambda: "\n".join(lines))
+        print(
+            f"{width}x{height}: cold {cold * 1e3:.2f} ms, warm {warm * 1e3:.3f} ms, reference join {reference * 1e6:.1f} us; "
+            f"warm/reference {warm / reference:.0f}x, cold/warm {cold / warm:.0f}x"
+        )
+
+
+if __name__ == "__main__":
+    main()
