@@ -107,7 +107,7 @@ def instruction_frame(instructions: pa.Table) -> pd.DataFrame:
         "map_id": instructions.column("map_id").to_numpy(zero_copy_only=False).astype(object),
         "start_node": instructions.column("start_node").to_numpy(zero_copy_only=False).astype(object),
         "start_heading": instructions.column("start_heading").to_numpy(zero_copy_only=False).astype(float),
-        "goal": instructions.column("goal").to_pylist(),
+        "goal": pd.Series(instructions.column("goal").to_pylist(), dtype=object),  # None, not NaN
     })
 
 
@@ -133,9 +133,9 @@ def destinations(rows: pd.DataFrame, maps: Mapping[str, object]) -> pd.Series:
             sims[map_id] = Simulator(maps[map_id])
         seq = tuple(Frame.parse(f) for f in frames.split()) if frames else ()
         reached.append(sims[map_id].follow(Pose(node, heading), seq).destination)
-    distinct = distinct.assign(destination=reached)
+    distinct = distinct.assign(destination=pd.Series(reached, index=distinct.index, dtype=object))
     merged = rows[cols].merge(distinct, on=cols, how="left", sort=False)
-    return pd.Series(merged["destination"].to_numpy(), index=rows.index, name="destination")
+    return pd.Series(merged["destination"].to_numpy(dtype=object), index=rows.index, name="destination", dtype=object)
 
 
 def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:

@@ -143,10 +143,15 @@ def _parse_block(block: list[tuple[int, str]], name: str, now: datetime | None) 
         segments = _bio(column, token_lines, meta.get("annotator", DEFAULT_ANNOTATOR), at)
         if segments is not None:
             entries.append({**meta, "segments": segments})
-    if bad.problems or offsets is None:
-        return Rejected(first, raw, tuple(bad.problems))
-    fields_ = {**headers, "tokens": tokens, "offsets": offsets, "annotations": entries}
-    return build_record(fields_, line=first, raw=raw, where=where, now=now)
+    fields_ = {**headers, "annotations": entries}
+    if offsets is not None:
+        fields_.update(tokens=tokens, offsets=offsets)
+    record = build_record(fields_, line=first, raw=raw, where=where, now=now)
+    if not bad.problems:
+        return record
+    # the block's own problems first, then those of the fields (so every problem is listed)
+    more = record.problems if isinstance(record, Rejected) else ()
+    return Rejected(first, raw, (*bad.problems, *more))
 
 
 def _column_metas(annotations: list[dict[str, Any]], shorthand: dict[str, Any], n_columns: int,
@@ -196,7 +201,7 @@ def _bio(tags: list[str], lines: list[int], annotator: str, at: Any) -> list[lis
 
 
 def _header(key: str, value: str, *, exact: bool = False) -> str:
-    fits = "\n" not in value and "\r" not in value and (exact or value == value.strip())
+    fits = not any(c in value for c in "\n\r\t") and (exact or value == value.strip())
     return f"# {key} = {value}\n" if fits else f"# {key}.json = {json.dumps(value, ensure_ascii=False)}\n"
 
 

@@ -446,7 +446,7 @@ def _instruction_strings(table: Any) -> Any:
         if pa.types.is_list(col.type):
             col = pc.binary_join(pc.cast(col, pa.list_(pa.string())), "\x1f")
         values = col.to_pandas()
-        cols[c] = values.fillna("\x00<none>") if values.dtype == object else values
+        cols[c] = values if pd.api.types.is_numeric_dtype(values) else values.astype(object).fillna("\x00<none>")
     return pd.DataFrame(cols)
 
 
