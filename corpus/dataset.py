@@ -8,13 +8,15 @@ problem listed; saving checks the same things first and writes nothing when any 
 """
 from __future__ import annotations
 
+import contextlib
+import gc
 import hashlib
 import json
 import os
 import re
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
-from datetime import datetime, timezone
+from datetime import datetime, timedelta, timezone
 from functools import cached_property
 from pathlib import Path
 from types import MappingProxyType
@@ -53,10 +55,25 @@ MAPS_FOLDER = "maps"
 _VERSION_SPEC = re.compile(r"^[A-Za-z0-9][\w.-]*@v\d+$")
 
 
+@contextlib.contextmanager
+def paused_gc() -> Iterator[None]:
+    """Pause the cyclic garbage collector while building millions of small objects (they hold no
+    cycles); without this, generational collections make loading 100,000 instructions several times slower."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
 def _utc_ms(moment: datetime) -> datetime:
     """`moment` in UTC, truncated to the millisecond that is stored."""
     if moment.tzinfo is None or moment.utcoffset() is None:
         raise ValueError(f"annotation time {moment.isoformat()} has no time zone (use datetime.now(timezone.utc))")
+    if moment.tzinfo is timezone.utc and moment.microsecond % 1000 == 0:
+        return moment
     utc = moment.astimezone(timezone.utc)
     return utc.replace(microsecond=utc.microsecond // 1000 * 1000, tzinfo=timezone.utc)
 
@@ -338,19 +355,34 @@ def annotations_to_table(annotations: Iterable[Annotation]) -> pa.Table:
     return pa.Table.from_pydict(cols, schema=schema_for("annotations"))
 
 
+def _flat_lists(column: pa.ChunkedArray) -> tuple[pa.Array, list[int]]:
+    """A list column as (all items flattened, row offsets into them): one pass, no nested Python lists."""
+    array = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
+    offsets = np.asarray(array.offsets)
+    return array.flatten(), (offsets - offsets[0]).tolist()
+
+
+def _grouped(items: list[Any], offsets: list[int]) -> list[tuple[Any, ...]]:
+    return [tuple(items[a:b]) for a, b in zip(offsets, offsets[1:])]
+
+
 def instructions_from_table(table: pa.Table) -> tuple[Instruction, ...]:
     """An INSTRUCTIONS table (already checked) -> Instructions, in row order."""
-    col = {name: table.column(name).to_pylist() for name in INSTRUCTIONS.names}
-    out = []
-    for iid, text, toks, ss, es, giver, route, map_id, node, heading, goal, area in zip(
-        *(col[n] for n in INSTRUCTIONS.names)
-    ):
-        tokens = tuple(map(Token, toks, ss, es))
-        out.append(Instruction(iid, text, tokens, giver, route, map_id, Pose(node, heading), goal, area))
-    return tuple(out)
+    with paused_gc():
+        toks, offsets = _flat_lists(table.column("tokens"))
+        starts, _ = _flat_lists(table.column("token_starts"))
+        ends, _ = _flat_lists(table.column("token_ends"))
+        tokens = _grouped(list(map(Token, toks.to_pylist(), starts.to_pylist(), ends.to_pylist())), offsets)
+        col = {name: table.column(name).to_pylist() for name in INSTRUCTIONS.names if not name.startswith("token")}
+        poses = list(map(Pose, col["start_node"], col["start_heading"]))
+        return tuple(
+            map(Instruction, col["id"], col["text"], tokens, col["giver"], col["route"], col["map_id"], poses,
+                col["goal"], col["area"])
+        )
 
 
 _FRAMES_BY_STRING: dict[str, Frame] = {}
+_EPOCH = datetime(1970, 1, 1, tzinfo=timezone.utc)
 
 
 def _frame(text: str) -> Frame:
@@ -362,12 +394,17 @@ def _frame(text: str) -> Frame:
 
 def annotations_from_table(table: pa.Table) -> tuple[Annotation, ...]:
     """An ANNOTATIONS table (already checked) -> Annotations, in row order."""
-    col = {name: table.column(name).to_pylist() for name in ANNOTATIONS.names}
-    out = []
-    for iid, who, segs, created, gold, status, note in zip(*(col[n] for n in ANNOTATIONS.names)):
-        segments = tuple(Segment(s["start"], s["end"], _frame(s["frame"])) for s in segs)
-        out.append(Annotation(iid, who, segments, created, bool(gold), status, note))
-    return tuple(out)
+    with paused_gc():
+        flat, offsets = _flat_lists(table.column("segments"))
+        frames = list(map(_frame, flat.field("frame").to_pylist()))
+        segments = _grouped(list(map(Segment, flat.field("start").to_pylist(), flat.field("end").to_pylist(), frames)), offsets)
+        millis = table.column("created").cast(pa.int64()).to_pylist()
+        created = [_EPOCH + timedelta(milliseconds=ms) for ms in millis]
+        col = {name: table.column(name).to_pylist() for name in ("instruction_id", "annotator", "gold", "status", "note")}
+        return tuple(
+            map(Annotation, col["instruction_id"], col["annotator"], segments, created, col["gold"], col["status"],
+                col["note"])
+        )
 
 
 # ---- load / save -------------------------------------------------------------------------------
@@ -404,9 +441,10 @@ def load_dataset(spec: str | os.PathLike[str] | None = None, *, verify: bool = T
     from corpus.validate import follow_problems, read_folder
 
     folder = resolve_spec(spec)
-    ds, problems = read_folder(folder)
-    if ds is not None and verify and not problems:
-        problems = follow_problems(ds, str(folder / ANNOTATIONS_FILE))
+    with paused_gc():
+        ds, problems = read_folder(folder)
+        if ds is not None and verify and not problems:
+            problems = follow_problems(ds, str(folder / ANNOTATIONS_FILE))
     if problems or ds is None:
         raise ValidationError(problems, f"{folder}: invalid dataset")
     return ds

@@ -6,6 +6,7 @@ Rows are numbered from 0, as in `table.slice(row)` and `DataFrame.iloc[row]`. A 
 from __future__ import annotations
 
 import math
+import operator
 from collections import Counter
 from collections.abc import Mapping
 
@@ -71,6 +72,17 @@ def _null_problems(table: pa.Table, name: str, where: str, label: list[str]) -> 
     return problems
 
 
+def _offsets_ok(text: str, tokens: list[str], starts: list[int], ends: list[int]) -> bool:
+    """Fast path (C-level loops): every token is `text[start:end]`, offsets in order, in range."""
+    if not tokens:
+        return True
+    if None in starts or None in ends or starts[0] < 0 or ends[-1] > len(text):
+        return False
+    if not (all(map(operator.lt, starts, ends)) and all(map(operator.le, ends, starts[1:]))):
+        return False
+    return list(map(text.__getitem__, map(slice, starts, ends))) == tokens
+
+
 def check_instructions(table: pa.Table, where: str = "instructions.parquet") -> list[Problem]:
     """Nulls, unique ids, token lists of equal length, offsets in order and matching the text."""
     ids = table.column("id").to_pylist()
@@ -98,6 +110,8 @@ def check_instructions(table: pa.Table, where: str = "instructions.parquet") -> 
         place = f"{where} row {row}{label[row]}, field tokens"
         if not (len(toks) == len(ss) == len(es)):
             problems.append(Problem(place, f"{len(toks)} tokens but {len(ss)} token_starts and {len(es)} token_ends"))
+            continue
+        if _offsets_ok(text, toks, ss, es):
             continue
         previous_end = 0
         for k, (tok, s, e) in enumerate(zip(toks, ss, es)):

@@ -1,0 +1,78 @@
+"""Dataset IO speed: save / load / validate / hash of N instructions (default 100,000).
+
+Prints seconds per step and each step's ratio to a reference measured in the same run: reading the
+same two Parquet files with plain `pyarrow.parquet.read_table` and turning them into Python lists.
+Run: `.venv/bin/python bench/dataset_io.py [N]`.
+"""
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import pyarrow.parquet as pq
+
+from corpus.dataset import Annotation, Dataset, Instruction, load_dataset, save_dataset
+from corpus.floor import default_map
+from corpus.simulator import Simulator
+from schema.pose import Pose
+from schema.segments import Segment
+
+TEXTS = [
+    "Go down the hall.Take the 2nd door on the left, you can't miss it!",
+    "walk all the way down the right-hand hallway and then enter the last door on your right",
+    "Hi! turn left at the T, then go past two doors and take the next one (room 214)",
+]
+
+
+def build(n: int) -> Dataset:
+    graph = default_map()
+    sim = Simulator(graph)
+    start = Pose(graph.graph["start_nodes"][0], 0)
+    plans = []
+    for heading in (0, 90, 180, 270):
+        pose = Pose(start.node, heading)
+        for frame, nxt in sim.successors(pose).items():
+            if frame.action == "E":
+                plans.append((pose, frame, nxt.node))
+    created = datetime(2026, 1, 1, tzinfo=timezone.utc)
+    instructions, annotations = [], []
+    for k in range(n):
+        pose, frame, goal = plans[k % len(plans)]
+        inst = Instruction.from_text(f"i{k:06d}", TEXTS[k % 3], giver=f"g{k % 40}", route=f"r{k % 45}",
+                                     map_id="default", start=pose, goal=goal, area="A")
+        instructions.append(inst)
+        annotations.append(Annotation(inst.id, "synth", (Segment(0, len(inst.tokens), frame),), created, True))
+        if k % 4 == 0:
+            annotations.append(Annotation(inst.id, "ann2", (Segment(0, 2, frame),), created, False, "flagged"))
+    return Dataset(tuple(instructions), tuple(annotations), {"default": graph})
+
+
+def timed(label: str, fn, reference: float | None = None):  # type: ignore[no-untyped-def]
+    t = time.perf_counter()
+    out = fn()
+    dt = time.perf_counter() - t
+    ratio = f"  x{dt / reference:6.1f} reference" if reference else ""
+    print(f"{label:<34} {dt:7.2f} s{ratio}")
+    return out, dt
+
+
+def main() -> None:
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 100_000
+    ds, _ = timed(f"build {n} instructions (tokenize)", lambda: build(n))
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp) / "ds"
+        timed("save_dataset (checks + follow)", lambda: save_dataset(ds, folder))
+        _, ref = timed("reference: pq.read_table+to_pylist", lambda: [
+            pq.read_table(folder / name).to_pylist() for name in ("instructions.parquet", "annotations.parquet")
+        ])
+        timed("load_dataset(verify=False)", lambda: load_dataset(folder, verify=False), ref)
+        loaded, _ = timed("load_dataset (verify gold follow)", lambda: load_dataset(folder), ref)
+        timed("content_hash", loaded.content_hash, ref)
+        timed("examples()", loaded.examples, ref)
+
+
+if __name__ == "__main__":
+    main()
