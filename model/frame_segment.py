@@ -88,7 +88,7 @@ class FrameSegmentModel(SegmentModel):
     def _offsets(self) -> tuple[int, int, int]:
         a = len(self.token_vocab) * N_COLUMNS
         b = a + N_FILLERS
-        return a, b, b + len(self.segment_vocab)
+        return a, b, b + self.layout.size
 
     def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b, c = self._offsets()

@@ -1,33 +1,33 @@
 """Features that span a segment `[q, r)`, decomposed so that all (q, r) scores come from prefix sums.
 
-A segment's feature vector is the sum of these families (prefix before `:`), each depending on one
-boundary token, on the length, or on counts inside the segment:
+A segment's feature vector is the sum of these families, each depending on one boundary token, on
+the length, or on counts inside the segment:
 
 | family | example | depends on | why |
 | --- | --- | --- | --- |
 | `seg-bias` | `seg-bias` | nothing | a prior for starting a segment |
-| `first:`, `last:` | `first:w=take`, `last:kw=ent:door` | token q, token r-1 | how actions are opened and closed |
-| `before:`, `after:` | `before:w=then`, `after:w=<s>` | token q-1, token r | the words just outside: clause joiners, punctuation |
 | `len:` | `len:7-8` | r - q (bucketed) | segment length prior (Table 1: 7 to 18 tokens) |
-| `has:` | `has:ord:2` | count of the class in q..r-1 > 0 | which keyword classes the segment contains |
-| `period-inside` | `period-inside` | a sentence end in q..r-2 | the paper's 389 segments spanning a sentence boundary |
+| `period-inside` | `period-inside` | a sentence end among tokens q..r-2 | the paper's 389 segments spanning a sentence boundary |
+| `has:` | `has:ord:2` | the class occurs in q..r-1 | which keyword classes the segment contains |
+| `first:`, `last:` | `first:lw=take`, `last:kw=ent:door` | token q, token r-1 | how actions are opened and closed |
+| `before:`, `after:` | `before:lw=then`, `after:<end>` | token q-1, token r | the words just outside: joiners, punctuation |
 
-Boundary features of a token are its lower-cased word (`w=`), its keyword classes (`kw=`, the
-`model.features.KEYWORDS` lists) and `w=<s>`/`w=</s>` past the ends. Weights are a matrix
-(feature id x label column); `segment_scores` returns the (q, d, column) tensor of every segment's
-score in a few vectorised passes, `segment_feature_ids` the ids of one segment (for phi).
+Boundary features of a token are its `lw=` (lower-cased word) and `kw=` (keyword class) token
+features (`model.features`), so everything here is read off the token feature ids: no second
+vocabulary, and unknown words are dropped the same way. `SegmentLayout` fixes the rows of the
+segment weight matrix for a token vocabulary; `segment_scores` gives every segment's score in every
+label column in one pass (prefix counts), `segment_feature_ids` the rows active for one segment.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from model.features import KEYWORDS, SENTENCE_END, Vocabulary, keyword_classes
+from model.features import KEYWORDS, SENTENCE_END, Vocabulary
 
-SEGMENT_FEATURE_VERSION = 1
+SEGMENT_FEATURE_VERSION = 2
 """Bump when the families below change: model files record it and refuse a mismatch."""
 
 LENGTH_BUCKETS: tuple[tuple[int, int], ...] = (
@@ -36,11 +36,18 @@ LENGTH_BUCKETS: tuple[tuple[int, int], ...] = (
 KEYWORD_CLASSES: tuple[str, ...] = tuple(
     sorted({f"{cls}:{value}" for cls, words in KEYWORDS.items() for value in words.values()})
 )
-FIXED_FEATURES: tuple[str, ...] = (
+FIXED: tuple[str, ...] = (
     ("seg-bias", "period-inside")
     + tuple(f"len:{a}" if a == b else f"len:{a}+" if b >= 10**9 else f"len:{a}-{b}" for a, b in LENGTH_BUCKETS)
     + tuple(f"has:{c}" for c in KEYWORD_CLASSES)
+    + ("before:<start>", "after:<end>")
 )
+PERIOD_ROW = 1
+LEN_ROW = 2
+HAS_ROW = LEN_ROW + len(LENGTH_BUCKETS)
+BEFORE_START_ROW = HAS_ROW + len(KEYWORD_CLASSES)
+AFTER_END_ROW = BEFORE_START_ROW + 1
+ROLES: tuple[str, ...] = ("first", "last", "before", "after")
 
 
 def length_bucket(d: int) -> int:
@@ -51,83 +58,171 @@ def length_bucket(d: int) -> int:
     raise ValueError(f"segment length {d} must be positive")
 
 
-def boundary_features(tokens: Sequence[str]) -> list[list[str]]:
-    """Per token: the lower-cased word and its keyword classes."""
-    return [[f"w={t.lower()}"] + [f"kw={c}" for c in keyword_classes(t)] for t in tokens]
+_BUCKET = np.array([length_bucket(d) for d in range(1, 257)], dtype=np.int64)
 
 
 @dataclass(frozen=True)
-class SegmentFeatureLists:
-    """The string features of every boundary role (per token), before encoding."""
+class SegmentLayout:
+    """Rows of the segment weight matrix for one token vocabulary: the fixed families, then one
+    row per (role, boundary feature). Maps token feature ids to boundary/class/period."""
 
-    first: list[list[str]]   # [q] features when a segment starts at q
-    last: list[list[str]]    # [r-1] when it ends with token r-1
-    before: list[list[str]]  # [q] token q-1
-    after: list[list[str]]   # [r-1] token r
-    classes: list[list[str]]  # keyword classes of each token (for `has:`)
-    period: list[bool]       # token is a sentence end
+    boundary: np.ndarray  # (F,) token feature id -> boundary index, or -1
+    keyword: np.ndarray   # (F,) token feature id -> keyword class index, or -1
+    period: np.ndarray    # (F,) token feature id -> 1 if it is `lw=` of a sentence end
+    n_boundary: int
+
+    @classmethod
+    def of(cls, vocab: Vocabulary) -> SegmentLayout:
+        boundary = np.full(len(vocab), -1, np.int64)
+        keyword = np.full(len(vocab), -1, np.int64)
+        period = np.zeros(len(vocab), np.int64)
+        nb = 0
+        kw_index = {c: i for i, c in enumerate(KEYWORD_CLASSES)}
+        for i, name in enumerate(vocab.names):
+            if name.startswith("lw=") or name.startswith("kw="):
+                boundary[i] = nb
+                nb += 1
+            if name.startswith("kw="):
+                keyword[i] = kw_index.get(name[3:], -1)
+            if name.startswith("lw=") and name[3:] in SENTENCE_END:
+                period[i] = 1
+        return cls(boundary, keyword, period, nb)
+
+    @property
+    def size(self) -> int:
+        """Number of rows (segment features)."""
+        return len(FIXED) + len(ROLES) * self.n_boundary
+
+    def role_row(self, role: str, b: int) -> int:
+        return len(FIXED) + ROLES.index(role) * self.n_boundary + b
+
+    def names(self, vocab: Vocabulary) -> list[str]:
+        """Human-readable name of each row (for inspection and tests)."""
+        boundary_names = [n for n in vocab.names if n.startswith("lw=") or n.startswith("kw=")]
+        return list(FIXED) + [f"{role}:{n}" for role in ROLES for n in boundary_names]
 
 
-def segment_feature_lists(tokens: Sequence[str]) -> SegmentFeatureLists:
-    b = boundary_features(tokens)
-    n = len(tokens)
-    return SegmentFeatureLists(
-        first=[[f"first:{f}" for f in b[i]] for i in range(n)],
-        last=[[f"last:{f}" for f in b[i]] for i in range(n)],
-        before=[[f"before:{f}" for f in (b[i - 1] if i > 0 else ["w=<s>"])] for i in range(n)],
-        after=[[f"after:{f}" for f in (b[i + 1] if i + 1 < n else ["w=</s>"])] for i in range(n)],
-        classes=[keyword_classes(t) for t in tokens],
-        period=[t.lower() in SENTENCE_END for t in tokens],
-    )
-
-
-def fit_segment_vocabulary(lists: Sequence[SegmentFeatureLists]) -> Vocabulary:
-    """The fixed families first, then every boundary feature seen in training."""
-    seen: dict[str, None] = dict.fromkeys(FIXED_FEATURES)
-    for sfl in lists:
-        for role in (sfl.first, sfl.last, sfl.before, sfl.after):
-            for feats in role:
-                seen.update(dict.fromkeys(feats))
-    return Vocabulary(tuple(seen))
+@njit(cache=True)
+def _inputs(indptr: np.ndarray, indices: np.ndarray, boundary: np.ndarray, keyword: np.ndarray,
+            period: np.ndarray, n_classes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    n = indptr.shape[0] - 1
+    bptr = np.zeros(n + 1, np.int64)
+    bidx = np.empty(indices.shape[0], np.int64)
+    has = np.zeros((n_classes, n + 1), np.int64)
+    per = np.zeros(n + 1, np.int64)
+    m = 0
+    for t in range(n):
+        is_period = 0
+        for a in range(indptr[t], indptr[t + 1]):
+            f = indices[a]
+            if boundary[f] >= 0:
+                bidx[m] = boundary[f]
+                m += 1
+            if keyword[f] >= 0:
+                has[keyword[f], t + 1] = 1
+            if period[f]:
+                is_period = 1
+        bptr[t + 1] = m
+        per[t + 1] = per[t] + is_period
+        for c in range(n_classes):
+            has[c, t + 1] += has[c, t]
+    return bptr, bidx[:m].copy(), has, per
 
 
 @dataclass(frozen=True)
 class SegmentInputs:
-    """One instruction's segment features as id arrays: CSR rows per role, prefix counts."""
+    """One instruction's boundary feature rows (CSR) and prefix counts of classes and periods."""
 
     n: int
-    first: tuple[np.ndarray, np.ndarray]
-    last: tuple[np.ndarray, np.ndarray]
-    before: tuple[np.ndarray, np.ndarray]
-    after: tuple[np.ndarray, np.ndarray]
-    has_ids: np.ndarray     # (C,) vocabulary ids of the keyword classes present in the instruction
-    has_prefix: np.ndarray  # (C, n+1) prefix counts of each present class
-    period_prefix: np.ndarray  # (n+1,) prefix counts of sentence ends
-    fixed: np.ndarray       # ids: seg-bias, period-inside, then the length buckets
+    bptr: np.ndarray
+    bidx: np.ndarray
+    has_prefix: np.ndarray     # (C, n+1)
+    period_prefix: np.ndarray  # (n+1,)
+    n_boundary: int
 
 
-def encode_segments(sfl: SegmentFeatureLists, vocab: Vocabulary) -> SegmentInputs:
-    n = len(sfl.period)
-    present = sorted({c for cs in sfl.classes for c in cs})
-    has_ids = np.array([vocab.index[f"has:{c}"] for c in present], dtype=np.int64)
-    has_prefix = np.zeros((len(present), n + 1), dtype=np.int64)
-    for i, cs in enumerate(sfl.classes):
-        for c in cs:
-            has_prefix[present.index(c), i + 1] += 1
-    has_prefix = np.cumsum(has_prefix, axis=1)
-    period_prefix = np.concatenate([[0], np.cumsum(np.asarray(sfl.period, dtype=np.int64))]).astype(np.int64)
-    fixed = np.array([vocab.index[f] for f in FIXED_FEATURES[: 2 + len(LENGTH_BUCKETS)]], dtype=np.int64)
-    return SegmentInputs(
-        n=n,
-        first=vocab.encode(sfl.first),
-        last=vocab.encode(sfl.last),
-        before=vocab.encode(sfl.before),
-        after=vocab.encode(sfl.after),
-        has_ids=has_ids,
-        has_prefix=has_prefix,
-        period_prefix=period_prefix,
-        fixed=fixed,
-    )
+def segment_inputs(tokens: tuple[np.ndarray, np.ndarray], layout: SegmentLayout) -> SegmentInputs:
+    """From an instruction's token feature CSR (`Vocabulary.encode`)."""
+    indptr, indices = tokens
+    bptr, bidx, has, per = _inputs(indptr, indices, layout.boundary, layout.keyword, layout.period,
+                                   len(KEYWORD_CLASSES))
+    return SegmentInputs(indptr.shape[0] - 1, bptr, bidx, has, per, layout.n_boundary)
+
+
+@njit(cache=True)
+def segment_scores_kernel(bptr: np.ndarray, bidx: np.ndarray, has_prefix: np.ndarray, period_prefix: np.ndarray,
+                          weights: np.ndarray, nb: int, dmax: int) -> np.ndarray:
+    """(n, dmax, columns) segment scores; -inf past the end. See `segment_scores`."""
+    n = bptr.shape[0] - 1
+    ncol = weights.shape[1]
+    nfix = AFTER_END_ROW + 1
+    first = np.zeros((n, ncol))
+    last = np.zeros((n, ncol))
+    before = np.zeros((n, ncol))  # [q]: token q-1
+    after = np.zeros((n, ncol))   # [r-1]: token r
+    for t in range(n):
+        for a in range(bptr[t], bptr[t + 1]):
+            b = bidx[a]
+            for col in range(ncol):
+                first[t, col] += weights[nfix + b, col]
+                last[t, col] += weights[nfix + nb + b, col]
+                if t + 1 < n:
+                    before[t + 1, col] += weights[nfix + 2 * nb + b, col]
+                if t > 0:
+                    after[t - 1, col] += weights[nfix + 3 * nb + b, col]
+    for col in range(ncol):
+        if n > 0:
+            before[0, col] += weights[BEFORE_START_ROW, col]
+            after[n - 1, col] += weights[AFTER_END_ROW, col]
+    out = np.full((n, dmax, ncol), -np.inf)
+    nbk = _BUCKET.shape[0]
+    ncls = has_prefix.shape[0]
+    present = np.zeros(ncls, np.int64)
+    npresent = 0
+    for c in range(ncls):
+        if n > 0 and has_prefix[c, n] > 0:
+            present[npresent] = c
+            npresent += 1
+    for q in range(n):
+        for d in range(1, min(dmax, n - q) + 1):
+            r = q + d
+            bucket = _BUCKET[min(d, nbk) - 1]
+            inside = period_prefix[r - 1] - period_prefix[q] > 0
+            for col in range(ncol):
+                v = first[q, col] + last[r - 1, col] + before[q, col] + after[r - 1, col] + weights[0, col]
+                v += weights[LEN_ROW + bucket, col]
+                if inside:
+                    v += weights[PERIOD_ROW, col]
+                out[q, d - 1, col] = v
+            for i in range(npresent):
+                c = present[i]
+                if has_prefix[c, r] - has_prefix[c, q] > 0:
+                    for col in range(ncol):
+                        out[q, d - 1, col] += weights[HAS_ROW + c, col]
+    return out
+
+
+def segment_scores(inputs: SegmentInputs, weights: np.ndarray, dmax: int) -> np.ndarray:
+    """(n, dmax, columns): score of segment [q, q+d+1) in each label column; -inf past the end.
+    `weights` is (layout.size, columns)."""
+    return segment_scores_kernel(inputs.bptr, inputs.bidx, inputs.has_prefix, inputs.period_prefix,
+                                 np.ascontiguousarray(weights), inputs.n_boundary, dmax)
+
+
+def segment_feature_ids(inputs: SegmentInputs, q: int, r: int) -> np.ndarray:
+    """The segment weight rows active for segment [q, r) (one entry per active feature)."""
+    nfix, nb, n = len(FIXED), inputs.n_boundary, inputs.n
+    parts = [
+        np.array([0, LEN_ROW + length_bucket(r - q)], np.int64),
+        nfix + inputs.bidx[inputs.bptr[q]: inputs.bptr[q + 1]],
+        nfix + nb + inputs.bidx[inputs.bptr[r - 1]: inputs.bptr[r]],
+        nfix + 2 * nb + inputs.bidx[inputs.bptr[q - 1]: inputs.bptr[q]] if q > 0 else np.array([BEFORE_START_ROW]),
+        nfix + 3 * nb + inputs.bidx[inputs.bptr[r]: inputs.bptr[r + 1]] if r < n else np.array([AFTER_END_ROW]),
+        HAS_ROW + np.flatnonzero(inputs.has_prefix[:, r] - inputs.has_prefix[:, q] > 0),
+    ]
+    if inputs.period_prefix[r - 1] - inputs.period_prefix[q] > 0:
+        parts.append(np.array([PERIOD_ROW]))
+    return np.concatenate(parts).astype(np.int64)
 
 
 @njit(cache=True)
@@ -137,62 +232,6 @@ def csr_rows_sum(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray) -
     out = np.zeros((n, weights.shape[1]))
     for i in range(n):
         for a in range(indptr[i], indptr[i + 1]):
-            out[i, :] += weights[indices[a], :]
+            for c in range(weights.shape[1]):
+                out[i, c] += weights[indices[a], c]
     return out
-
-
-_BUCKET = np.array([length_bucket(d) for d in range(1, 257)] + [len(LENGTH_BUCKETS) - 1], dtype=np.int64)
-
-
-@njit(cache=True)
-def _segment_scores(
-    sf: np.ndarray, sl: np.ndarray, sb: np.ndarray, sa: np.ndarray, has_w: np.ndarray,
-    has_prefix: np.ndarray, period_prefix: np.ndarray, fixed_w: np.ndarray, bucket: np.ndarray, dmax: int,
-) -> np.ndarray:
-    n, ncol = sf.shape
-    out = np.full((n, dmax, ncol), -np.inf)
-    nb = bucket.shape[0]
-    for q in range(n):
-        for d in range(1, min(dmax, n - q) + 1):
-            r = q + d
-            b = bucket[min(d - 1, nb - 1)]
-            inside = period_prefix[r - 1] - period_prefix[q] > 0
-            for col in range(ncol):
-                v = sf[q, col] + sl[r - 1, col] + sb[q, col] + sa[r - 1, col] + fixed_w[0, col]
-                v += fixed_w[2 + b, col]
-                if inside:
-                    v += fixed_w[1, col]
-                out[q, d - 1, col] = v
-            for c in range(has_prefix.shape[0]):
-                if has_prefix[c, r] - has_prefix[c, q] > 0:
-                    for col in range(ncol):
-                        out[q, d - 1, col] += has_w[c, col]
-    return out
-
-
-def segment_scores(inputs: SegmentInputs, weights: np.ndarray, dmax: int) -> np.ndarray:
-    """(n, dmax, columns): score of segment [q, q+d+1) in each label column; -inf past the end.
-    `weights` is (segment vocabulary size, columns)."""
-    sf = csr_rows_sum(*inputs.first, weights)
-    sl = csr_rows_sum(*inputs.last, weights)
-    sb = csr_rows_sum(*inputs.before, weights)
-    sa = csr_rows_sum(*inputs.after, weights)
-    return _segment_scores(
-        sf, sl, sb, sa, weights[inputs.has_ids], inputs.has_prefix, inputs.period_prefix,
-        weights[inputs.fixed], _BUCKET, dmax,
-    )
-
-
-def segment_feature_ids(inputs: SegmentInputs, q: int, r: int) -> np.ndarray:
-    """The segment-vocabulary ids active for segment [q, r) (one entry per active feature)."""
-    parts = [
-        inputs.first[1][inputs.first[0][q]: inputs.first[0][q + 1]],
-        inputs.last[1][inputs.last[0][r - 1]: inputs.last[0][r]],
-        inputs.before[1][inputs.before[0][q]: inputs.before[0][q + 1]],
-        inputs.after[1][inputs.after[0][r - 1]: inputs.after[0][r]],
-        inputs.fixed[[0, 2 + length_bucket(r - q)]],
-        inputs.has_ids[inputs.has_prefix[:, r] - inputs.has_prefix[:, q] > 0],
-    ]
-    if inputs.period_prefix[r - 1] - inputs.period_prefix[q] > 0:
-        parts.append(inputs.fixed[[1]])
-    return np.concatenate(parts).astype(np.int64)

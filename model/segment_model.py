@@ -22,13 +22,7 @@ from model.analysis import Analysis
 from model.features import FEATURE_VERSION, Vocabulary, token_features
 from model.perceptron import PerceptronState, SparseVector, train_perceptron
 from model.segment_decoders import Items, decode, map_succ
-from model.segment_features import (
-    SEGMENT_FEATURE_VERSION,
-    SegmentInputs,
-    encode_segments,
-    fit_segment_vocabulary,
-    segment_feature_lists,
-)
+from model.segment_features import SEGMENT_FEATURE_VERSION, SegmentInputs, SegmentLayout, segment_inputs
 from schema.frames import VALID_FRAMES
 from schema.pose import Pose
 from schema.segments import Segment
@@ -90,10 +84,10 @@ class SegmentModel:
     name: ClassVar[str]
     """System name without `-backend`."""
 
-    def __init__(self, token_vocab: Vocabulary, segment_vocab: Vocabulary, state: PerceptronState,
-                 max_len: int, backend: bool = False, epochs: int = DEFAULT_EPOCHS) -> None:
+    def __init__(self, token_vocab: Vocabulary, state: PerceptronState, max_len: int, backend: bool = False,
+                 epochs: int = DEFAULT_EPOCHS) -> None:
         self.token_vocab = token_vocab
-        self.segment_vocab = segment_vocab
+        self.layout = SegmentLayout.of(token_vocab)
         self.state = state
         self.max_len = int(max_len)
         self.backend = bool(backend)
@@ -110,7 +104,7 @@ class SegmentModel:
 
     @property
     def dim(self) -> int:
-        return self.layout_dim(len(self.token_vocab), len(self.segment_vocab))
+        return self.layout_dim(len(self.token_vocab), self.layout.size)
 
     # ---- what the subclasses define ------------------------------------------------------------
 
@@ -124,12 +118,12 @@ class SegmentModel:
     # ---- encoding and decoding -----------------------------------------------------------------
 
     def encode(self, tokens: Sequence[str]) -> Encoded:
-        tokens = list(tokens)
-        return Encoded(
-            len(tokens),
-            self.token_vocab.encode(token_features(tokens)),
-            encode_segments(segment_feature_lists(tokens), self.segment_vocab),
-        )
+        return self.encode_features(token_features(list(tokens)))
+
+    def encode_features(self, feature_lists: Sequence[Sequence[str]]) -> Encoded:
+        """From token feature strings (`model.features.token_features`), e.g. extracted once."""
+        tokens = self.token_vocab.encode(feature_lists)
+        return Encoded(len(feature_lists), tokens, segment_inputs(tokens, self.layout))
 
     def decode_items(self, w: np.ndarray, x: Encoded, succ: np.ndarray | None, k: int = 1) -> list[tuple[float, Items]]:
         seg, cls, trans = self._scores(w, x)
@@ -157,9 +151,12 @@ class SegmentModel:
 
     def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
         """The k best distinct analyses (k <= 5), best first; with the back end all feasible from `start`."""
+        return self.predict_encoded(self.encode(tokens), start, sim, k)
+
+    def predict_encoded(self, x: Encoded, start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
+        """`predict` from `encode_features` output (features extracted once, e.g. in a benchmark)."""
         if not 1 <= k <= MAX_K:
             raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
-        x = self.encode(tokens)
         found = self.decode_items(self.averaged(), x, self._succ(start, sim), k)
         return [Analysis(items_to_segments(items), score) for score, items in found]
 
@@ -186,33 +183,32 @@ class SegmentModel:
 
         epochs = DEFAULT_EPOCHS if epochs is None else int(epochs)
         words = [[t.text for t in ex.instruction.tokens] for ex in examples]
-        token_vocab = Vocabulary.fit(token_features(w) for w in words)
-        segment_vocab = fit_segment_vocabulary([segment_feature_lists(w) for w in words])
+        feats = [token_features(w) for w in words]
+        token_vocab = Vocabulary.fit(feats)
         longest = max((len(s) for ex in examples for s in ex.segments), default=1)
-        model = cls._empty(token_vocab, segment_vocab, default_max_len(longest), backend, epochs)
+        model = cls._empty(token_vocab, default_max_len(longest), backend, epochs)
         sims: dict[str, Simulator] = {}
         items = []
-        for ex, w in zip(examples, words):
+        for ex, f in zip(examples, feats):
             succ = None
             if backend:
                 mid = ex.instruction.map_id
                 if mid not in sims:
                     sims[mid] = Simulator(maps[mid])
                 succ = map_succ(sims[mid].pose_graph(ex.instruction.start).succ)
-            items.append(_Item(model.encode(w), tuple(sorted(ex.segments)), succ))
+            items.append(_Item(model.encode_features(f), tuple(sorted(ex.segments)), succ))
         train_perceptron(items, model.dim, model._decode_item, model._phi_item, epochs=epochs, seed=seed,
                          state=model.state, progress=progress)
         model._averaged = None
         return model
 
     @classmethod
-    def _empty(cls, token_vocab: Vocabulary, segment_vocab: Vocabulary, max_len: int, backend: bool,
-               epochs: int) -> SegmentModel:
-        dim = cls.layout_dim(len(token_vocab), len(segment_vocab))
-        return cls(token_vocab, segment_vocab, PerceptronState.zeros(dim), max_len, backend, epochs)
+    def _empty(cls, token_vocab: Vocabulary, max_len: int, backend: bool, epochs: int) -> SegmentModel:
+        dim = cls.layout_dim(len(token_vocab), SegmentLayout.of(token_vocab).size)
+        return cls(token_vocab, PerceptronState.zeros(dim), max_len, backend, epochs)
 
     @classmethod
-    def layout_dim(cls, n_token_features: int, n_segment_features: int) -> int:
+    def layout_dim(cls, n_token_features: int, n_segment_rows: int) -> int:
         raise NotImplementedError
 
     def _decode_item(self, w: np.ndarray, item: _Item) -> tuple[Segment, ...]:
@@ -226,7 +222,6 @@ class SegmentModel:
     def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         return self.state.to_arrays(), {
             "token_vocabulary": self.token_vocab.to_json(),
-            "segment_vocabulary": self.segment_vocab.to_json(),
             "max_len": self.max_len,
             "backend": self.backend,
             "epochs": self.epochs,
@@ -240,11 +235,10 @@ class SegmentModel:
                           ("segment_feature_version", SEGMENT_FEATURE_VERSION)):
             if meta.get(key) != want:
                 raise ValueError(f"{key} is {meta.get(key)!r}, this wayframe reads {want}")
-        for key in ("token_vocabulary", "segment_vocabulary", "max_len", "backend"):
+        for key in ("token_vocabulary", "max_len", "backend"):
             if key not in meta:
                 raise ValueError(f"metadata has no {key!r}")
         if not isinstance(meta["max_len"], int) or isinstance(meta["max_len"], bool):
             raise ValueError(f"max_len must be an integer, not {meta['max_len']!r}")
-        return cls(Vocabulary.from_json(meta["token_vocabulary"]), Vocabulary.from_json(meta["segment_vocabulary"]),
-                   PerceptronState.from_arrays(dict(arrays)), meta["max_len"], bool(meta["backend"]),
-                   int(meta.get("epochs", DEFAULT_EPOCHS)))
+        return cls(Vocabulary.from_json(meta["token_vocabulary"]), PerceptronState.from_arrays(dict(arrays)),
+                   meta["max_len"], bool(meta["backend"]), int(meta.get("epochs", DEFAULT_EPOCHS)))

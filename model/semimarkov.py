@@ -39,7 +39,7 @@ class SemiMarkovModel(SegmentModel):
 
     def _offsets(self) -> tuple[int, int]:
         a = len(self.token_vocab) * N_LABELS
-        return a, a + len(self.segment_vocab) * N_LABELS
+        return a, a + self.layout.size * N_LABELS
 
     def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b = self._offsets()

@@ -5,7 +5,6 @@ import numpy as np
 
 from corpus.dataset import Example, Instruction
 from model.features import Vocabulary, token_features
-from model.segment_features import fit_segment_vocabulary, segment_feature_lists
 from schema.frames import Frame
 from schema.pose import Pose
 from schema.segments import Segment
@@ -48,14 +47,8 @@ def random_floor(rng: np.random.Generator, name: str = "rand"):
 START = Pose("H0", 0.0)
 
 
-def vocabularies(words=LEXICON):
-    words = list(words)
-    return Vocabulary.fit([token_features(words)]), fit_segment_vocabulary([segment_feature_lists(words)])
-
-
 def random_model(cls, rng: np.random.Generator, *, backend: bool = False, max_len: int = 6):
-    tv, sv = vocabularies()
-    model = cls._empty(tv, sv, max_len, backend, 5)
+    model = cls._empty(Vocabulary.fit([token_features(list(LEXICON))]), max_len, backend, 5)
     model.state.w[:] = rng.normal(size=model.dim)
     return model
 

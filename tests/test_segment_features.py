@@ -4,55 +4,60 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from model.features import Vocabulary, token_features
 from model.segment_features import (
+    FIXED,
     LENGTH_BUCKETS,
-    encode_segments,
-    fit_segment_vocabulary,
+    SegmentLayout,
     length_bucket,
     segment_feature_ids,
-    segment_feature_lists,
+    segment_inputs,
     segment_scores,
 )
 
 WORDS = "Take the second door on the left . Then turn right at the end of the hall".split()
 
 
-def vocab_and_inputs(words):
-    vocab = fit_segment_vocabulary([segment_feature_lists(words)])
-    return vocab, encode_segments(segment_feature_lists(words), vocab)
+def setup(train_words, words):
+    vocab = Vocabulary.fit([token_features(train_words)])
+    layout = SegmentLayout.of(vocab)
+    return vocab, layout, segment_inputs(vocab.encode(token_features(words)), layout)
 
 
-def names(vocab, ids):
-    return sorted(vocab.names[i] for i in ids)
+def names(vocab, layout, ids):
+    all_names = layout.names(vocab)
+    assert len(all_names) == layout.size
+    return sorted(all_names[i] for i in ids)
 
 
 def test_families_of_one_segment():
-    vocab, inputs = vocab_and_inputs(WORDS)
-    got = names(vocab, segment_feature_ids(inputs, 0, 9))  # "Take ... left . Then"
-    assert "first:w=take" in got and "last:w=then" in got
-    assert "before:w=<s>" in got and "after:w=turn" in got
+    vocab, layout, inputs = setup(WORDS, WORDS)
+    got = names(vocab, layout, segment_feature_ids(inputs, 0, 9))  # "Take ... left . Then"
+    assert "first:lw=take" in got and "last:lw=then" in got and "first:kw=verb:take" in got
+    assert "before:<start>" in got and "after:lw=turn" in got
     assert "len:9-11" in got and "seg-bias" in got
     assert "has:ord:2" in got and "has:ent:door" in got and "has:dir:left" in got
     assert "period-inside" in got
     # the period as the last token is not inside
-    got = names(vocab, segment_feature_ids(inputs, 0, 8))
-    assert "period-inside" not in got and "last:w=." in got and "len:7-8" in got and "has:dir:right" not in got
+    got = names(vocab, layout, segment_feature_ids(inputs, 0, 8))
+    assert "period-inside" not in got and "last:lw=." in got and "len:7-8" in got and "has:dir:right" not in got
+    got = names(vocab, layout, segment_feature_ids(inputs, 9, 17))
+    assert "before:lw=then" in got and "after:<end>" in got and "first:lw=turn" in got
 
 
 def test_length_buckets_cover_every_length():
     assert [length_bucket(d) for d in (1, 2, 5, 6, 7, 31, 500)] == [0, 1, 4, 4, 5, 10, 10]
-    assert len(LENGTH_BUCKETS) == 11
+    assert len(LENGTH_BUCKETS) == 11 and len(set(FIXED)) == len(FIXED)
     with pytest.raises(ValueError):
         length_bucket(0)
 
 
-@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("seed", range(6))
 def test_prefix_sum_scores_equal_feature_sums(seed):
     rng = np.random.default_rng(seed)
     words = list(rng.choice(WORDS, size=int(rng.integers(1, 14))))
-    vocab, inputs = vocab_and_inputs(WORDS)
-    inputs = encode_segments(segment_feature_lists(words), vocab)
-    weights = rng.normal(size=(len(vocab), 3))
+    vocab, layout, inputs = setup(WORDS, words)
+    weights = rng.normal(size=(layout.size, 3))
     dmax = int(rng.integers(1, 10))
     scores = segment_scores(inputs, weights, dmax)
     n = len(words)
@@ -67,7 +72,6 @@ def test_prefix_sum_scores_equal_feature_sums(seed):
 
 
 def test_unknown_words_are_dropped():
-    vocab, _ = vocab_and_inputs(["go", "left"])
-    inputs = encode_segments(segment_feature_lists(["zebra", "left"]), vocab)
-    got = names(vocab, segment_feature_ids(inputs, 0, 2))
-    assert not any("zebra" in g for g in got) and "last:w=left" in got
+    vocab, layout, inputs = setup(["go", "left"], ["zebra", "left"])
+    got = names(vocab, layout, segment_feature_ids(inputs, 0, 2))
+    assert not any("zebra" in g for g in got) and "last:lw=left" in got and "has:dir:left" in got
