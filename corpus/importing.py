@@ -85,7 +85,7 @@ def detect_format(path: Path) -> str:
 
 
 def reader_for(fmt: str, path: Path) -> Callable[..., Iterator[Record | Rejected]]:
-    """The streaming reader of a format (raw: CSV or JSONL by the file's suffix)."""
+    """The streaming reader of a format (raw: CSV or JSONL by the suffix, else by a leading `{`)."""
     from corpus import conll, jsonl, rawtext
 
     if fmt == "conll":
@@ -93,8 +93,18 @@ def reader_for(fmt: str, path: Path) -> Callable[..., Iterator[Record | Rejected
     if fmt == "jsonl":
         return jsonl.read_jsonl
     if fmt == "raw":
-        return rawtext.read_raw_jsonl if path.suffix.lower() in (".jsonl", ".ndjson", ".json") else rawtext.read_raw_csv
+        suffix = path.suffix.lower()
+        if suffix in (".jsonl", ".ndjson", ".json"):
+            return rawtext.read_raw_jsonl
+        if suffix != ".csv" and _first_character(path) == "{":
+            return rawtext.read_raw_jsonl
+        return rawtext.read_raw_csv
     raise WayframeError(f"format {fmt!r}: choose one of {', '.join(FORMATS)}")
+
+
+def _first_character(path: Path) -> str:
+    with open(path, encoding="utf-8-sig", errors="replace") as f:
+        return f.read(256).lstrip()[:1]
 
 
 def import_file(file: str | os.PathLike[str], workspace: str | os.PathLike[str] = DEFAULT_WORKSPACE, *,
@@ -293,7 +303,7 @@ class _Staged:
         return self.staging / f"{name}.parquet"
 
 
-def _concatenate(target: Path, parts: list[Path], name: str) -> None:
+def _concatenate(target: Path, parts: list[Path], name: str, batch: int = BATCH) -> None:
     """Write the rows of `parts` (Parquet files, in order) to `target` atomically, batch by batch."""
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -308,8 +318,8 @@ def _concatenate(target: Path, parts: list[Path], name: str) -> None:
             writer = pq.ParquetWriter(handle, schema, compression="zstd")
             try:
                 for part in parts:
-                    for batch in pq.ParquetFile(part).iter_batches(batch_size=BATCH):
-                        writer.write_table(conform(pa.Table.from_batches([batch]), name))
+                    for rows in pq.ParquetFile(part).iter_batches(batch_size=batch):
+                        writer.write_table(conform(pa.Table.from_batches([rows]), name))
             finally:
                 writer.close()
             handle.flush()
@@ -332,7 +342,7 @@ def _merge_into(ws: Path, staged: _Staged) -> None:
             if not new.exists():
                 continue
             target = ws / f"{name}.parquet"
-            _concatenate(target, [target, new] if target.exists() else [new], name)
+            _concatenate(target, [target, new] if target.exists() else [new], name, staged.size)
 
 
 def _create_workspace(ws: Path, staged: _Staged, maps: dict[str, nx.Graph]) -> None:
@@ -344,7 +354,7 @@ def _create_workspace(ws: Path, staged: _Staged, maps: dict[str, nx.Graph]) -> N
     with atomic_folder(ws) as build:
         for name, empty in zip(staged.NAMES, (instructions_to_table, annotations_to_table)):
             if staged.path(name).exists():
-                _concatenate(build / f"{name}.parquet", [staged.path(name)], name)
+                _concatenate(build / f"{name}.parquet", [staged.path(name)], name, staged.size)
             else:
                 write_table(empty([]), build / f"{name}.parquet", name)
         (build / "maps").mkdir()
