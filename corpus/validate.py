@@ -7,9 +7,12 @@ is follow-able: its frames, followed from the start pose on the instruction's ma
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import networkx as nx
+import pyarrow as pa
 
 from corpus.dataset import (
     ANNOTATIONS_FILE,
@@ -21,7 +24,7 @@ from corpus.dataset import (
 )
 from corpus.store import open_table
 from schema.errors import Problem, ValidationError, WayframeError
-from schema.validate import CHECKS, check_annotations, check_instructions
+from schema.validate import CHECKS, check_annotations, check_instructions, rows_with_problems
 
 DEFAULT_MAP_ID = "default"
 
@@ -43,45 +46,93 @@ def _load_map_file(path: Path) -> tuple[nx.Graph | None, list[Problem]]:
         return None, [Problem(str(path), str(err))]
 
 
-def read_folder(folder: str | os.PathLike[str]) -> tuple[Dataset | None, list[Problem]]:
-    """Read a dataset folder, checking layouts, rows, maps and references (not follow-ability).
-    Returns the Dataset (None if anything is wrong) and every problem found."""
-    root = Path(folder)
+@dataclass(frozen=True)
+class _Reading:
+    """A dataset folder as read: the clean rows as a Dataset, every problem, and for each kept
+    instruction / annotation its row in the file (so later problems name the right row)."""
+
+    dataset: Dataset | None
+    problems: list[Problem]
+    instruction_rows: tuple[int, ...] = ()
+    annotation_rows: tuple[int, ...] = ()
+
+
+def _indices(rows: Sequence[int]) -> pa.Array:
+    return pa.array(rows, pa.int64())
+
+
+def _read(root: Path) -> _Reading:
     i_where, a_where = str(root / INSTRUCTIONS_FILE), str(root / ANNOTATIONS_FILE)
     instructions, problems = open_table(root / INSTRUCTIONS_FILE, "instructions")
     annotations, a_problems = open_table(root / ANNOTATIONS_FILE, "annotations")
     problems += a_problems
-    if instructions is not None:
-        problems += check_instructions(instructions, i_where)
-    if annotations is not None:
-        counts = _token_counts(instructions) if instructions is not None else None
-        problems += check_annotations(annotations, a_where, counts)
     maps: dict[str, nx.Graph] = {}
+    broken_maps: set[str] = set()
     maps_dir = root / MAPS_FOLDER
     if maps_dir.is_dir():
         for path in sorted(maps_dir.glob("*.json")):
             graph, map_problems = _load_map_file(path)
             problems += map_problems
-            if graph is not None:
+            if graph is None:
+                broken_maps.add(path.stem)
+            else:
                 maps[path.stem] = graph
-    if problems or instructions is None or annotations is None:
-        return None, problems
-    if DEFAULT_MAP_ID not in maps and DEFAULT_MAP_ID in set(instructions.column("map_id").to_pylist()):
+    if instructions is None or annotations is None:
+        return _Reading(None, problems)
+    i_problems = check_instructions(instructions, i_where)
+    a_problems = check_annotations(annotations, a_where, _token_counts(instructions))
+    problems += i_problems + a_problems
+    if DEFAULT_MAP_ID not in maps and DEFAULT_MAP_ID not in broken_maps and DEFAULT_MAP_ID in set(
+        instructions.column("map_id").to_pylist()
+    ):
         from corpus import floor
 
         maps[DEFAULT_MAP_ID] = floor.default_map()  # the bundled floor need not be copied into every folder
-    ds = Dataset(instructions_from_table(instructions), annotations_from_table(annotations), maps)
-    problems = reference_problems(ds, i_where, str(maps_dir))
-    return (None, problems) if problems else (ds, [])
+    # Keep the clean rows, so that references and follow-ability are checked for them too.
+    bad_i = rows_with_problems(i_problems, i_where)
+    map_ids = instructions.column("map_id").to_pylist()
+    bad_i |= {r for r, m in enumerate(map_ids) if m in broken_maps}  # its map's problems are reported
+    i_rows = tuple(r for r in range(instructions.num_rows) if r not in bad_i)
+    kept_ids = set(instructions.column("id").take(_indices(i_rows)).to_pylist())
+    bad_a = rows_with_problems(a_problems, a_where)
+    a_ids = annotations.column("instruction_id").to_pylist()
+    a_rows = tuple(r for r in range(annotations.num_rows) if r not in bad_a and a_ids[r] in kept_ids)
+    ds = Dataset(
+        instructions_from_table(instructions.take(_indices(i_rows))),
+        annotations_from_table(annotations.take(_indices(a_rows))),
+        maps,
+    )
+    problems += reference_problems(ds, i_where, str(maps_dir), rows=i_rows)
+    return _Reading(ds, problems, i_rows, a_rows)
 
 
-def reference_problems(ds: Dataset, where: str = "instructions", maps_where: str = "maps") -> list[Problem]:
-    """Each instruction's map is present, its start node is a hallway node of it, its goal a node of it."""
+def read_folder(folder: str | os.PathLike[str]) -> tuple[Dataset | None, list[Problem]]:
+    """Read a dataset folder, checking layouts, rows, maps and references (not follow-ability).
+    Returns the Dataset (None if anything is wrong) and every problem found."""
+    reading = _read(Path(folder))
+    return (None, reading.problems) if reading.problems else (reading.dataset, [])
+
+
+def check_folder(folder: str | os.PathLike[str]) -> list[Problem]:
+    """Every problem of a dataset folder, gold follow-ability included (checked for every clean row)."""
+    root = Path(folder)
+    reading = _read(root)
+    problems = list(reading.problems)
+    if reading.dataset is not None:
+        problems += follow_problems(reading.dataset, str(root / ANNOTATIONS_FILE), rows=reading.annotation_rows)
+    return problems
+
+
+def reference_problems(
+    ds: Dataset, where: str = "instructions", maps_where: str = "maps", rows: Sequence[int] | None = None
+) -> list[Problem]:
+    """Each instruction's map is present, its start node is a hallway node of it, its goal a node of it.
+    `rows` gives each instruction's row in the file (default: its position)."""
     from corpus.floor import HALL_KINDS
 
     problems: list[Problem] = []
-    for row, inst in enumerate(ds.instructions):
-        at = f"{where} row {row} (id {inst.id})"
+    for k, inst in enumerate(ds.instructions):
+        at = f"{where} row {rows[k] if rows is not None else k} (id {inst.id})"
         graph = ds.maps.get(inst.map_id)
         if graph is None:
             problems.append(Problem(f"{at}, field map_id", f"map {inst.map_id!r} is not in {maps_where}"))
@@ -102,18 +153,19 @@ def _room(graph: nx.Graph, node: str) -> str:
     return f"{node} (room {label})" if label else node
 
 
-def follow_problems(ds: Dataset, where: str = "annotations") -> list[Problem]:
+def follow_problems(ds: Dataset, where: str = "annotations", rows: Sequence[int] | None = None) -> list[Problem]:
     """Every gold annotation whose frames, followed from the start pose, do not end at the goal:
-    where following fails and why, or which node it reaches instead."""
+    where following fails and why, or which node it reaches instead. `rows` gives each
+    annotation's row in the file (default: its position)."""
     from corpus.simulator import Simulator
 
     sims: dict[str, Simulator] = {}
     results: dict[tuple[str, object, tuple[object, ...]], object] = {}
     problems: list[Problem] = []
-    for row, ann in enumerate(ds.annotations):
+    for k, ann in enumerate(ds.annotations):
         if not ann.gold:
             continue
-        at = f"{where} row {row} (instruction {ann.instruction_id}), field segments"
+        at = f"{where} row {rows[k] if rows is not None else k} (instruction {ann.instruction_id}), field segments"
         inst = ds._by_id.get(ann.instruction_id)
         if inst is None or inst.map_id not in ds.maps:
             continue  # reported by the row and reference checks
@@ -184,10 +236,7 @@ def validate_path(path: str | os.PathLike[str]) -> list[Problem]:
         return [Problem(where, "no such file or folder")]
     if p.is_dir():
         if (p / INSTRUCTIONS_FILE).exists() or (p / ANNOTATIONS_FILE).exists():
-            ds, problems = read_folder(p)
-            if ds is not None:
-                problems += follow_problems(ds, str(p / ANNOTATIONS_FILE))
-            return problems
+            return check_folder(p)
         if (p / "nodes.parquet").exists():
             return _load_map_file(p)[1]
         return [Problem(where, f"not a dataset folder (no {INSTRUCTIONS_FILE}) nor a map folder (no nodes.parquet)")]

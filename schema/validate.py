@@ -240,6 +240,18 @@ def check_map_edges(
     return problems
 
 
+def rows_with_problems(problems: list[Problem], where: str) -> set[int]:
+    """Row numbers named by problems whose place is `{where} row N...` (the format used above)."""
+    prefix = f"{where} row "
+    rows: set[int] = set()
+    for p in problems:
+        if p.where.startswith(prefix):
+            digits = p.where[len(prefix):].split(" ", 1)[0].split(",", 1)[0]
+            if digits.isdigit():
+                rows.add(int(digits))
+    return rows
+
+
 CHECKS = {
     "instructions": check_instructions,
     "annotations": check_annotations,

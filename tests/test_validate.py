@@ -163,3 +163,25 @@ def test_followability_of_single_gold(frame: str, ok: bool) -> None:
     ds = Dataset((inst("i1", "second door on the left", "R2"),), (Annotation("i1", "a", (seg(0, 5, frame),), T0, True),),
                  {"hall": hall_map()})
     assert (follow_problems(ds) == []) is ok
+
+
+def test_row_problems_and_follow_problems_are_reported_together(tmp_path: Path) -> None:
+    folder = tmp_path / "ds"
+    ds = Dataset(
+        (inst("i1", "second door on the left", "R2"), inst("i2", "turn left at the end", "E1"),
+         inst("i3", "first door on the left", "R1")),
+        (Annotation("i1", "ann", (seg(0, 5, "EDL2"),), T0, True), Annotation("i2", "ann", (seg(0, 5, "GHLZ"),), T0, True),
+         Annotation("i3", "ann", (seg(0, 5, "EDL2"),), T0, True)),
+        {"hall": hall_map()},
+    )
+    save_dataset(ds, folder, verify=False)  # i3's gold reaches room 102, not 101
+    table = pq.read_table(folder / "annotations.parquet")
+    segs = table.column("segments").to_pylist()
+    segs[0][0]["end"] = 99  # row 0: past the end of i1's tokens
+    table = table.set_column(2, table.schema.field(2), pa.array(segs, table.schema.field(2).type))
+    pq.write_table(table, folder / "annotations.parquet")
+    problems = [str(p) for p in validate_path(folder)]
+    assert problems == [
+        f"{folder}/annotations.parquet row 0 (instruction i1), field segments[0]: tokens 0..99 run past the instruction's 5 tokens",
+        f"{folder}/annotations.parquet row 2 (instruction i3), field segments: gold frames EDL2 from J0@0 reach R2 (room 102), not the goal R1 (room 101)",
+    ]
