@@ -12,8 +12,8 @@ Measures (per annotator pair and pooled over all pairs):
   predicted (the F1 is symmetric);
 - token-level Cohen's kappa over IOB2 tags (sklearn), and Fleiss' kappa over every annotator of an
   instruction when some instruction has more than two;
-- frame confusion: each segment of `a` is paired with the segment of `b` it overlaps most (`-` when
-  it overlaps none; segments of `b` that no segment of `a` overlaps appear as `- -> frame`);
+- frame confusion: each segment of `a` is paired with the segment of `b` it overlaps most (ties:
+  the same frame first, then the earlier one; `-` when it overlaps none; segments of `b` that no segment of `a` overlaps appear as `- -> frame`);
 - destination agreement: both annotations, followed on the map from the start pose, end at the same
   node (two failures count as agreeing on "nowhere"), and the share where both reach the goal.
 """
@@ -339,8 +339,10 @@ def _confuse(confusion: pd.DataFrame, sa: pd.DataFrame, sb: pd.DataFrame) -> Non
     """Add to `confusion` each segment of a against the segment of b it overlaps most."""
     cross = sa.merge(sb, on="instruction_id", suffixes=("_a", "_b"))
     overlap = np.minimum(cross["end_a"], cross["end_b"]) - np.maximum(cross["start_a"], cross["start_b"])
-    cross = cross.assign(overlap=overlap)[overlap > 0]
-    best = cross.sort_values(["ida", "overlap", "start_b"], ascending=[True, False, True]).drop_duplicates("ida")
+    cross = cross.assign(overlap=overlap, differ=cross["frame_a"] != cross["frame_b"])[overlap > 0]
+    # largest overlap; on a tie the same frame, then the earlier segment
+    best = cross.sort_values(["ida", "overlap", "differ", "start_b"], ascending=[True, False, True, True]) \
+        .drop_duplicates("ida")
     matched = pd.crosstab(best["frame_a"], best["frame_b"])
     for fa, row in matched.iterrows():
         for fb, v in row.items():
