@@ -69,33 +69,34 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "
     atomic_write_bytes(path, text.encode(encoding))
 
 
-def conform(table: pa.Table, name: str) -> pa.Table:
+def conform(table: pa.Table, name: str, where: str = "") -> pa.Table:
     """`table` with exactly the named schema (column order, types, version metadata).
 
     Columns are matched by name; extra columns are refused rather than dropped, so nothing is
-    silently lost on write."""
+    silently lost on write. `where` (e.g. the destination file) names the place in errors."""
     schema = schema_for(name)
-    problems = [p for p in check_layout(table.schema.with_metadata(schema.metadata), name, f"{name} table")]
+    where = where or f"{name} table"
+    problems = check_layout(table.schema.with_metadata(schema.metadata), name, where)
     extra = [c for c in table.column_names if c not in schema.names]
     if extra:
-        problems.append(Problem(f"{name} table", f"unexpected column(s) {', '.join(extra)}"))
+        problems.append(Problem(where, f"unexpected column(s) {', '.join(extra)}"))
     if problems:
         raise ValidationError(problems)
     columns = []
     for field in schema:
         column = table.column(field.name)
         if not field.nullable and column.null_count:
-            raise ValidationError([Problem(f"{name} table, field {field.name}", f"{column.null_count} missing (null) value(s)")])
+            raise ValidationError([Problem(f"{where}, field {field.name}", f"{column.null_count} missing (null) value(s)")])
         try:
             columns.append(column.cast(field.type))
         except (pa.ArrowException, ValueError) as err:
-            raise ValidationError([Problem(f"{name} table, field {field.name}", _one_line(err))]) from None
+            raise ValidationError([Problem(f"{where}, field {field.name}", _one_line(err))]) from None
     return pa.Table.from_arrays(columns, schema=schema)
 
 
-def table_to_bytes(table: pa.Table, name: str) -> bytes:
+def table_to_bytes(table: pa.Table, name: str, where: str = "") -> bytes:
     """The Parquet encoding of `table` conformed to the named schema (zstd, with statistics)."""
-    conformed = conform(table, name)
+    conformed = conform(table, name, where)
     sink = pa.BufferOutputStream()
     pq.write_table(conformed, sink, compression="zstd")
     return sink.getvalue().to_pybytes()
@@ -103,7 +104,7 @@ def table_to_bytes(table: pa.Table, name: str) -> bytes:
 
 def write_table(table: pa.Table, path: str | os.PathLike[str], name: str) -> None:
     """Write `table` as the named Wayframe table (version metadata added), atomically."""
-    atomic_write_bytes(path, table_to_bytes(table, name))
+    atomic_write_bytes(path, table_to_bytes(table, name, str(path)))
 
 
 def open_table(path: str | os.PathLike[str], name: str | None = None) -> tuple[pa.Table | None, list[Problem]]:

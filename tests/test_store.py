@@ -79,7 +79,7 @@ def test_write_refuses_wrong_layout_and_writes_nothing(tmp_path: Path) -> None:
     write_table(edges(1), path, "map_edges")
     before = path.read_bytes()
     bad = pa.table({"map_id": ["m"], "source": ["a"], "target": [3], "kind": ["hall"]})
-    with pytest.raises(ValidationError, match="field target: has type int64, expected string"):
+    with pytest.raises(ValidationError, match=r"edges\.parquet, field target: has type int64, expected string"):
         write_table(bad, path, "map_edges")
     missing = pa.table({"map_id": ["m"], "source": ["a"]})
     with pytest.raises(ValidationError) as err:
