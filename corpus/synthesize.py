@@ -444,14 +444,17 @@ def synthesize(config: SynthesisConfig = SynthesisConfig(), graph: nx.Graph | No
 
 def phenomenon_rates(synthesis: Synthesis) -> dict[str, float]:
     """Each phenomenon per segment (segment-level ones) or per instruction (the others)."""
-    per_instruction = {"non_action", "missing_final_period", "run_on"}
     n_i = len(synthesis.dataset.instructions)
     return {
-        k: v / (n_i if k in per_instruction else synthesis.segments) for k, v in synthesis.phenomena.items()
+        k: v / (n_i if k in PER_INSTRUCTION else synthesis.segments) for k, v in synthesis.phenomena.items()
     }
 
 
+PER_INSTRUCTION = frozenset({"non_action", "missing_final_period", "run_on"})
+"""Phenomena counted per instruction (the others are counted per segment)."""
+
+
 __all__ = [
-    "Route", "Synthesis", "SynthesisConfig", "choose_routes",
+    "PER_INSTRUCTION", "Route", "Synthesis", "SynthesisConfig", "choose_routes",
     "natural_plans", "omissions", "phenomenon_rates", "plan_weights", "start_poses", "synthesize",
 ]

@@ -64,7 +64,7 @@ def run_synthesize(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from corpus.dataset import DEFAULT_FOLDER, save_dataset
-    from corpus.synthesize import SynthesisConfig, synthesize
+    from corpus.synthesize import PER_INSTRUCTION, SynthesisConfig, phenomenon_rates, synthesize
     from schema.errors import WayframeError
 
     names = ("seed", "instructions", "givers", "start_poses", "routes_per_start", *_KNOB_HELP)
@@ -83,6 +83,11 @@ def run_synthesize(args: argparse.Namespace) -> int:
     print(f"wrote {len(ds.instructions)} instructions ({result.segments} segments, {len(result.routes)} routes, "
           f"{len(result.givers)} givers) to {folder} in {seconds:.1f}s")
     print(f"content hash {ds.content_hash()}")
+    rates = phenomenon_rates(result)
+    per_instruction = ", ".join(f"{k} {v:.2f}" for k, v in rates.items() if k in PER_INSTRUCTION)
+    per_segment = ", ".join(f"{k} {v:.3f}" for k, v in rates.items() if k not in PER_INSTRUCTION)
+    print(f"per segment: {per_segment}")
+    print(f"per instruction: {per_instruction}")
     return 0
 
 
