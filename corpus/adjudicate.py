@@ -149,8 +149,8 @@ def _with_gold(annotations: pa.Table, rows: pd.DataFrame, decisions: list[Decisi
     who = np.asarray(annotations.column("annotator").to_numpy(zero_copy_only=False), dtype=object)
     new = gold.copy()
     new[pd.Series(iids).isin(considered).to_numpy()] = False
-    chosen = pd.MultiIndex.from_tuples([(d.instruction_id, d.annotator) for d in decisions])
-    if len(chosen):
+    if decisions:
+        chosen = [(d.instruction_id, d.annotator) for d in decisions]
         status = np.asarray(annotations.column("status").to_numpy(zero_copy_only=False), dtype=object)
         hit = pd.MultiIndex.from_arrays([iids, who]).isin(chosen) & (status == "done")
         new[hit] = True
