@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -74,36 +75,51 @@ def word_shape(word: str) -> str:
     return "".join(out)
 
 
+@lru_cache(maxsize=1 << 16)
+def _word(token: str) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...], tuple[tuple[str, ...], ...],
+                               tuple[str, ...]]:
+    """What a token contributes, computed once per distinct token string: its own word features,
+    its `kw=` classes, its lower-cased form as seen from each window offset, its keyword classes as
+    seen from -1/+1, and its `kwin=` strings."""
+    lw = token.lower()
+    own = ["bias", f"w={token}", f"lw={lw}", f"shape={word_shape(token)}"]
+    for k in (1, 2, 3):
+        if len(lw) >= k:
+            own.append(f"pre{k}={lw[:k]}")
+            own.append(f"suf{k}={lw[-k:]}")
+    classes = keyword_classes(token)
+    kw = tuple(f"kw={c}" for c in classes)
+    seen_from = tuple(f"lw[{d:+d}]={lw}" for d in _OFFSETS)  # as the neighbour at offset d
+    kw_near = tuple(tuple(f"kw[{d:+d}]={c}" for c in classes) for d in (-1, 1))
+    return tuple(own), kw, seen_from, kw_near, tuple(f"kwin={c}" for c in classes)
+
+
+_OFFSETS = tuple(d for d in range(-WINDOW, WINDOW + 1) if d)
+
+
 def token_features(tokens: Sequence[str]) -> list[list[str]]:
     """The feature strings of each token (families in the module docstring)."""
     n = len(tokens)
+    info = [_word(t) for t in tokens]
     lower = [t.lower() for t in tokens]
-    classes = [keyword_classes(t) for t in tokens]
-
-    def lw_at(j: int) -> str:
-        return "<s>" if j < 0 else "</s>" if j >= n else lower[j]
-
     feats: list[list[str]] = []
-    for i, tok in enumerate(tokens):
-        lw = lower[i]
-        f = ["bias", f"w={tok}", f"lw={lw}", f"shape={word_shape(tok)}"]
-        for k in (1, 2, 3):
-            if len(lw) >= k:
-                f.append(f"pre{k}={lw[:k]}")
-                f.append(f"suf{k}={lw[-k:]}")
-        for d in range(-WINDOW, WINDOW + 1):
-            if d:
-                f.append(f"lw[{d:+d}]={lw_at(i + d)}")
-        f.append(f"bi[-1]={lw_at(i - 1)}|{lw}")
-        f.extend(f"kw={c}" for c in classes[i])
-        for d in (-1, 1):
-            if 0 <= i + d < n:
-                f.extend(f"kw[{d:+d}]={c}" for c in classes[i + d])
+    for i in range(n):
+        own, kw = info[i][0], info[i][1]
+        f = list(own)
+        for j, d in enumerate(_OFFSETS):
+            m = i + d
+            f.append(info[m][2][j] if 0 <= m < n else _EDGE[j][m >= n])
+        f.append(f"bi[-1]={lower[i - 1] if i else '<s>'}|{lower[i]}")
+        f.extend(kw)
+        if i > 0:
+            f.extend(info[i - 1][3][0])  # the previous token's classes: kw[-1]=
+        if i + 1 < n:
+            f.extend(info[i + 1][3][1])  # the next token's: kw[+1]=
         near: set[str] = set()
-        for j in range(max(0, i - KEYWORD_WINDOW), min(n, i + KEYWORD_WINDOW + 1)):
-            if j != i:
-                near.update(classes[j])
-        f.extend(f"kwin={c}" for c in sorted(near))
+        for m in range(max(0, i - KEYWORD_WINDOW), min(n, i + KEYWORD_WINDOW + 1)):
+            if m != i:
+                near.update(info[m][4])
+        f.extend(sorted(near))
         if i == 0:
             f.append("BOS")
         if i == n - 1:
@@ -114,6 +130,10 @@ def token_features(tokens: Sequence[str]) -> list[list[str]]:
             f.append("before_period")
         feats.append(f)
     return feats
+
+
+_EDGE = tuple((f"lw[{d:+d}]=<s>", f"lw[{d:+d}]=</s>") for d in _OFFSETS)
+"""Window features past the start (`<s>`) and the end (`</s>`) of the instruction."""
 
 
 @dataclass(frozen=True)

@@ -93,6 +93,21 @@ def _insert(scores: np.ndarray, backs: np.ndarray, s: float, b: int) -> None:
     backs[j] = b
 
 
+@njit(cache=True, inline="always")
+def _insert_at(scores: np.ndarray, backs: np.ndarray, t: int, q: int, s: float, b: int) -> None:
+    """`_insert` into the top-k list scores[t, q, :] (no array views in the inner loop)."""
+    k = scores.shape[2]
+    if not s > scores[t, q, k - 1]:
+        return
+    j = k - 1
+    while j > 0 and s > scores[t, q, j - 1]:
+        scores[t, q, j] = scores[t, q, j - 1]
+        backs[t, q, j] = backs[t, q, j - 1]
+        j -= 1
+    scores[t, q, j] = s
+    backs[t, q, j] = b
+
+
 @njit(cache=True)
 def _viterbi(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, k: int):
     n, n_tags = emit.shape
@@ -143,68 +158,105 @@ def _viterbi_backend(
     succ: np.ndarray,
     k: int,
 ):
+    """V(i, p, L): the k best scores of tag sequences 0..i ending in tag L at pose p.
+
+    Only three kinds of moves exist, so each live (pose, tag) state at i - 1 is extended directly:
+    `O` (same pose), `I-X` after `B-X`/`I-X` (same pose), `B-X` to `succ[p, X]` when feasible.
+    Arrays are laid out pose-major so that the tags of one pose are contiguous.
+    """
     n, n_tags = emit.shape
-    n_poses = succ.shape[0]
-    v = np.full((n, n_tags, n_poses, k), -np.inf)
-    bp = np.full((n, n_tags, n_poses, k), -1, dtype=np.int64)
-    # position 0, from the start pose (id 0)
-    for t in range(n_tags):
+    n_poses, n_frames = succ.shape
+    prev = np.full((n_poses, n_tags, k), -np.inf)
+    cur = np.full((n_poses, n_tags, k), -np.inf)
+    prev_on = np.zeros(n_poses, dtype=np.bool_)
+    cur_on = np.zeros(n_poses, dtype=np.bool_)
+    # back pointers are only read where a score is finite, so they need no initialisation
+    bp = np.empty((n, n_poses, n_tags, k), dtype=np.int64)
+    for t in range(n_tags):  # position 0, from the start pose (id 0)
         s = start[t] + emit[0, t]
         if s == -np.inf:
             continue
-        if tag_kind[t] == 0:
-            v[0, t, 0, 0] = s
-        elif tag_kind[t] == 1:
+        q = 0
+        if tag_kind[t] == 1:
             q = succ[0, tag_frame[t]]
-            if q >= 0:
-                v[0, t, q, 0] = s
+        elif tag_kind[t] == 2:
+            continue
+        if q >= 0:
+            prev[q, t, 0] = s
+            prev_on[q] = True
     top_s = np.empty(k)
     top_b = np.empty(k, dtype=np.int64)
     live = np.empty(n_tags, dtype=np.int64)
     for i in range(1, n):
         for p in range(n_poses):
+            if cur_on[p]:
+                cur[p, :, :] = -np.inf
+                cur_on[p] = False
+        bpi = bp[i]
+        for p in range(n_poses):
+            if not prev_on[p]:
+                continue
             n_live = 0
             for tp in range(n_tags):
-                if v[i - 1, tp, p, 0] > -np.inf:
+                if prev[p, tp, 0] > -np.inf:
                     live[n_live] = tp
                     n_live += 1
-            if n_live == 0:
-                continue
-            for t in range(n_tags):
+            # O and B-X: the best over every live previous tag at pose p
+            for x in range(-1, n_frames):
+                if x < 0:
+                    t, q = 0, p
+                else:
+                    q = succ[p, x]
+                    if q < 0:
+                        continue
+                    t = 1 + 2 * x
                 e = emit[i, t]
                 if e == -np.inf:
                     continue
-                kind = tag_kind[t]
-                q = p
-                if kind == 1:
-                    q = succ[p, tag_frame[t]]
-                    if q < 0:
-                        continue
-                # best over the previous tags at pose p (I-X: only B-X/I-X pass the trans mask)
                 top_s[:] = -np.inf
-                top_b[:] = -1
                 for j in range(n_live):
                     tp = live[j]
                     tr = trans[tp, t]
                     if tr == -np.inf:
                         continue
                     for r in range(k):
-                        s = v[i - 1, tp, p, r]
+                        s = prev[p, tp, r]
                         if s == -np.inf:
                             break
-                        _insert(top_s, top_b, s + tr, (tp * n_poses + p) * k + r)
+                        _insert(top_s, top_b, s + tr, (p * n_tags + tp) * k + r)
                 for r in range(k):
                     if top_s[r] == -np.inf:
                         break
-                    _insert(v[i, t, q], bp[i, t, q], top_s[r] + e, top_b[r])
+                    _insert_at(cur, bpi, q, t, top_s[r] + e, top_b[r])
+                    cur_on[q] = True
+            # I-X: only after B-X or I-X, at the same pose
+            for j in range(n_live):
+                tp = live[j]
+                if tag_kind[tp] == 0:
+                    continue
+                t = 2 + 2 * tag_frame[tp]
+                tr = trans[tp, t]
+                e = emit[i, t]
+                if tr == -np.inf or e == -np.inf:
+                    continue
+                for r in range(k):
+                    s = prev[p, tp, r]
+                    if s == -np.inf:
+                        break
+                    _insert_at(cur, bpi, p, t, s + tr + e, (p * n_tags + tp) * k + r)
+                    cur_on[p] = True
+        prev, cur = cur, prev
+        prev_on, cur_on = cur_on, prev_on
     best = np.full(k, -np.inf)
     back = np.full(k, -1, dtype=np.int64)
-    for t in range(n_tags):
-        for p in range(n_poses):
+    for p in range(n_poses):
+        if not prev_on[p]:
+            continue
+        for t in range(n_tags):
             for r in range(k):
-                if v[n - 1, t, p, r] == -np.inf:
+                if prev[p, t, r] == -np.inf:
                     break
-                _insert(best, back, v[n - 1, t, p, r], (t * n_poses + p) * k + r)
+                _insert(best, back, prev[p, t, r], (p * n_tags + t) * k + r)
     paths = np.full((k, n), -1, dtype=np.int64)
     for a in range(k):
         if back[a] < 0:
@@ -212,10 +264,11 @@ def _viterbi_backend(
         b = back[a]
         for i in range(n - 1, -1, -1):
             r = b % k
-            p = (b // k) % n_poses
-            t = b // (k * n_poses)
+            t = (b // k) % n_tags
+            p = b // (k * n_tags)
             paths[a, i] = t
-            b = bp[i, t, p, r]
+            if i > 0:
+                b = bp[i, p, t, r]
     return best, paths
 
 
