@@ -46,3 +46,27 @@ def test_vocabulary_min_count_and_bad_input() -> None:
         Vocabulary(("a", "a"))
     with pytest.raises(ValueError):
         Vocabulary.from_json({"a": 1})
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_WORDS = ["left", "Right", "the", "2nd", "door", "hall", "end", ".", ",", "then", "Room", "x"]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.sampled_from(_WORDS), min_size=1, max_size=9))
+def test_window_and_keyword_features_follow_their_definitions(tokens) -> None:
+    feats = token_features(tokens)
+    n = len(tokens)
+    for i, f in enumerate(feats):
+        for d in (-2, -1, 1, 2):
+            j = i + d
+            want = tokens[j].lower() if 0 <= j < n else ("<s>" if j < 0 else "</s>")
+            assert f"lw[{d:+d}]={want}" in f
+        near = {c for j in range(max(0, i - 3), min(n, i + 4)) if j != i for c in keyword_classes(tokens[j])}
+        assert {x[5:] for x in f if x.startswith("kwin=")} == near
+        assert {x[3:] for x in f if x.startswith("kw=")} == set(keyword_classes(tokens[i]))
+        prev = set(keyword_classes(tokens[i - 1])) if i else set()
+        assert {x[7:] for x in f if x.startswith("kw[-1]=")} == prev
+        assert ("after_period" in f) == (i > 0 and tokens[i - 1] == ".")
+        assert len(f) == len(set(f))
