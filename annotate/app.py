@@ -37,7 +37,8 @@ from schema.frames import Frame
 
 ORDERS = ("corpus", "uncertainty")
 FINISHED = ("done", "flagged", "skipped")
-ModelLoader = Callable[[], tuple[Any, str]]
+ModelLoader = Callable[[Callable[[str], None]], tuple[Any, str]]
+"""`loader(say) -> (model, name)`, run in a thread; `say(text)` shows progress (e.g. training)."""
 
 
 def _b(key: str, action: str, description: str, id: str, show: bool = False, key_display: str | None = None) -> Binding:
@@ -321,16 +322,23 @@ class AnnotateApp(App[None]):
     def load_model(self) -> None:
         assert self.model_loader is not None
         try:
-            model, name = self.model_loader()
+            model, name = self.model_loader(lambda text: self.call_from_thread(self._model_status, text))
         except Exception as err:  # shown in the UI; annotation works without a model
             self.call_from_thread(self._model_ready, None, f"unavailable ({err})")
             return
         self.call_from_thread(self._model_ready, model, name)
 
+    def _model_status(self, text: str) -> None:
+        self.model_name = "training…"
+        self.suggestions_view.status = text
+        self.suggestions_view.refresh_view()
+        self._refresh_title()
+
     def _model_ready(self, model: Any, name: str) -> None:
         self.model_name = name
         if model is not None:
             self.suggester = Suggester(model, self.ws.simulator, k=self.k, name=name)
+            self.suggestions_view.status = ""
             if self.current is not None:
                 self.request_suggestions_for(self.current.id)
             if self.order == "uncertainty":

@@ -58,7 +58,7 @@ def verdict(graph: Any, sim: Any, start: Pose, frames: tuple[Frame, ...], goal: 
     pending = f" ({unframed} segment(s) without a frame are not followed)" if unframed else ""
     if result.failed_at is not None:
         k = result.failed_at
-        reason = result.reason or sim.why_infeasible(result.poses[-1] if result.poses else start, frames[k])
+        reason = sim.why_infeasible(result.poses[-1] if result.poses else start, frames[k]) or result.reason
         text = f"frame {k + 1} ({frames[k]}) is impossible here: {reason}{pending}"
         return Verdict("impossible", text, tuple(route), None)
     dest = result.destination

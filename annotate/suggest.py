@@ -98,9 +98,10 @@ class Suggester:
         return changed
 
 
-def load_suggestion_model(path: str | None) -> tuple[Any | None, str]:
-    """The model named on the command line, else the bundled warm start (`fs-backend`), else the
-    rule heuristic; `(None, why)` when none is available. Returns (model, description)."""
+def load_suggestion_model(path: str | None, say: Callable[[str], None] | None = None) -> tuple[Any | None, str]:
+    """The model named on the command line, else the bundled warm start (`fs-backend`, trained
+    once and cached by `model.default_model`; `say` hears why it waits), else the rule heuristic;
+    `(None, why)` when none is available. Returns (model, description)."""
     if path:
         if not Path(path).exists():
             raise WayframeError(f"--model {path}: no such model file")
@@ -110,15 +111,13 @@ def load_suggestion_model(path: str | None) -> tuple[Any | None, str]:
     try:
         from model.default_model import default_model
 
-        return default_model("fs-backend"), "fs-backend (bundled)"
+        return default_model("fs-backend", on_train=say), "fs-backend (bundled)"
     except ImportError:
         pass
     try:
         from model import heuristic
 
-        make = getattr(heuristic, "HeuristicSegmenter", None) or getattr(heuristic, "Heuristic", None)
-        if make is not None:
-            return make(), "heuristic"
+        return heuristic.Heuristic(), "heuristic"
     except ImportError:
         pass
     return None, "no model available"

@@ -34,17 +34,18 @@ def render_suggestions(graph: Any, suggestions: tuple[Suggestion, ...], applied:
     if status:
         text.append(status + "\n", Style(color="#8a8a8a"))
     if suggestions:
-        text.append("#  frames → ends · margin\n", Style(color="#6c6c6c"))
+        text.append("#  frames → end · margin\n", Style(color="#6c6c6c"))
     for s in suggestions:
         mine = applied == s.rank
         text.append(f"{'▶' if mine else ' '}{s.rank} ", Style(bold=True, reverse=mine))
         if not s.segments:
             text.append("(no action)", Style(dim=True))
         for seg in s.segments:
-            text.append(f"{seg.frame} ", Style(color=frame_colour(seg.frame), bold=True))
+            text.append(f"{seg.frame}", Style(color=frame_colour(seg.frame), bold=True))
+            text.append(f" {seg.start + 1}-{seg.end} ", Style(color="#6c6c6c"))
         where, style = outcome(graph, s)
         text.append(where, style)
-        margin = "∞" if s.margin == float("inf") else f"{s.margin:.1f}"
+        margin = "∞" if s.margin == float("inf") else f"{abs(s.margin):.1f}"
         text.append(f"  {'' if s.rank == 1 else '-'}{margin}\n", Style(color="#8a8a8a"))
     return text
 
