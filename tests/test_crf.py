@@ -5,6 +5,7 @@ import numpy as np
 import pycrfsuite
 import pytest
 
+from corpus.dataset import load_dataset
 from corpus.simulator import Simulator
 from model.crf import CRFModel, crf_sequences, scorer_from_crfsuite, train_crfsuite
 from model.features import Vocabulary
@@ -14,28 +15,36 @@ from tests.test_systems_toydata import START, toy_examples, toy_map
 
 
 @pytest.fixture(scope="module")
-def trained(tmp_path_factory):
-    train = crf_sequences(toy_examples(80, seed=0))
-    path = train_crfsuite(train, tmp_path_factory.mktemp("crf") / "m.crfsuite", c2=0.05, max_iterations=60)
+def corpus_examples():
+    return load_dataset(verify=False).examples()
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory, corpus_examples):
+    """CRFsuite trained on 250 instructions of the bundled corpus."""
+    train = crf_sequences(corpus_examples[:250])
+    path = train_crfsuite(train, tmp_path_factory.mktemp("crf") / "m.crfsuite", max_iterations=60)
     vocab = Vocabulary.fit(f for f, _ in train)
     return path, scorer_from_crfsuite(path, vocab)
 
 
-def _instructions():
-    # unseen instructions, plus a few edited ones with unknown words and odd punctuation
-    tests = crf_sequences(toy_examples(60, seed=11))
+@pytest.fixture(scope="module")
+def instructions(corpus_examples):
+    """Held-out corpus instructions, plus a few edited ones with unknown words and odd punctuation."""
+    from model.features import token_features
+
+    held_out = [f for f, _ in crf_sequences(corpus_examples[250:400])]
     extra = ["go past the lobby , then take the 2nd door on the left . thanks",
              "turn right turn left enter the door",
              "left left left"]
-    from model.features import token_features
-    return [f for f, _ in tests] + [token_features(t.split()) for t in extra]
+    return held_out + [token_features(t.split()) for t in extra]
 
 
-def test_unconstrained_viterbi_equals_crfsuite_tagger(trained) -> None:
+def test_unconstrained_viterbi_equals_crfsuite_tagger(trained, instructions) -> None:
     path, scorer = trained
     tagger = pycrfsuite.Tagger()
     tagger.open(str(path))
-    for feats in _instructions():
+    for feats in instructions:
         theirs = tagger.tag(feats)
         encoded = scorer.vocabulary.encode(feats)
         (s1, best), (s2, second) = decode(scorer.emit(encoded), scorer.trans, scorer.start, 2,
@@ -48,12 +57,12 @@ def test_unconstrained_viterbi_equals_crfsuite_tagger(trained) -> None:
         assert log_ratio == pytest.approx(s1 - s2, abs=1e-3)
 
 
-def test_constrained_decoding_agrees_where_crfsuite_is_well_formed(trained) -> None:
+def test_constrained_decoding_agrees_where_crfsuite_is_well_formed(trained, instructions) -> None:
     path, scorer = trained
     tagger = pycrfsuite.Tagger()
     tagger.open(str(path))
     agreed = 0
-    for feats in _instructions():
+    for feats in instructions:
         theirs = tagger.tag(feats)
         try:
             bio_to_segments(theirs)
@@ -62,7 +71,7 @@ def test_constrained_decoding_agrees_where_crfsuite_is_well_formed(trained) -> N
         _, ours = decode(scorer.emit(scorer.vocabulary.encode(feats)), scorer.trans, scorer.start, 1)[0]
         assert ids_to_tags(ours) == theirs
         agreed += 1
-    assert agreed >= 50
+    assert agreed >= 100
 
 
 def test_crf_and_crf_backend_share_weights_and_backend_is_feasible() -> None:
