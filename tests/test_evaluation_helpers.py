@@ -1,0 +1,32 @@
+"""A small real cross-validation run on a slice of the bundled corpus, shared by the evaluation,
+report and error-analysis tests (cached per test session)."""
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+from corpus.dataset import Dataset, load_dataset
+from model.evaluation import EvalConfig, EvalResult, evaluate, write_run
+
+
+@lru_cache(maxsize=None)
+def small_dataset(n: int = 96) -> Dataset:
+    """The first `n` instructions of the bundled corpus with their annotations and maps."""
+    ds = load_dataset()
+    keep = [i for i in ds.instructions][:n]
+    ids = {i.id for i in keep}
+    return Dataset(keep, [a for a in ds.annotations if a.instruction_id in ids], ds.maps)
+
+
+@lru_cache(maxsize=None)
+def small_run(systems: tuple[str, ...] = ("heuristic", "perceptron", "fs-backend"),
+              partitions: tuple[str, ...] = ("mixed", "giver", "start"),
+              fractions: tuple[float, ...] = ()) -> EvalResult:
+    """Cross-validate a few systems (two perceptron epochs) on `small_dataset()`."""
+    config = EvalConfig(systems, partitions, folds=4, seed=0, epochs=2, learning_fractions=fractions)
+    return evaluate(small_dataset(), config, jobs=1)
+
+
+def written_run(tmp: Path, **kwargs) -> Path:
+    """`small_run(**kwargs)` written into `tmp` (results.parquet and, with fractions, the curve)."""
+    return write_run(small_run(**kwargs), tmp)
