@@ -1,7 +1,7 @@
 """Dataset IO speed: save / load / validate / hash of N instructions (default 100,000).
 
-Prints seconds per step and each step's ratio to a reference measured in the same run: reading the
-same two Parquet files with plain `pyarrow.parquet.read_table` and turning them into Python lists.
+Prints wall and CPU seconds per step and each step's CPU ratio to a reference measured in the same
+run: reading the same two Parquet files with plain `pyarrow.parquet.read_table(...).to_pylist()`.
 Run: `.venv/bin/python bench/dataset_io.py [N]`.
 """
 from __future__ import annotations
@@ -51,12 +51,13 @@ def build(n: int) -> Dataset:
 
 
 def timed(label: str, fn, reference: float | None = None):  # type: ignore[no-untyped-def]
-    t = time.perf_counter()
+    """Run `fn`; print wall and CPU seconds (CPU is steadier on a shared machine) and the CPU ratio."""
+    wall, cpu = time.perf_counter(), time.process_time()
     out = fn()
-    dt = time.perf_counter() - t
-    ratio = f"  x{dt / reference:6.1f} reference" if reference else ""
-    print(f"{label:<34} {dt:7.2f} s{ratio}")
-    return out, dt
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    ratio = f"  cpu x{cpu / reference:5.1f} reference" if reference else ""
+    print(f"{label:<36} wall {wall:6.2f} s  cpu {cpu:6.2f} s{ratio}")
+    return out, cpu
 
 
 def main() -> None:

@@ -252,11 +252,21 @@ class Dataset:
 
     # ---- tables and hashing ------------------------------------------------------------------
 
-    def instructions_table(self) -> pa.Table:
+    @cached_property
+    def _instructions_table(self) -> pa.Table:
         return instructions_to_table(self.instructions)
 
-    def annotations_table(self) -> pa.Table:
+    @cached_property
+    def _annotations_table(self) -> pa.Table:
         return annotations_to_table(self.annotations)
+
+    def instructions_table(self) -> pa.Table:
+        """The INSTRUCTIONS table of this dataset (built once; the dataset is immutable)."""
+        return self._instructions_table
+
+    def annotations_table(self) -> pa.Table:
+        """The ANNOTATIONS table of this dataset (built once; the dataset is immutable)."""
+        return self._annotations_table
 
     def content_hash(self) -> str:
         """SHA-256 (hex) of a canonical serialization of the content: instructions by id,
@@ -315,44 +325,79 @@ def _canonical_map(graph: nx.Graph) -> dict[str, Any]:
 # ---- Arrow conversions -------------------------------------------------------------------------
 
 
+def _list_column(per_row: Iterable[Iterable[Any]], value_type: pa.DataType) -> pa.Array:
+    """Rows of items -> a list array, built from one flat item array and the row offsets."""
+    items: list[Any] = []
+    offsets = [0]
+    for row in per_row:
+        items.extend(row)
+        offsets.append(len(items))
+    return pa.ListArray.from_arrays(pa.array(offsets, pa.int32()), pa.array(items, value_type))
+
+
 def instructions_to_table(instructions: Iterable[Instruction]) -> pa.Table:
     """Instructions -> an INSTRUCTIONS table (with version metadata)."""
     rows = tuple(instructions)
     s = INSTRUCTIONS
-    cols = {
-        "id": pa.array([i.id for i in rows], s.field("id").type),
-        "text": pa.array([i.text for i in rows], s.field("text").type),
-        "tokens": pa.array([[t.text for t in i.tokens] for i in rows], s.field("tokens").type),
-        "token_starts": pa.array([[t.start for t in i.tokens] for i in rows], s.field("token_starts").type),
-        "token_ends": pa.array([[t.end for t in i.tokens] for i in rows], s.field("token_ends").type),
-        "giver": pa.array([i.giver for i in rows], s.field("giver").type),
-        "route": pa.array([i.route for i in rows], s.field("route").type),
-        "map_id": pa.array([i.map_id for i in rows], s.field("map_id").type),
-        "start_node": pa.array([i.start.node for i in rows], s.field("start_node").type),
-        "start_heading": pa.array([i.start.heading for i in rows], s.field("start_heading").type),
-        "goal": pa.array([i.goal for i in rows], s.field("goal").type),
-        "area": pa.array([i.area for i in rows], s.field("area").type),
-    }
-    return pa.Table.from_pydict(cols, schema=schema_for("instructions"))
+
+    def strings(values: Iterable[str | None]) -> pa.Array:
+        return pa.array(list(values), pa.string())
+
+    token_lists = [i.tokens for i in rows]
+    cols = [
+        strings(i.id for i in rows),
+        strings(i.text for i in rows),
+        _list_column(([t.text for t in ts] for ts in token_lists), pa.string()),
+        _list_column(([t.start for t in ts] for ts in token_lists), pa.int32()),
+        _list_column(([t.end for t in ts] for ts in token_lists), pa.int32()),
+        strings(i.giver for i in rows),
+        strings(i.route for i in rows),
+        strings(i.map_id for i in rows),
+        strings(i.start.node for i in rows),
+        pa.array([i.start.heading for i in rows], pa.float64()),
+        strings(i.goal for i in rows),
+        strings(i.area for i in rows),
+    ]
+    cols = [c.cast(f.type) for c, f in zip(cols, s)]
+    return pa.Table.from_arrays(cols, schema=schema_for("instructions"))
+
+
+_MS = timedelta(milliseconds=1)
 
 
 def annotations_to_table(annotations: Iterable[Annotation]) -> pa.Table:
     """Annotations -> an ANNOTATIONS table (with version metadata)."""
     rows = tuple(annotations)
     s = ANNOTATIONS
-    cols = {
-        "instruction_id": pa.array([a.instruction_id for a in rows], s.field("instruction_id").type),
-        "annotator": pa.array([a.annotator for a in rows], s.field("annotator").type),
-        "segments": pa.array(
-            [[{"start": g.start, "end": g.end, "frame": str(g.frame)} for g in a.segments] for a in rows],
-            pa.list_(SEGMENT),
+    starts: list[int] = []
+    ends: list[int] = []
+    frames: list[str] = []
+    offsets = [0]
+    for a in rows:
+        for g in a.segments:
+            starts.append(g.start)
+            ends.append(g.end)
+            frames.append(str(g.frame))
+        offsets.append(len(starts))
+    segments = pa.ListArray.from_arrays(
+        pa.array(offsets, pa.int32()),
+        pa.StructArray.from_arrays(
+            [pa.array(starts, pa.int32()), pa.array(ends, pa.int32()), pa.array(frames, pa.string())],
+            fields=list(SEGMENT),
         ),
-        "created": pa.array([a.created for a in rows], s.field("created").type),
-        "gold": pa.array([a.gold for a in rows], s.field("gold").type),
-        "status": pa.array([a.status for a in rows], s.field("status").type),
-        "note": pa.array([a.note for a in rows], s.field("note").type),
-    }
-    return pa.Table.from_pydict(cols, schema=schema_for("annotations"))
+    )
+    created = pa.array([(a.created - _EPOCH) // _MS for a in rows], pa.int64()).cast(s.field("created").type)
+    cols = [
+        pa.array([a.instruction_id for a in rows], pa.string()),
+        pa.array([a.annotator for a in rows], pa.string()),
+        segments,
+        created,
+        pa.array([a.gold for a in rows], pa.bool_()),
+        pa.array([a.status for a in rows], pa.string()),
+        pa.array([a.note for a in rows], pa.string()),
+    ]
+    cols = [c.cast(f.type) for c, f in zip(cols, s)]
+    return pa.Table.from_arrays(cols, schema=schema_for("annotations"))
 
 
 def _flat_lists(column: pa.ChunkedArray) -> tuple[pa.Array, list[int]]:
@@ -464,8 +509,8 @@ def save_dataset(dataset: Dataset, folder: str | os.PathLike[str], *, verify: bo
     if problems:
         raise ValidationError(problems, f"{target}: dataset not saved")
     payloads = {
-        INSTRUCTIONS_FILE: table_to_bytes(dataset.instructions_table(), "instructions"),
-        ANNOTATIONS_FILE: table_to_bytes(dataset.annotations_table(), "annotations"),
+        INSTRUCTIONS_FILE: table_to_bytes(dataset.instructions_table(), "instructions", str(target / INSTRUCTIONS_FILE)),
+        ANNOTATIONS_FILE: table_to_bytes(dataset.annotations_table(), "annotations", str(target / ANNOTATIONS_FILE)),
     }
     from corpus.store import atomic_write_bytes
 
