@@ -26,6 +26,14 @@ def _seg(text: str) -> list[tuple[str, str]]:
     ("head down the hall . thank you", []),
     ("head straight down the hall , take the next hall on the left",
      [("take the next hall on the left", "GHL1")]),
+    ("ignoring the doors on both sides , turn letf", [("turn letf", "GHL1")]),
+    ("pass two doors on the right and take the next one",
+     [("pass two doors on the right and take the next one", "EDR3")]),
+    ("it's two classrooms down on the right", [("it's two classrooms down on the right", "EDR2")]),
+    ("enter the dorr at the end of the hlal", [("enter the dorr at the end of the hlal", "EDSZ")]),
+    ("turn right . there is a doorway on the left , that is your room",
+     [("turn right", "GHR1"), ("there is a doorway on the left", "EDL1")]),
+    ("don't turn yet . there are lots of doors here", []),
 ])
 def test_rules(text: str, expected: list[tuple[str, str]]) -> None:
     assert _seg(text) == expected
