@@ -496,7 +496,8 @@ def load_dataset(spec: str | os.PathLike[str] | None = None, *, verify: bool = T
 
 
 def save_dataset(dataset: Dataset, folder: str | os.PathLike[str], *, verify: bool = True) -> Path:
-    """Write `dataset` into `folder` (created if needed), each file atomically.
+    """Write `dataset` into `folder` (created if needed), each file atomically; map files of maps
+    no longer in the dataset are removed last, so the folder then holds exactly `dataset`.
 
     Everything is checked first (the same checks as `load_dataset`); on any problem nothing is
     written and ValidationError lists every problem."""
@@ -519,4 +520,7 @@ def save_dataset(dataset: Dataset, folder: str | os.PathLike[str], *, verify: bo
         floor.save_map(dataset.maps[map_id], target / MAPS_FOLDER / f"{map_id}.json")
     for name, data in payloads.items():
         atomic_write_bytes(target / name, data)
+    for stale in (target / MAPS_FOLDER).glob("*.json"):
+        if stale.stem not in dataset.maps:  # the folder holds exactly this dataset
+            stale.unlink()
     return target

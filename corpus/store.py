@@ -36,6 +36,12 @@ def _fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Replace `path` with `data` atomically; on any failure the old file (if any) is untouched."""
     target = Path(path)
@@ -53,9 +59,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
             with contextlib.suppress(OSError):
                 os.chmod(tmp, target.stat().st_mode & 0o7777)
         else:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)
+            os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -172,6 +176,7 @@ def atomic_folder(dest: str | os.PathLike[str], *, replace: bool = False) -> Ite
     if target.exists() and not replace:
         raise WayframeError(f"{target}: already exists (refusing to overwrite)")
     build = Path(tempfile.mkdtemp(dir=parent, prefix=f".{target.name}.", suffix=".tmp"))
+    os.chmod(build, 0o777 & ~_umask())  # mkdtemp makes it private; the result is an ordinary folder
     try:
         yield build
         for sub in [build, *(d for d in build.rglob("*") if d.is_dir())]:

@@ -235,3 +235,15 @@ def test_table_conversions_round_trip() -> None:
     assert annotations_from_table(ds.annotations_table()) == ds.annotations
     assert ds.instructions_table().column("token_starts").to_pylist()[0][:3] == [0, 5, 9]
     assert ds.instruction("i1").tokens[2] == Token("2nd", 9, 12)
+
+
+def test_saving_over_a_dataset_leaves_exactly_the_new_one(tmp_path: Path) -> None:
+    folder = tmp_path / "ds"
+    ds = small_dataset()
+    other = hall_map()
+    other.graph["name"] = "annex"
+    save_dataset(ds.with_maps({"annex": other}), folder)
+    assert sorted(p.name for p in (folder / "maps").iterdir()) == ["annex.json", "hall.json"]
+    save_dataset(ds, folder)
+    assert sorted(p.name for p in (folder / "maps").iterdir()) == ["hall.json"]
+    assert load_dataset(folder).content_hash() == ds.content_hash()

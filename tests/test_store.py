@@ -212,3 +212,14 @@ def test_atomic_folder_failed_swap_restores_old(tmp_path: Path, monkeypatch: pyt
             (build / "a.txt").write_text("new")
     assert (dest / "a.txt").read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["v1"]
+
+
+def test_atomic_folder_and_files_get_ordinary_permissions(tmp_path: Path) -> None:
+    mask = os.umask(0o022)
+    try:
+        with atomic_folder(tmp_path / "v1") as build:
+            atomic_write_text(build / "a.txt", "a")
+    finally:
+        os.umask(mask)
+    assert (tmp_path / "v1").stat().st_mode & 0o777 == 0o755
+    assert (tmp_path / "v1" / "a.txt").stat().st_mode & 0o777 == 0o644
