@@ -210,6 +210,8 @@ class Heuristic:
         return tuple(segments)
 
     def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
+        if not 1 <= k <= 5:
+            raise ValueError(f"k must be between 1 and 5, not {k}")
         return [Analysis(self.segments(tokens), 0.0)]
 
     def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
