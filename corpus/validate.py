@@ -10,6 +10,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import networkx as nx
 import pyarrow as pa
@@ -24,12 +25,17 @@ from corpus.dataset import (
 )
 from corpus.store import open_table
 from schema.errors import Problem, ValidationError, WayframeError
+from schema.frames import Frame
+from schema.pose import Pose
 from schema.validate import CHECKS, check_annotations, check_instructions, rows_with_problems
+
+if TYPE_CHECKING:
+    from corpus.simulator import FollowResult
 
 DEFAULT_MAP_ID = "default"
 
 
-def _token_counts(table) -> dict[str, int]:  # type: ignore[no-untyped-def]
+def _token_counts(table: pa.Table) -> dict[str, int]:
     ids = table.column("id").to_pylist()
     lengths = table.column("tokens").to_pylist()
     return {i: len(t or ()) for i, t in zip(ids, lengths) if i is not None}
@@ -160,22 +166,27 @@ def follow_problems(ds: Dataset, where: str = "annotations", rows: Sequence[int]
     from corpus.simulator import Simulator
 
     sims: dict[str, Simulator] = {}
-    results: dict[tuple[str, object, tuple[object, ...]], object] = {}
+    results: dict[tuple[str, Pose, tuple[Frame, ...]], FollowResult] = {}
     problems: list[Problem] = []
     for k, ann in enumerate(ds.annotations):
         if not ann.gold:
             continue
         at = f"{where} row {rows[k] if rows is not None else k} (instruction {ann.instruction_id}), field segments"
-        inst = ds._by_id.get(ann.instruction_id)
-        if inst is None or inst.map_id not in ds.maps:
-            continue  # reported by the row and reference checks
+        try:
+            inst = ds.instruction(ann.instruction_id)
+        except WayframeError:
+            continue  # reported by the row checks
+        if inst.map_id not in ds.maps:
+            continue  # reported by the reference checks
         frames = ann.frames
         shown = " ".join(str(f) for f in frames) or "(none)"
         if inst.goal is None:
             problems.append(Problem(at, "gold annotation, but the instruction has no goal to verify it against"))
             continue
         graph = ds.maps[inst.map_id]
-        sim = sims.get(inst.map_id) or sims.setdefault(inst.map_id, Simulator(graph))
+        if inst.map_id not in sims:
+            sims[inst.map_id] = Simulator(graph)
+        sim = sims[inst.map_id]
         key = (inst.map_id, inst.start, frames)
         result = results.get(key)
         if result is None:
@@ -184,10 +195,10 @@ def follow_problems(ds: Dataset, where: str = "annotations", rows: Sequence[int]
             except WayframeError as err:
                 problems.append(Problem(at, f"gold frames {shown} cannot be followed from {inst.start}: {err}"))
                 continue
-        if result.failed_at is not None:  # type: ignore[attr-defined]
-            problems.append(Problem(at, f"gold frames {shown} are not follow-able: {result.reason}"))  # type: ignore[attr-defined]
-        elif result.destination != inst.goal:  # type: ignore[attr-defined]
-            reached = _room(graph, result.destination)  # type: ignore[attr-defined]
+        if result.failed_at is not None:
+            problems.append(Problem(at, f"gold frames {shown} are not follow-able: {result.reason}"))
+        elif result.destination != inst.goal:
+            reached = _room(graph, result.destination)
             problems.append(
                 Problem(at, f"gold frames {shown} from {inst.start} reach {reached}, not the goal {_room(graph, inst.goal)}")
             )
