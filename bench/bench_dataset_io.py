@@ -2,7 +2,7 @@
 
 Prints wall and CPU seconds per step and each step's CPU ratio to a reference measured in the same
 run: reading the same two Parquet files with plain `pyarrow.parquet.read_table(...).to_pylist()`.
-Run: `.venv/bin/python bench/dataset_io.py [N]`.
+Run: `.venv/bin/python bench/bench_dataset_io.py [N]`.
 """
 from __future__ import annotations
 
