@@ -27,7 +27,7 @@ from corpus.store import open_table
 from schema.errors import Problem, ValidationError, WayframeError
 from schema.frames import Frame
 from schema.pose import Pose
-from schema.validate import CHECKS, check_annotations, check_instructions, rows_with_problems
+from schema.validate import CHECKS, check_annotations, check_instructions, check_map_edges, rows_with_problems
 
 if TYPE_CHECKING:
     from corpus.simulator import FollowResult
@@ -262,8 +262,13 @@ def validate_path(path: str | os.PathLike[str]) -> list[Problem]:
 
         name = table_name_of(table.schema) or ""
         if name == "annotations" and p.name == ANNOTATIONS_FILE:
-            siblings, sibling_problems = open_table(p.parent / INSTRUCTIONS_FILE, "instructions")
+            siblings, _ = open_table(p.parent / INSTRUCTIONS_FILE, "instructions")
             if siblings is not None:  # check references against the dataset's own instructions
                 return check_annotations(table, where, _token_counts(siblings))
+        if name == "map_edges" and (p.parent / "nodes.parquet").exists():
+            nodes, _ = open_table(p.parent / "nodes.parquet", "map_nodes")
+            if nodes is not None:  # check endpoints against the map's own nodes
+                pairs = set(zip(nodes.column("map_id").to_pylist(), nodes.column("id").to_pylist()))
+                return check_map_edges(table, where, pairs)
         return CHECKS[name](table, where)
     return [Problem(where, "not a dataset folder, a .parquet table or a .json map")]

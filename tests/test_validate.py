@@ -185,3 +185,18 @@ def test_row_problems_and_follow_problems_are_reported_together(tmp_path: Path) 
         f"{folder}/annotations.parquet row 0 (instruction i1), field segments[0]: tokens 0..99 run past the instruction's 5 tokens",
         f"{folder}/annotations.parquet row 2 (instruction i3), field segments: gold frames EDL2 from J0@0 reach R2 (room 102), not the goal R1 (room 101)",
     ]
+
+
+def test_map_folder_tables_are_checked_on_their_own(tmp_path: Path) -> None:
+    from corpus.floor import save_map
+
+    save_map(hall_map(), tmp_path / "hall")
+    assert validate_path(tmp_path / "hall") == []
+    assert validate_path(tmp_path / "hall" / "nodes.parquet") == []
+    edges = pq.read_table(tmp_path / "hall" / "edges.parquet")
+    targets = edges.column("target").to_pylist()
+    targets[0] = "ZZ"
+    edges = edges.set_column(edges.schema.get_field_index("target"), edges.schema.field("target"), pa.array(targets))
+    pq.write_table(edges, tmp_path / "hall" / "edges.parquet")
+    problems = [str(p) for p in validate_path(tmp_path / "hall" / "edges.parquet")]
+    assert problems == [f"{tmp_path}/hall/edges.parquet row 0, field target: no node 'ZZ' in map 'hall'"]
