@@ -132,7 +132,8 @@ def open_table(path: str | os.PathLike[str], name: str | None = None) -> tuple[p
     if p.is_dir():
         return None, [Problem(where, "is a folder, expected a Parquet file")]
     try:
-        file = pq.ParquetFile(p)
+        # One read into memory: no file handle left open, and one consistent snapshot of the file.
+        file = pq.ParquetFile(pa.BufferReader(p.read_bytes()))
         stored = file.schema_arrow
     except (pa.ArrowException, OSError, ValueError) as err:
         return None, [Problem(where, f"not a readable Parquet file (corrupt or truncated?): {_one_line(err)}")]
