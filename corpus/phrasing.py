@@ -121,8 +121,11 @@ class Target:
     """False for a door named without saying to go in ("it's the second door"): a tail may add it."""
 
 
+_ARTICLE = re.compile(r"\ba (?=[aeiou])")
+
+
 def _fill(template: str, **slots: str) -> str:
-    return template.format(**slots)
+    return _ARTICLE.sub("an ", template.format(**slots))
 
 
 def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Target:
@@ -286,6 +289,10 @@ PARTICIPIAL = (
     "which is north", "passing the lounge",
 )
 PARTICIPIAL_END = ("all the way down", "until you can't go any further", "to the very end", "until the hallway ends")
+DOOR_LANDMARKS = (
+    "right after the water fountain", "next to the stairs", "across from the elevators", "just past the restrooms",
+    "before the exit sign", "by the bulletin board",
+)
 VERBOSE_SENTENCES = (
     "you'll pass a few doors on both sides", "don't turn yet", "there is a water fountain on the way",
     "keep going", "it's a long hallway", "you'll go past a lounge", "keep going straight for a while",
@@ -379,7 +386,10 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
             join = " and "
         body = f"{lead}{join}{target.text}"
     elif sentence_clause is not None:
-        body = f"{target.text}, {sentence_clause}" if frame.action == "E" else f"{sentence_clause}, {target.text}"
+        if frame.action == "E":
+            body = f"{target.text}, {ch.pick('landmark', DOOR_LANDMARKS)}"
+        else:
+            body = f"{sentence_clause}, {target.text}"
     if frame.action == "E" and not target.enters and ch.chance(0.4):
         body = f"{body}, {ch.pick('after', AFTER_VERBS)}"
     if ctx.room is not None and ch.chance(0.08 * v):

@@ -183,12 +183,19 @@ def plan_weights(plans: Sequence[tuple[Frame, ...]], style: Style | None = None)
     return w / w.sum()
 
 
+_NF = len(PAPER_FRAMES)
+LENGTH_SHARES = np.array([0.30, 0.45, 0.25])
+"""Target share of instructions with 1, 2 and 3 actions (mean 1.95; the paper gives only the mean)."""
+
+
 def _expected(plans: Sequence[tuple[Frame, ...]]) -> np.ndarray:
-    """Expected count of each of the 15 paper frames in one instruction of a route (average giver)."""
-    out = np.zeros(len(PAPER_FRAMES))
+    """Expected count of each of the 15 paper frames in one instruction of a route (average giver),
+    followed by the probabilities that the instruction has 1, 2 or 3 actions."""
+    out = np.zeros(_NF + 3)
     for p, plan in zip(plan_weights(plans), plans):
         for f in plan:
             out[_PAPER_INDEX[f]] += p
+        out[_NF + min(len(plan), 3) - 1] += p
     return out
 
 
@@ -198,12 +205,15 @@ _TARGET_SHARE = _TARGET / _TARGET.sum()
 
 
 def _objective(total: np.ndarray, n_routes: int) -> float:
-    """Distance of an expected frame count vector from Table 1's shape and 1.96 actions/instruction."""
-    frames = total.sum()
-    share = total / frames
+    """Distance of summed `_expected` vectors from Table 1's shape, 1.96 actions per instruction and
+    a unimodal number of actions per instruction."""
+    counts = total[:_NF]
+    frames = counts.sum()
+    share = counts / frames
     shape = float(np.sum((share - _TARGET_SHARE) ** 2 / (_TARGET_SHARE + 0.01)))
     per = frames / n_routes
-    return shape + 0.5 * (per - PAPER_ACTIONS_PER_INSTRUCTION) ** 2
+    lengths = float(np.sum((total[_NF:] / n_routes - LENGTH_SHARES) ** 2))
+    return shape + 0.5 * (per - PAPER_ACTIONS_PER_INSTRUCTION) ** 2 + 0.3 * lengths
 
 
 def choose_routes(sim: Simulator, config: SynthesisConfig) -> tuple[Route, ...]:
@@ -241,7 +251,7 @@ def choose_routes(sim: Simulator, config: SynthesisConfig) -> tuple[Route, ...]:
     def vec(s: int, j: int) -> np.ndarray:
         return candidates[s][heading[s]][j][2]
 
-    total = sum((vec(s, j) for s in range(len(picks)) for j in picks[s]), np.zeros(len(PAPER_FRAMES)))
+    total = sum((vec(s, j) for s in range(len(picks)) for j in picks[s]), np.zeros(_NF + 3))
     n_routes = len(picks) * k
     best = _objective(total, n_routes)
     for _ in range(12):  # hill-climb passes; converges in a few
@@ -251,7 +261,7 @@ def choose_routes(sim: Simulator, config: SynthesisConfig) -> tuple[Route, ...]:
             for h, cands in enumerate(candidates[s]):
                 if h == heading[s] or not cands:
                     continue
-                rest = total - sum((vec(s, j) for j in picks[s]), np.zeros(len(PAPER_FRAMES)))
+                rest = total - sum((vec(s, j) for j in picks[s]), np.zeros(_NF + 3))
                 chosen: list[int] = []
                 acc = rest.copy()
                 for _slot in range(k):
