@@ -113,6 +113,7 @@ class _Layer:
     edge_cells: dict[tuple[str, str], list[tuple[int, int]]]
     label_cells: dict[str, list[tuple[int, int]]]
     labels: dict[str, str]
+    doors: dict[str, tuple[int, int]]  # room -> the cell of its door
     sx: float
     sy: float
 
@@ -164,15 +165,19 @@ def render_map(
         label = layer.label_cells.get(goal) or _force_label(layer, goal, chars, styles)
         for cell in label:
             put(cell, None, "g")
-        mark = _beside(layer.cells[goal], label, chars)
+        mark = _beside(layer.cells[goal], label, chars, styles)
         if mark is not None:
             put(mark, GOAL_MARK, "g")
     if pose is not None:
         cell = layer.cells[pose.node]
         if graph.nodes[pose.node].get("kind") == "room":
             door = next((m for m in graph[pose.node] if graph.nodes[m].get("kind") == "door"), None)
-            between = layer.edge_cells.get((door, pose.node), []) if door else []
-            cell = between[len(between) // 2] if between else cell
+            between = [(r, c) for r, c in layer.edge_cells.get((door, pose.node), []) if styles[r][c] not in ("l", "g")]
+            if between:
+                cell = between[len(between) // 2]
+            else:
+                beside = _beside(cell, layer.label_cells.get(pose.node, []), chars, styles)
+                cell = beside if beside is not None else layer.cells[door] if door else cell
         put(cell, _arrow(pose.heading, layer.sx, layer.sy), "p")
     return RenderedMap(
         tuple("".join(row) for row in chars),
@@ -245,9 +250,12 @@ def _build_layer(graph: nx.Graph, width: int, height: int) -> _Layer:
     # room labels where they fit, else a room mark
     labels = {n: str(graph.nodes[n].get("label", "")) for n in graph if kind[n] == "room"}
     label_cells: dict[str, list[tuple[int, int]]] = {}
+    doors: dict[str, tuple[int, int]] = {}
     for n, text in labels.items():
         door = next((m for m in graph[n] if kind[m] == "door"), None)
-        placed = _place_label(chars, text, cells[n], cells[door] if door else None, strict=True)
+        if door is not None:
+            doors[n] = cells[door]
+        placed = _place_label(chars, text, cells[n], doors.get(n))
         if placed:
             for (r, c), ch in zip(placed, text):
                 chars[r][c], styles[r][c] = ch, "l"
@@ -257,7 +265,7 @@ def _build_layer(graph: nx.Graph, width: int, height: int) -> _Layer:
             if chars[r][c] == " ":
                 chars[r][c], styles[r][c] = ROOM_MARK, "r"
             label_cells[n] = []
-    return _Layer(chars, styles, cells, edge_cells, label_cells, labels, sx, sy)
+    return _Layer(chars, styles, cells, edge_cells, label_cells, labels, doors, sx, sy)
 
 
 def _line(a: tuple[int, int], b: tuple[int, int]) -> list[tuple[int, int]]:
@@ -340,17 +348,18 @@ def _label_candidates(
 
 
 def _place_label(
-    chars: list[list[str]], text: str, room: tuple[int, int], door: tuple[int, int] | None, *, strict: bool
+    chars: list[list[str]], text: str, room: tuple[int, int], door: tuple[int, int] | None
 ) -> list[tuple[int, int]] | None:
-    """Cells for `text` near `room`: blank, inside the box and (strict) not touching another label."""
+    """Cells for `text` near `room`: blank (or the room's own mark), inside the box and not
+    touching another label."""
     height, width = len(chars), len(chars[0])
     for row, start in _label_candidates(text, room, door):
         if not (0 <= row < height and 0 <= start and start + len(text) <= width):
             continue
         span = range(start, start + len(text))
-        if any(chars[row][c] != " " for c in span):
+        if any(chars[row][c] != " " and not ((row, c) == room and chars[row][c] == ROOM_MARK) for c in span):
             continue
-        if strict and any(
+        if any(
             0 <= c < width and chars[row][c] not in " ─│┌┐└┘├┤┬┴┼/\\╨╥╞╡o•"
             for c in (start - 1, start + len(text))
         ):
@@ -359,32 +368,46 @@ def _place_label(
     return None
 
 
-def _beside(cell: tuple[int, int], label: list[tuple[int, int]], chars: list[list[str]]) -> tuple[int, int] | None:
-    """Where a marker for a node goes: its own cell unless its label covers it, then a blank cell
-    just before or after the label (None when both are taken)."""
-    if cell not in label:
+def _beside(
+    cell: tuple[int, int], label: list[tuple[int, int]], chars: list[list[str]], styles: list[list[str]]
+) -> tuple[int, int] | None:
+    """Where the marker of a node goes: its own cell when that is free (blank, a room mark or a
+    hallway point), else a blank cell just before or after its label; None when all are taken,
+    so a marker never hides another room's label."""
+    r, c = cell
+    if cell not in label and (chars[r][c] == " " or styles[r][c] not in ("l", "g")):
         return cell
-    r = label[0][0]
-    for c in (label[0][1] - 1, label[-1][1] + 1):
-        if 0 <= c < len(chars[0]) and chars[r][c] == " ":
-            return (r, c)
+    if not label:
+        return None
+    row = label[0][0]
+    for col in (label[0][1] - 1, label[-1][1] + 1):
+        if 0 <= col < len(chars[0]) and chars[row][col] == " ":
+            return (row, col)
     return None
 
 
 def _force_label(layer: _Layer, node: str, chars: list[list[str]], styles: list[list[str]]) -> list[tuple[int, int]]:
-    """Write the label of `node` (a room whose label did not fit) into this render, overwriting
-    other labels if need be; returns its cells."""
+    """Write the label of `node` (a room whose label did not fit the static layer) into this render:
+    beside its room if there is room, else in the nearest blank stretch within a few cells; never
+    over anything already drawn. Returns its cells (empty when there is no space at all)."""
     text = layer.labels.get(node, "")
     if not text:
         return []
-    cells = _place_label(chars, text, layer.cells[node], None, strict=False)
+    cells = _place_label(chars, text, layer.cells[node], layer.doors.get(node))
     if cells is None:
         height, width = len(chars), len(chars[0])
-        r, c = layer.cells[node]
-        start = min(max(c + 1, 0), width - len(text))
-        if start <= c < start + len(text):
-            start = max(c - len(text), 0)
-        cells = [(r, s) for s in range(start, start + len(text))]
+        r0, c0 = layer.cells[node]
+        spans = [
+            (abs(r - r0) * CELL_ASPECT + abs(start + len(text) // 2 - c0), r, start)
+            for r in range(max(r0 - 2, 0), min(r0 + 3, height))
+            for start in range(max(c0 - 8, 0), min(c0 + 8, width - len(text)) + 1)
+            if all(chars[r][c] == " " for c in range(start, start + len(text)))
+            and all(styles[r][c] not in ("l", "g") for c in (start - 1, start + len(text)) if 0 <= c < width)
+        ]
+        if not spans:
+            return []
+        _, r, start = min(spans)
+        cells = [(r, c) for c in range(start, start + len(text))]
     for (r, c), ch in zip(cells, text):
         chars[r][c] = ch
         styles[r][c] = "l"

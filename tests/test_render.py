@@ -127,3 +127,15 @@ def test_default_floor_sizes_and_labels(width: int, height: int, share: float) -
     assert shown <= labels
     assert len(shown) >= share * len(labels)
     assert "140" in shown  # the goal's label is always shown
+
+
+def test_overlays_never_hide_another_rooms_label() -> None:
+    g = default_map()
+    for width, height in ((100, 40), (60, 24), (40, 16)):
+        plain = set(re.findall(r"(?<!\d)\d{3}(?!\d)", "\n".join(render_map(g, width=width, height=height).lines)))
+        for room in room_nodes(g):
+            m = render_map(g, width=width, height=height, pose=Pose(room, 90), goal=room)
+            shown = set(re.findall(r"(?<!\d)\d{3}(?!\d)", "\n".join(m.lines)))
+            assert plain <= shown, (width, height, room)
+            if width >= 60:  # the goal's label always finds a place at the sizes the UI uses
+                assert g.nodes[room]["label"] in shown, (width, height, room)
