@@ -37,14 +37,24 @@ def _pin_one_core() -> str:
 
 
 def _rate(fn, items, repeat: int) -> float:
-    """Items per second: the best of `repeat` passes over `items` (least disturbed by other load)."""
+    """Items per CPU second of this process: the best of `repeat` passes over `items`.
+
+    CPU time (not wall time) because the machine is shared: other processes on the same core
+    stretch wall time but not the time this process spends computing."""
     best = float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for it in items:
             fn(it)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return len(items) / best
+
+
+def _timed(fn):
+    """(result, CPU seconds, wall seconds) of one call."""
+    c0, w0 = time.process_time(), time.perf_counter()
+    out = fn()
+    return out, time.process_time() - c0, time.perf_counter() - w0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -66,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
 
     systems = args.systems.split(",") if args.systems else list(SYSTEMS)
     print("command: .venv/bin/python bench/bench_models.py " + " ".join(argv if argv is not None else sys.argv[1:]))
-    print(f"one core: {pin}; load average at start {os.getloadavg()[0]:.1f}")
+    print(f"one core: {pin}; load average at start {os.getloadavg()[0]:.1f} (2-core machine, shared)")
     dataset = load_dataset(args.dataset, verify=False)
     examples = list(dataset.examples())
     order = np.random.default_rng(args.seed).permutation(len(examples))
@@ -80,29 +90,33 @@ def main(argv: list[str] | None = None) -> int:
 
     # ---- the CRFsuite reference ----
     train_seqs, test_seqs = crf_sequences(train), crf_sequences(test)
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        path = train_crfsuite(train_seqs, Path(tmp) / "ref.crfsuite", max_iterations=100)
-        crf_train = time.perf_counter() - t0
-        tagger = pycrfsuite.Tagger()
-        tagger.open(str(path))
-        xs = [x for x, _ in test_seqs]
-        crf_tag = _rate(tagger.tag, xs, args.repeat)
-        crf_tag_e2e = _rate(lambda e: tagger.tag(token_features(e.words)), test, args.repeat)
-        tagger.close()
+    tmp_dir = tempfile.TemporaryDirectory(prefix="bench-models-")
+    ref_path = Path(tmp_dir.name) / "ref.crfsuite"
+
+    def crfsuite_training() -> tuple[float, float]:
+        _, cpu, wall = _timed(lambda: train_crfsuite(train_seqs, ref_path, max_iterations=100))
+        return cpu, wall
+
+    crf_train, crf_train_wall = crfsuite_training()
+    tagger = pycrfsuite.Tagger()
+    tagger.open(str(ref_path))
+    xs = [x for x, _ in test_seqs]
+    crf_tag = _rate(tagger.tag, xs, args.repeat)
+    crf_tag_e2e = _rate(lambda e: tagger.tag(token_features(e.words)), test, args.repeat)
+    tagger.close()
     print("CRFsuite reference (same token features)")
-    print(f"  L-BFGS training, 100 iterations, {len(train)} instructions: {crf_train:8.2f} s")
+    print(f"  L-BFGS training, 100 iterations, {len(train)} instructions: {crf_train:8.2f} s CPU "
+          f"({crf_train_wall:.2f} s wall)")
     print(f"  tagging, features precomputed:  {crf_tag:10.0f} instructions/s")
     print(f"  tagging, with feature extraction: {crf_tag_e2e:8.0f} instructions/s\n")
 
+    print("all figures in CPU seconds of this process (wall time is inflated by other load)")
     print(f"{'system':20s} {'train s':>9s} {'x CRFsuite':>10s} {'decode/s':>10s} {'x CRFsuite':>10s} "
           f"{'follow-through':>15s}")
     results: dict[str, tuple[float, float, float]] = {}
     models = {}
     for name in systems:
-        t0 = time.perf_counter()
-        model = train_system(name, train, dataset.maps, seed=0)
-        t_train = time.perf_counter() - t0
+        model, t_train, _ = _timed(lambda: train_system(name, train, dataset.maps, seed=0))
         models[name] = model
 
         def predict(e, model=model):
@@ -124,6 +138,9 @@ def main(argv: list[str] | None = None) -> int:
                     for e in test]
         fs_decode = _rate(lambda item: fs.decode_items(w, item[0], item[1], 1), prepared, args.repeat)
         t_train = results["fs-backend"][0]
+        again, again_wall = crfsuite_training()  # the reference once more, under today's load
+        print(f"CRFsuite 100-iteration training measured again: {again:.2f} s CPU ({again_wall:.2f} s wall)")
+        crf_train = (crf_train + again) / 2
         print("targets (issue 3)")
         print(f"  fs-backend decoding, decoder + map search only: {fs_decode:8.0f} /s = "
               f"{fs_decode / crf_tag:.2f} x CRFsuite tagging (precomputed features)   target >= 0.5: "
@@ -133,8 +150,10 @@ def main(argv: list[str] | None = None) -> int:
               f"{e2e:.2f} x CRFsuite tagging with features          target >= 0.5: "
               f"{'met' if e2e >= 0.5 else 'NOT met'}")
         print(f"  fs-backend training on 3 folds: {t_train:.2f} s = {t_train / crf_train:.2f} x CRFsuite "
-              f"100-iteration L-BFGS   target <= 2: {'met' if t_train / crf_train <= 2 else 'NOT met'}")
-    print(f"load average at end {os.getloadavg()[0]:.1f} (other work on the machine inflates every figure)")
+              f"100-iteration L-BFGS (mean of both runs)   target <= 2: "
+              f"{'met' if t_train / crf_train <= 2 else 'NOT met'}")
+    print(f"load average at end {os.getloadavg()[0]:.1f}")
+    tmp_dir.cleanup()
     return 0
 
 

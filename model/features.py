@@ -163,13 +163,14 @@ class Vocabulary:
 
     def encode(self, feature_lists: Sequence[Sequence[str]]) -> tuple[np.ndarray, np.ndarray]:
         """Token feature lists -> CSR `(indptr, indices)` (int64); unknown features dropped."""
-        index = self.index
+        get = self.index.get
+        ids = np.fromiter((get(name, -1) for token in feature_lists for name in token), dtype=np.int64)
+        lengths = np.fromiter((len(token) for token in feature_lists), dtype=np.int64, count=len(feature_lists))
+        known = ids >= 0
+        token_of = np.repeat(np.arange(len(feature_lists)), lengths)
         indptr = np.zeros(len(feature_lists) + 1, dtype=np.int64)
-        ids: list[int] = []
-        for i, token in enumerate(feature_lists):
-            ids.extend(j for name in token if (j := index.get(name)) is not None)
-            indptr[i + 1] = len(ids)
-        return indptr, np.asarray(ids, dtype=np.int64)
+        np.cumsum(np.bincount(token_of[known], minlength=len(feature_lists)), out=indptr[1:])
+        return indptr, ids[known]
 
     def to_json(self) -> list[str]:
         return list(self.names)
