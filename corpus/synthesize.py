@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from types import MappingProxyType
 
@@ -32,7 +32,7 @@ from corpus.geometry import direction
 from corpus.givers import Style, make_givers
 from corpus.simulator import Simulator
 from corpus.stats import PAPER_COUNTS
-from corpus.tokenizer import tokenize
+from corpus.tokenizer import Token, tokenize
 from schema.errors import WayframeError
 from schema.frames import PAPER_FRAMES, Frame
 from schema.pose import Pose
@@ -93,11 +93,6 @@ class SynthesisConfig:
             v = getattr(self, name)
             if not 0.0 <= v <= 10.0:
                 raise WayframeError(f"synthesis config: {name} must be between 0 and 10, not {v!r}")
-
-    @classmethod
-    def knobs(cls) -> tuple[str, ...]:
-        """The float knobs that shape the language (the CLI exposes them as options)."""
-        return tuple(f.name for f in fields(cls) if f.type in ("float", float))
 
 
 @dataclass(frozen=True, slots=True)
@@ -341,7 +336,8 @@ def omissions(sim: Simulator, pose: Pose, frame: Frame, rest: Sequence[Frame]) -
 
 def _instruction(
     index: int, route: Route, style: Style, sim: Simulator, config: SynthesisConfig, seen: Counter[str]
-) -> tuple[str, tuple[Segment, ...], tuple]:  # type: ignore[type-arg]
+) -> tuple[str, tuple[Segment, ...], tuple[Token, ...]]:
+    """One instruction of `route` by `style`: its text, gold segments and tokens (rng from the index)."""
     rng = np.random.default_rng([config.seed, 0x1D5, index])
     ch = phrasing.Chooser(rng, style, config.paraphrase)
     plans = route.plans
@@ -399,7 +395,7 @@ def _instruction(
     return text, segments, tokens
 
 
-def _token_span(tokens: Sequence, a: int, b: int, text: str, where: str) -> tuple[int, int]:  # type: ignore[type-arg]
+def _token_span(tokens: Sequence[Token], a: int, b: int, text: str, where: str) -> tuple[int, int]:
     """Token indices covering exactly the characters `a .. b` (a segment never cuts a token)."""
     inside = [i for i, t in enumerate(tokens) if t.start >= a and t.end <= b]
     cut = [t for t in tokens if t.start < a < t.end or t.start < b < t.end]
