@@ -108,3 +108,12 @@ def test_bundled_corpus_matches_a_plain_loop() -> None:
         by_start[i.start][i.goal] += 1
     assert st.memorize == pytest.approx(sum(max(c.values()) for c in by_start.values()) / len(ds.instructions))
     assert st.routes == sum(len(c) for c in by_start.values())
+
+
+def test_empty_and_unannotated_datasets_give_zeros_not_errors() -> None:
+    st = corpus_stats(Dataset((), (), {}))
+    assert st.instructions == 0 and st.segments == 0 and st.routes == 0 and st.memorize == 0.0
+    lone = Dataset((inst("z", "hi there", "J1@0", None),), (), {})
+    st = corpus_stats(lone)
+    assert st.instructions == 1 and st.annotated == 0 and st.givers == 1 and st.routes == 0
+    assert "EDSZ" in format_stats(st)
