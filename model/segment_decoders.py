@@ -12,18 +12,21 @@ label itself, so `seg_trans<L' -> L>`; the frame-segment model: `O` or `I`). `se
 everything inside a segment (segment features and, for the frame-segment model, the slot chains
 `V_P(q, r)`); the models build it with prefix sums.
 
-The back end enters as a pose table `succ[p, L]` (pose after item L from pose p, -1 when the
-frame is infeasible there; `O` keeps the pose). The DP state is (position, class, pose), which is
-the paper's `V_smm(r, L)` with the pose added: a segment's frame is executed from the pose the
-previous segment left, so only feasible frame sequences are ever extended, and the result is the
-best feasible structure, exactly. Without a map the table has one pose and every label keeps it.
+The back end enters as the pose table `succ[p, f]` of `PoseGraph` (pose after frame f from pose
+p, -1 when infeasible; `O` keeps the pose). The DP state is (position, class, pose): the paper's
+`V_smm(r, L)` with the pose added. A segment's frame is executed from the pose the previous
+segment left, so only feasible frame sequences are ever extended, and the result is the best
+feasible structure, exactly. Without a map the table has one pose that every frame keeps.
 
 Each DP cell keeps its k best partial scores (k-best Viterbi). Distinct paths are distinct
 structures, and since `O` items have length one, distinct structures are distinct analyses.
 
-Pruning (exact): `outside[r, c]` is the best completion score from position r ignoring the map,
-an upper bound. Given `lower`, a score that k distinct feasible structures reach (found by
-`decode`), any partial path that cannot reach `lower` even with the best completion is dropped.
+Pruning, exact: `outside[r, c]` is the best map-free completion after an item of class c ends at
+r (an upper bound on any completion), and from a pose where no frame is feasible (a room) only
+`O` tokens can follow, so its bound is the all-`O` completion. A beam search over poses first
+finds up to k feasible structures; the k-th best of their scores (or of all-`O`, always feasible)
+is a floor that the true k best reach, and the exact search drops every partial path whose
+score plus bound stays below it. Nothing that could reach the floor is dropped.
 """
 from __future__ import annotations
 
@@ -31,17 +34,24 @@ import numpy as np
 from numba import njit
 
 NEG = -np.inf
+BEAM = 1
+"""Poses per position in the beam search that finds the pruning floor."""
+
+Items = tuple[tuple[int, int, int], ...]
+"""A structure as (start, end, label) items covering all tokens."""
 
 
 @njit(cache=True)
-def outside_scores(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray) -> np.ndarray:
-    """`out[r, c]`: best score of items r..n plus the END transition, after an item of class c
-    ends at r (the map ignored, so an upper bound for the backend search)."""
+def outside_scores(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(out, edge): `out[r, c]` is the best score of items r..n plus END after an item of class c
+    ends at r; `edge[q, lab]` the best any item (q, q+d, lab) adds with its completion (both
+    ignore the map: upper bounds for the map search)."""
     n, dmax, nl = seg.shape
     nc1 = trans.shape[0]
     end = trans.shape[1] - 1
     out = np.full((n + 1, nc1), NEG)
-    enter = np.full(nc1, NEG)  # best continuation that starts with an item of class c2 at r
+    edge = np.full((max(n, 1), nl), NEG)
+    enter = np.full(nc1, NEG)  # best continuation that starts with an item of class c2 at q
     for c in range(nc1):
         out[n, c] = trans[c, end]
     for q in range(n - 1, -1, -1):
@@ -49,13 +59,14 @@ def outside_scores(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray) -> np.nd
             enter[c2] = NEG
         for lab in range(nl):
             c2 = cls[lab]
+            best = NEG
             for d in range(1, min(dmax, n - q) + 1):
-                s = seg[q, d - 1, lab]
-                if s == NEG:
-                    continue
-                v = s + out[q + d, c2]
-                if v > enter[c2]:
-                    enter[c2] = v
+                v = seg[q, d - 1, lab] + out[q + d, c2]
+                if v > best:
+                    best = v
+            edge[q, lab] = best
+            if best > enter[c2]:
+                enter[c2] = best
         for c in range(nc1):
             best = NEG
             for c2 in range(nc1 - 1):
@@ -63,56 +74,90 @@ def outside_scores(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray) -> np.nd
                 if v > best:
                     best = v
             out[q, c] = best
+    return out, edge
+
+
+@njit(cache=True)
+def _outside_o(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray) -> np.ndarray:
+    """`out_o[r, c]`: the all-`O` completion after an item of class c ends at r."""
+    n = seg.shape[0]
+    nc1 = trans.shape[0]
+    end = trans.shape[1] - 1
+    co = cls[0]
+    out = np.full((n + 1, nc1), NEG)
+    tail = trans[co, end]  # O tokens r..n-1 after an O at r-1
+    for c in range(nc1):
+        out[n, c] = trans[c, end]
+    for r in range(n - 1, -1, -1):
+        for c in range(nc1):
+            out[r, c] = trans[c, co] + seg[r, 0, 0] + tail
+        tail = trans[co, co] + seg[r, 0, 0] + tail
     return out
 
 
 @njit(cache=True)
-def kbest_segments(
-    seg: np.ndarray,
-    cls: np.ndarray,
-    trans: np.ndarray,
-    succ: np.ndarray,
-    k: int,
-    lower: float,
-    outside: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The k best structures: (scores (m,), item starts (m, n), item labels (m, n), lengths (m,)).
-
-    seg: (n, D, NL) float64, -inf where an item is impossible; cls: (NL,) label -> class in
-    0..NC-1; trans: (NC+1, NC+1), row NC = START, column NC = END; succ: (P, NL) int64, start pose
-    0; lower: prune partial paths whose `score + outside` is below it (-inf: no pruning);
-    outside: from `outside_scores` (ignored without pruning). Item i of result j covers
-    `starts[j, i] .. starts[j, i+1]` (the last one up to n).
-    """
+def _search(seg, cls, trans, succ, k, floor, prune, out, edge, out_o, dead, beam):
+    """The k-best DP. Returns (best scores (k,), their final entries, back pointers)."""
     n, dmax, nl = seg.shape
     nc1 = trans.shape[0]
     nc = nc1 - 1
     npose = succ.shape[0]
-    prune = lower > NEG
-    tol = 1e-9 * (1.0 + abs(lower)) if prune else 0.0
-    floor = lower - tol
 
     val = np.full((n + 1, nc1, npose, k), NEG)
-    b_q = np.zeros((n + 1, nc1, npose, k), np.int32)
-    b_c = np.zeros((n + 1, nc1, npose, k), np.int32)
-    b_p = np.zeros((n + 1, nc1, npose, k), np.int32)
-    b_j = np.zeros((n + 1, nc1, npose, k), np.int32)
-    b_l = np.zeros((n + 1, nc1, npose, k), np.int32)
+    # back pointers, valid where val is finite: the item (q * nl + label) and the previous
+    # entry (class, pose, rank) packed into one integer
+    b_item = np.empty((n + 1, nc1, npose, k), np.int64)
+    b_prev = np.empty((n + 1, nc1, npose, k), np.int64)
+    # poses that have any entry at each position, in order of first arrival
+    active = np.empty((n + 1, npose), np.int64)
+    n_active = np.zeros(n + 1, np.int64)
+    seen = np.zeros((n + 1, npose), np.bool_)
     val[0, nc, 0, 0] = 0.0
+    active[0, 0] = 0
+    n_active[0] = 1
+    seen[0, 0] = True
 
     ent = np.full((nc, k), NEG)  # best k ways to start an item of class c2 at q from pose p
-    ent_c = np.zeros((nc, k), np.int32)
-    ent_j = np.zeros((nc, k), np.int32)
+    ent_prev = np.zeros((nc, k), np.int64)
+    keep = np.zeros(max(beam, 1), np.int64)
+    keep_score = np.full(max(beam, 1), NEG)
 
     for q in range(n):
-        for p in range(npose):
-            alive = False
-            for c in range(nc1):
-                v = val[q, c, p, 0]
-                if v > NEG and (not prune or v + outside[q, c] >= floor):
-                    alive = True
-            if not alive:
-                continue
+        m_act = n_active[q]
+        if beam > 0 and m_act > beam:
+            for i in range(beam):
+                keep_score[i] = NEG
+            for a in range(m_act):
+                p = active[q, a]
+                bp = NEG
+                for c in range(nc1):
+                    v = val[q, c, p, 0]
+                    if v > NEG:
+                        v += out_o[q, c] if dead[p] else out[q, c]
+                        if v > bp:
+                            bp = v
+                if bp > keep_score[beam - 1]:
+                    i = beam - 1
+                    while i > 0 and keep_score[i - 1] < bp:
+                        keep_score[i] = keep_score[i - 1]
+                        keep[i] = keep[i - 1]
+                        i -= 1
+                    keep_score[i] = bp
+                    keep[i] = p
+            m_act = 0
+            for i in range(beam):
+                if keep_score[i] > NEG:
+                    m_act += 1
+        for a in range(m_act):
+            p = keep[a] if beam > 0 and n_active[q] > beam else active[q, a]
+            if prune:
+                alive = False
+                for c in range(nc1):
+                    v = val[q, c, p, 0]
+                    if v > NEG and v + (out_o[q, c] if dead[p] else out[q, c]) >= floor:
+                        alive = True
+                if not alive:
+                    continue
             # merge the cell lists of (q, *, p) through the segment transition into each class
             for c2 in range(nc):
                 for j in range(k):
@@ -129,58 +174,58 @@ def kbest_segments(
                         i = k - 1
                         while i > 0 and ent[c2, i - 1] < v:
                             ent[c2, i] = ent[c2, i - 1]
-                            ent_c[c2, i] = ent_c[c2, i - 1]
-                            ent_j[c2, i] = ent_j[c2, i - 1]
+                            ent_prev[c2, i] = ent_prev[c2, i - 1]
                             i -= 1
                         ent[c2, i] = v
-                        ent_c[c2, i] = c
-                        ent_j[c2, i] = j
+                        ent_prev[c2, i] = (c * npose + p) * k + j
             # extend by one item (q, q + d, lab), executed from pose p
             for lab in range(nl):
-                p2 = succ[p, lab]
+                p2 = p if lab == 0 else succ[p, lab - 1]
                 if p2 < 0:
                     continue
                 c2 = cls[lab]
                 if ent[c2, 0] == NEG:
+                    continue
+                if prune and ent[c2, 0] + edge[q, lab] < floor:
                     continue
                 for d in range(1, min(dmax, n - q) + 1):
                     s = seg[q, d - 1, lab]
                     if s == NEG:
                         continue
                     r = q + d
+                    bound = 0.0
+                    if prune:
+                        bound = out_o[r, c2] if dead[p2] else out[r, c2]
                     for j in range(k):
                         e = ent[c2, j]
                         if e == NEG:
                             break
                         v = e + s
-                        if prune and v + outside[r, c2] < floor:
+                        if prune and v + bound < floor:
                             break
                         if v <= val[r, c2, p2, k - 1]:
                             break
+                        if not seen[r, p2]:
+                            seen[r, p2] = True
+                            active[r, n_active[r]] = p2
+                            n_active[r] += 1
                         i = k - 1
                         while i > 0 and val[r, c2, p2, i - 1] < v:
                             val[r, c2, p2, i] = val[r, c2, p2, i - 1]
-                            b_q[r, c2, p2, i] = b_q[r, c2, p2, i - 1]
-                            b_c[r, c2, p2, i] = b_c[r, c2, p2, i - 1]
-                            b_p[r, c2, p2, i] = b_p[r, c2, p2, i - 1]
-                            b_j[r, c2, p2, i] = b_j[r, c2, p2, i - 1]
-                            b_l[r, c2, p2, i] = b_l[r, c2, p2, i - 1]
+                            b_item[r, c2, p2, i] = b_item[r, c2, p2, i - 1]
+                            b_prev[r, c2, p2, i] = b_prev[r, c2, p2, i - 1]
                             i -= 1
                         val[r, c2, p2, i] = v
-                        b_q[r, c2, p2, i] = q
-                        b_c[r, c2, p2, i] = ent_c[c2, j]
-                        b_p[r, c2, p2, i] = p
-                        b_j[r, c2, p2, i] = ent_j[c2, j]
-                        b_l[r, c2, p2, i] = lab
+                        b_item[r, c2, p2, i] = q * nl + lab
+                        b_prev[r, c2, p2, i] = ent_prev[c2, j]
 
     # the k best complete structures, END transition added
     best = np.full(k, NEG)
-    best_c = np.zeros(k, np.int32)
-    best_p = np.zeros(k, np.int32)
-    best_j = np.zeros(k, np.int32)
-    for c in range(nc1):
-        t = trans[c, nc]
-        for p in range(npose):
+    best_at = np.zeros(k, np.int64)
+    for a in range(n_active[n]):
+        p = active[n, a]
+        for c in range(nc1):
+            t = trans[c, nc]
             for j in range(k):
                 v = val[n, c, p, j]
                 if v == NEG:
@@ -191,14 +236,15 @@ def kbest_segments(
                 i = k - 1
                 while i > 0 and best[i - 1] < v:
                     best[i] = best[i - 1]
-                    best_c[i] = best_c[i - 1]
-                    best_p[i] = best_p[i - 1]
-                    best_j[i] = best_j[i - 1]
+                    best_at[i] = best_at[i - 1]
                     i -= 1
                 best[i] = v
-                best_c[i] = c
-                best_p[i] = p
-                best_j[i] = j
+                best_at[i] = (c * npose + p) * k + j
+    return best, best_at, b_item, b_prev
+
+
+@njit(cache=True)
+def _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev):
     m = 0
     while m < k and best[m] > NEG:
         m += 1
@@ -208,15 +254,18 @@ def kbest_segments(
     tmp_q = np.zeros(max(n, 1), np.int64)
     tmp_l = np.zeros(max(n, 1), np.int64)
     for a in range(m):
-        r, c, p, j = n, best_c[a], best_p[a], best_j[a]
+        r, at = n, best_at[a]
         cnt = 0
         while r > 0:
-            q = b_q[r, c, p, j]
-            tmp_q[cnt] = q
-            tmp_l[cnt] = b_l[r, c, p, j]
+            j = at % k
+            p = (at // k) % npose
+            c = at // (k * npose)
+            item = b_item[r, c, p, j]
+            at = b_prev[r, c, p, j]
+            tmp_q[cnt] = item // nl
+            tmp_l[cnt] = item % nl
             cnt += 1
-            c, p, j = b_c[r, c, p, j], b_p[r, c, p, j], b_j[r, c, p, j]
-            r = q
+            r = tmp_q[cnt - 1]
         for i in range(cnt):
             starts[a, i] = tmp_q[cnt - 1 - i]
             labels[a, i] = tmp_l[cnt - 1 - i]
@@ -224,20 +273,59 @@ def kbest_segments(
     return best[:m].copy(), starts, labels, lengths
 
 
+@njit(cache=True)
+def kbest_segments(seg, cls, trans, succ, k, prune):
+    """The k best structures: (scores (m,), item starts (m, n), item labels (m, n), lengths (m,)).
+
+    seg: (n, D, NL) float64, -inf where an item is impossible; cls: (NL,) label -> class in
+    0..NC-1; trans: (NC+1, NC+1), row NC = START, column NC = END; succ: (P, NL-1) integers, the
+    pose after frame label L (column L-1) or -1, start pose 0, label 0 (`O`) keeps the pose;
+    prune: find a floor with the beam search and prune below it (exact either way). Item i of
+    result j covers `starts[j, i] .. starts[j, i+1]` (the last one up to n).
+    """
+    n, dmax, nl = seg.shape
+    npose = succ.shape[0]
+    dead = np.zeros(npose, np.bool_)
+    if not prune:
+        dummy = np.zeros((1, 1))
+        best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, NEG, False, dummy, dummy, dummy, dead, 0)
+        return _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
+    for p in range(npose):
+        dead[p] = True
+        for f in range(nl - 1):
+            if succ[p, f] >= 0:
+                dead[p] = False
+                break
+    out, edge = outside_scores(seg, cls, trans)
+    out_o = _outside_o(seg, cls, trans)
+    best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, NEG, False, out, edge, out_o, dead, BEAM)
+    scores, starts, labels, lengths = _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
+    m = scores.shape[0]
+    floor = NEG
+    if m == k:
+        floor = scores[k - 1]
+    elif m == k - 1:
+        # all-O is feasible too: a k-th structure unless the beam found it already
+        has_o = False
+        for a in range(m):
+            all_o = True
+            for i in range(lengths[a]):
+                if labels[a, i] != 0:
+                    all_o = False
+            if all_o:
+                has_o = True
+        if not has_o:
+            floor = min(scores[m - 1] if m > 0 else np.inf, out_o[0, trans.shape[0] - 1])
+    if floor > NEG:
+        floor -= 1e-9 * (1.0 + abs(floor))
+    best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, floor, floor > NEG, out, edge, out_o,
+                                            dead, 0)
+    return _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
+
+
 def free_succ(n_labels: int) -> np.ndarray:
-    """The pose table without a map: one pose that every label keeps."""
-    return np.zeros((1, n_labels), np.int64)
-
-
-def map_succ(frame_succ: np.ndarray) -> np.ndarray:
-    """PoseGraph.succ (P, 18) -> the decoder's (P, 19) table: label 0 (`O`) keeps the pose."""
-    frame_succ = np.asarray(frame_succ)
-    keep = np.arange(frame_succ.shape[0], dtype=np.int64)[:, None]
-    return np.ascontiguousarray(np.concatenate([keep, frame_succ.astype(np.int64)], axis=1))
-
-
-Items = tuple[tuple[int, int, int], ...]
-"""A structure as (start, end, label) items covering all tokens."""
+    """The pose table without a map: one pose that every frame keeps."""
+    return np.zeros((1, n_labels - 1), np.int64)
 
 
 def _unpack(n: int, scores: np.ndarray, starts: np.ndarray, labels: np.ndarray,
@@ -250,30 +338,11 @@ def _unpack(n: int, scores: np.ndarray, starts: np.ndarray, labels: np.ndarray,
     return out
 
 
-def _feasible(items: Items, succ: np.ndarray) -> bool:
-    p = 0
-    for _, _, lab in items:
-        p = int(succ[p, lab])
-        if p < 0:
-            return False
-    return True
-
-
-def _score_all_outside(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray) -> float:
-    n = seg.shape[0]
-    c_o, start, end = int(cls[0]), trans.shape[0] - 1, trans.shape[1] - 1
-    if n == 0:
-        return float(trans[start, end])
-    total = trans[start, c_o] + trans[c_o, end] + (n - 1) * trans[c_o, c_o] + seg[:, 0, 0].sum()
-    return float(total)
-
-
 def decode(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray, succ: np.ndarray | None = None,
            k: int = 1, *, prune: bool = True) -> list[tuple[float, Items]]:
-    """The k best distinct structures (best first) whose labels are feasible in sequence in `succ`
-    (None: no map). With a map and `prune`, an unconstrained k-best run first supplies the
-    answer when its structures are all feasible, and otherwise a lower bound for exact pruning.
-    """
+    """The k best distinct structures (best first, with scores) whose frames are feasible in
+    sequence in the pose table `succ` (`PoseGraph.succ`; None: no map). `prune=False` runs the
+    plain exhaustive DP (for tests: the answer is the same)."""
     seg = np.ascontiguousarray(seg, dtype=np.float64)
     cls = np.ascontiguousarray(cls, dtype=np.int64)
     trans = np.ascontiguousarray(trans, dtype=np.float64)
@@ -282,22 +351,9 @@ def decode(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray, succ: np.ndarray
         raise ValueError(f"k must be between 1 and 64, not {k}")
     if n == 0:
         return [(float(trans[-1, -1]), ())]
-    no_bound = np.zeros((1, 1))
-    free = free_succ(nl)
     if succ is None:
-        return _unpack(n, *kbest_segments(seg, cls, trans, free, k, NEG, no_bound))
-    succ = np.ascontiguousarray(succ, dtype=np.int64)
-    lower = NEG
-    outside = no_bound
-    if prune:
-        wide = _unpack(n, *kbest_segments(seg, cls, trans, free, k + 4, NEG, no_bound))
-        ok = [w for w in wide if _feasible(w[1], succ)]
-        if len(ok) >= k and all(_feasible(w[1], succ) for w in wide[:k]):
-            return ok[:k]
-        feasible_scores = [s for s, _ in ok]
-        if not any(all(lab == 0 for _, _, lab in items) for _, items in ok):
-            feasible_scores.append(_score_all_outside(seg, cls, trans))
-        if len(feasible_scores) >= k:
-            lower = sorted(feasible_scores, reverse=True)[k - 1]
-            outside = outside_scores(seg, cls, trans)
-    return _unpack(n, *kbest_segments(seg, cls, trans, succ, k, lower, outside))
+        return _unpack(n, *kbest_segments(seg, cls, trans, free_succ(nl), k, False))
+    succ = np.ascontiguousarray(succ)
+    if succ.dtype.kind != "i" or succ.ndim != 2 or succ.shape[1] != nl - 1:
+        raise ValueError(f"pose table: expected integers of shape (poses, {nl - 1}), got {succ.dtype} {succ.shape}")
+    return _unpack(n, *kbest_segments(seg, cls, trans, succ, k, prune))

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from model.segment_decoders import NEG, decode, map_succ, outside_scores
+from model.segment_decoders import NEG, decode, outside_scores
 
 
 def enumerate_structures(seg, cls, trans, succ):
@@ -18,7 +18,7 @@ def enumerate_structures(seg, cls, trans, succ):
             found.append((score + trans[c, end], tuple(items)))
             return
         for lab in range(nl):
-            p2 = p if succ is None else succ[p, lab]
+            p2 = p if succ is None or lab == 0 else succ[p, lab - 1]
             if p2 < 0:
                 continue
             for d in range(1, min(dmax, n - q) + 1):
@@ -59,10 +59,10 @@ def random_problem(rng, *, factorized: bool, with_map: bool):
     trans = rng.normal(size=(nc + 1, nc + 1))
     succ = None
     if with_map:
-        npose = int(rng.integers(1, 6))
+        npose = int(rng.integers(1, 13))
         frame_succ = rng.integers(0, npose, size=(npose, nl - 1))
         frame_succ[rng.random(frame_succ.shape) < 0.55] = -1
-        succ = map_succ(frame_succ)
+        succ = frame_succ
     return seg, cls, trans, succ
 
 
@@ -84,7 +84,7 @@ def test_kbest_matches_brute_force(seed, factorized, with_map):
             if succ is not None:
                 p = 0
                 for _, _, lab in items:
-                    p = succ[p, lab]
+                    p = p if lab == 0 else succ[p, lab - 1]
                     assert p >= 0
             bounds = [0] + [r for _, r, _ in items]
             assert [q for q, _, _ in items] == bounds[:-1] and bounds[-1] == seg.shape[0]
@@ -98,7 +98,7 @@ def test_map_search_is_exact_where_the_free_best_is_infeasible():
     seg[0, 1, 2] = 3.0
     cls = np.array([0, 1, 1])
     trans = np.zeros((3, 3))
-    succ = map_succ(np.array([[-1, 0]]))
+    succ = np.array([[-1, 0]])
     assert decode(seg, cls, trans, None, 1)[0] == (10.0, ((0, 2, 1),))
     assert decode(seg, cls, trans, succ, 2) == [(3.0, ((0, 2, 2),)), (0.0, ((0, 1, 0), (1, 2, 0)))]
 
@@ -108,7 +108,7 @@ def test_outside_is_the_best_completion():
     for _ in range(30):
         seg, cls, trans, _ = random_problem(rng, factorized=bool(rng.integers(2)), with_map=False)
         n = seg.shape[0]
-        out = outside_scores(seg, cls, trans)
+        out, _ = outside_scores(seg, cls, trans)
         start = trans.shape[0] - 1
         if n:
             best = enumerate_structures(seg, cls, trans, None)[0][0]
