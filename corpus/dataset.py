@@ -52,7 +52,7 @@ DEFAULT_FOLDER = Path(__file__).parent / "data" / "default"
 INSTRUCTIONS_FILE = "instructions.parquet"
 ANNOTATIONS_FILE = "annotations.parquet"
 MAPS_FOLDER = "maps"
-_VERSION_SPEC = re.compile(r"^[A-Za-z0-9][\w.-]*@v\d+$")
+_VERSION_SPEC = re.compile(r"^[A-Za-z0-9][\w.-]*@(v\d+|latest)$")
 
 
 @contextlib.contextmanager
@@ -456,7 +456,8 @@ def annotations_from_table(table: pa.Table) -> tuple[Annotation, ...]:
 
 
 def resolve_spec(spec: str | os.PathLike[str] | None) -> Path:
-    """The dataset folder a spec names: None = bundled corpus, a folder path, or `NAME@vN`."""
+    """The dataset folder a spec names: None = bundled corpus, a folder path, or `NAME@vN` /
+    `NAME@latest` (an exported version, resolved by `corpus.versions`)."""
     if spec is None:
         if not (DEFAULT_FOLDER / INSTRUCTIONS_FILE).exists():
             raise WayframeError(

@@ -213,6 +213,9 @@ def test_specs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     (tmp_path / "file.txt").write_text("x")
     with pytest.raises(WayframeError, match="is a file"):
         load_dataset(tmp_path / "file.txt")
+    import corpus
+
+    monkeypatch.delattr(corpus, "versions", raising=False)
     monkeypatch.setitem(sys.modules, "corpus.versions", None)
     with pytest.raises(WayframeError, match="corpus@v1: dataset versions are not available"):
         load_dataset("corpus@v1")
@@ -227,6 +230,8 @@ def test_version_spec_is_resolved_by_versions_module(tmp_path: Path, monkeypatch
 
     monkeypatch.setattr(corpus, "versions", fake, raising=False)
     assert load_dataset("mine@v3").content_hash() == small_dataset().content_hash()
+    fake.resolve = lambda spec: tmp_path / "v3" if spec == "mine@latest" else None  # type: ignore[attr-defined]
+    assert load_dataset("mine@latest").content_hash() == small_dataset().content_hash()
 
 
 def test_table_conversions_round_trip() -> None:
