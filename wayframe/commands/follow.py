@@ -12,8 +12,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "follow",
         help="segment an instruction into action frames and follow it on the map",
         description="Print the segments the model finds with their frames, the route on the map and "
-                    "the destination room, or at which frame following fails and why. Without --model "
-                    "the default model (fs-backend trained on the bundled corpus, cached) is used.",
+                    "the destination room, or at which frame following fails and why (exit status 1). "
+                    "Without --model the default model (fs-backend trained on the bundled corpus, cached "
+                    "under $WAYFRAME_CACHE or ~/.cache/wayframe) is used.",
     )
     p.add_argument("text", help='the instruction, e.g. "take the second door on the left"')
     p.add_argument("--pose", metavar="NODE@HEADING", default=None,
