@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import networkx as nx
 import pyarrow as pa
+import pyarrow.compute as pc
 
 from corpus.dataset import (
     ANNOTATIONS_FILE,
@@ -37,8 +38,8 @@ DEFAULT_MAP_ID = "default"
 
 def _token_counts(table: pa.Table) -> dict[str, int]:
     ids = table.column("id").to_pylist()
-    lengths = table.column("tokens").to_pylist()
-    return {i: len(t or ()) for i, t in zip(ids, lengths) if i is not None}
+    lengths = pc.list_value_length(table.column("tokens")).fill_null(0).to_pylist()
+    return {i: n for i, n in zip(ids, lengths) if i is not None}
 
 
 def _load_map_file(path: Path) -> tuple[nx.Graph | None, list[Problem]]:
@@ -63,8 +64,9 @@ class _Reading:
     annotation_rows: tuple[int, ...] = ()
 
 
-def _indices(rows: Sequence[int]) -> pa.Array:
-    return pa.array(rows, pa.int64())
+def _rows(table: pa.Table, rows: Sequence[int]) -> pa.Table:
+    """The given rows of `table` (the table itself when that is all of them)."""
+    return table if len(rows) == table.num_rows else table.take(pa.array(rows, pa.int64()))
 
 
 def _read(root: Path) -> _Reading:
@@ -99,13 +101,13 @@ def _read(root: Path) -> _Reading:
     map_ids = instructions.column("map_id").to_pylist()
     bad_i |= {r for r, m in enumerate(map_ids) if m in broken_maps}  # its map's problems are reported
     i_rows = tuple(r for r in range(instructions.num_rows) if r not in bad_i)
-    kept_ids = set(instructions.column("id").take(_indices(i_rows)).to_pylist())
+    kept_ids = set(_rows(instructions, i_rows).column("id").to_pylist())
     bad_a = rows_with_problems(a_problems, a_where)
     a_ids = annotations.column("instruction_id").to_pylist()
     a_rows = tuple(r for r in range(annotations.num_rows) if r not in bad_a and a_ids[r] in kept_ids)
     ds = Dataset(
-        instructions_from_table(instructions.take(_indices(i_rows))),
-        annotations_from_table(annotations.take(_indices(a_rows))),
+        instructions_from_table(_rows(instructions, i_rows)),
+        annotations_from_table(_rows(annotations, a_rows)),
         maps,
     )
     problems += reference_problems(ds, i_where, str(maps_dir), rows=i_rows)
