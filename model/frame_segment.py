@@ -33,7 +33,7 @@ from numba import njit
 
 from model.perceptron import SparseVector
 from model.segment_decoders import Items
-from model.segment_features import csr_rows_sum, segment_feature_ids, segment_scores
+from model.segment_features import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
 from model.segment_model import N_LABELS, Encoded, SegmentModel
 from schema.frames import FILLERS, SLOTS, VALID_FRAMES
 
@@ -99,30 +99,50 @@ class FrameSegmentModel(SegmentModel):
 
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         a, b, c = self._offsets()
-        indptr, indices = x.tokens
-        idx: list[np.ndarray] = []
-        vals: list[np.ndarray] = []
+        arr = np.array(items, dtype=np.int64).reshape(-1, 3)
+        sx = x.segments
+        return _phi(arr, x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix,
+                    sx.n_boundary, a, b, c, FRAME_COLUMNS)
 
-        def add(ids: np.ndarray, value: float = 1.0) -> None:
-            idx.append(np.asarray(ids, dtype=np.int64).ravel())
-            vals.append(np.full(idx[-1].size, value))
 
-        prev = 2  # START
-        for q, r, lab in items:
-            cls = int(CLASSES[lab])
-            add(np.array([c + prev * 3 + cls]))
-            ids = indices[indptr[q]: indptr[r]]
-            if lab == 0:
-                add(ids * N_COLUMNS + O_COLUMN)
-            else:
-                cols = FRAME_COLUMNS[lab - 1]
-                add(ids[:, None] * N_COLUMNS + cols[None, :])
-                if r - q > 1:
-                    add(a + cols, float(r - q - 1))
-                add(b + segment_feature_ids(x.segments, q, r))
-            prev = cls
-        add(np.array([c + prev * 3 + 2]))
-        return np.concatenate(idx), np.concatenate(vals)
+@njit(cache=True)
+def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, nb, a, b, c, frame_columns):
+    """phi(x, y) of the structure `items` (m, 3) as (indices, values); see the weight layout."""
+    seg_max = max_segment_rows(bptr, has_prefix.shape[0])
+    size = 1
+    for i in range(items.shape[0]):
+        size += 1 + 4 * (indptr[items[i, 1]] - indptr[items[i, 0]]) + 4 + seg_max
+    idx = np.empty(size, np.int64)
+    val = np.ones(size)
+    m = 0
+    prev = 2  # START
+    for i in range(items.shape[0]):
+        q, r, lab = items[i, 0], items[i, 1], items[i, 2]
+        cls = 0 if lab == 0 else 1
+        idx[m] = c + prev * 3 + cls
+        m += 1
+        if lab == 0:
+            for t in range(indptr[q], indptr[r]):
+                idx[m] = indices[t] * N_COLUMNS + O_COLUMN
+                m += 1
+        else:
+            for t in range(indptr[q], indptr[r]):
+                for slot in range(4):
+                    idx[m] = indices[t] * N_COLUMNS + frame_columns[lab - 1, slot]
+                    m += 1
+            if r - q > 1:
+                for slot in range(4):
+                    idx[m] = a + frame_columns[lab - 1, slot]
+                    val[m] = r - q - 1.0
+                    m += 1
+            m0 = m
+            m = write_segment_rows(bptr, bidx, has_prefix, period_prefix, nb, q, r, idx, m)
+            for t in range(m0, m):
+                idx[t] += b
+        prev = cls
+    idx[m] = c + prev * 3 + 2
+    m += 1
+    return idx[:m].copy(), val[:m].copy()
 
 
 assert N_LABELS == 1 + FRAME_COLUMNS.shape[0]

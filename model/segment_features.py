@@ -209,20 +209,63 @@ def segment_scores(inputs: SegmentInputs, weights: np.ndarray, dmax: int) -> np.
                                  np.ascontiguousarray(weights), inputs.n_boundary, dmax)
 
 
+@njit(cache=True)
+def write_segment_rows(bptr: np.ndarray, bidx: np.ndarray, has_prefix: np.ndarray, period_prefix: np.ndarray,
+                       nb: int, q: int, r: int, out: np.ndarray, pos: int) -> int:
+    """Write the segment weight rows active for segment [q, r) into `out[pos:]`; returns the new
+    end. At most `max_segment_rows` entries."""
+    n = bptr.shape[0] - 1
+    nfix = AFTER_END_ROW + 1
+    out[pos] = 0
+    out[pos + 1] = LEN_ROW + _BUCKET[min(r - q, _BUCKET.shape[0]) - 1]
+    pos += 2
+    for a in range(bptr[q], bptr[q + 1]):
+        out[pos] = nfix + bidx[a]
+        pos += 1
+    for a in range(bptr[r - 1], bptr[r]):
+        out[pos] = nfix + nb + bidx[a]
+        pos += 1
+    if q > 0:
+        for a in range(bptr[q - 1], bptr[q]):
+            out[pos] = nfix + 2 * nb + bidx[a]
+            pos += 1
+    else:
+        out[pos] = BEFORE_START_ROW
+        pos += 1
+    if r < n:
+        for a in range(bptr[r], bptr[r + 1]):
+            out[pos] = nfix + 3 * nb + bidx[a]
+            pos += 1
+    else:
+        out[pos] = AFTER_END_ROW
+        pos += 1
+    for c in range(has_prefix.shape[0]):
+        if has_prefix[c, r] - has_prefix[c, q] > 0:
+            out[pos] = HAS_ROW + c
+            pos += 1
+    if period_prefix[r - 1] - period_prefix[q] > 0:
+        out[pos] = PERIOD_ROW
+        pos += 1
+    return pos
+
+
+@njit(cache=True)
+def max_segment_rows(bptr: np.ndarray, n_classes: int) -> int:
+    """An upper bound on the rows of any one segment of this instruction."""
+    widest = 1
+    for t in range(bptr.shape[0] - 1):
+        widest = max(widest, bptr[t + 1] - bptr[t])
+    return 4 + 4 * widest + n_classes
+
+
 def segment_feature_ids(inputs: SegmentInputs, q: int, r: int) -> np.ndarray:
     """The segment weight rows active for segment [q, r) (one entry per active feature)."""
-    nfix, nb, n = len(FIXED), inputs.n_boundary, inputs.n
-    parts = [
-        np.array([0, LEN_ROW + length_bucket(r - q)], np.int64),
-        nfix + inputs.bidx[inputs.bptr[q]: inputs.bptr[q + 1]],
-        nfix + nb + inputs.bidx[inputs.bptr[r - 1]: inputs.bptr[r]],
-        nfix + 2 * nb + inputs.bidx[inputs.bptr[q - 1]: inputs.bptr[q]] if q > 0 else np.array([BEFORE_START_ROW]),
-        nfix + 3 * nb + inputs.bidx[inputs.bptr[r]: inputs.bptr[r + 1]] if r < n else np.array([AFTER_END_ROW]),
-        HAS_ROW + np.flatnonzero(inputs.has_prefix[:, r] - inputs.has_prefix[:, q] > 0),
-    ]
-    if inputs.period_prefix[r - 1] - inputs.period_prefix[q] > 0:
-        parts.append(np.array([PERIOD_ROW]))
-    return np.concatenate(parts).astype(np.int64)
+    if not 0 <= q < r <= inputs.n:
+        raise ValueError(f"segment [{q}, {r}) is not inside the {inputs.n} tokens")
+    out = np.empty(max_segment_rows(inputs.bptr, inputs.has_prefix.shape[0]), np.int64)
+    m = write_segment_rows(inputs.bptr, inputs.bidx, inputs.has_prefix, inputs.period_prefix,
+                           inputs.n_boundary, q, r, out, 0)
+    return out[:m]
 
 
 @njit(cache=True)

@@ -17,10 +17,11 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
+from numba import njit
 
 from model.perceptron import SparseVector
 from model.segment_decoders import NEG, Items
-from model.segment_features import csr_rows_sum, segment_feature_ids, segment_scores
+from model.segment_features import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
 from model.segment_model import N_LABELS, Encoded, SegmentModel
 
 CLASSES = np.arange(N_LABELS, dtype=np.int64)
@@ -55,14 +56,34 @@ class SemiMarkovModel(SegmentModel):
 
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         a, b = self._offsets()
-        indptr, indices = x.tokens
-        idx: list[np.ndarray] = []
-        prev = N_LABELS  # START
-        for q, r, lab in items:
-            idx.append(np.array([b + prev * N_TRANS + lab], dtype=np.int64))
-            idx.append(indices[indptr[q]: indptr[r]] * N_LABELS + lab)
-            idx.append(a + segment_feature_ids(x.segments, q, r) * N_LABELS + lab)
-            prev = lab
-        idx.append(np.array([b + prev * N_TRANS + N_LABELS], dtype=np.int64))
-        out = np.concatenate(idx).astype(np.int64)
-        return out, np.ones(out.size)
+        arr = np.array(items, dtype=np.int64).reshape(-1, 3)
+        sx = x.segments
+        return _phi(arr, x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix,
+                    sx.n_boundary, a, b)
+
+
+@njit(cache=True)
+def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, nb, a, b):
+    """phi(x, y) of the structure `items` (m, 3) as (indices, values); see the weight layout."""
+    seg_max = max_segment_rows(bptr, has_prefix.shape[0])
+    size = 1
+    for i in range(items.shape[0]):
+        size += 1 + (indptr[items[i, 1]] - indptr[items[i, 0]]) + seg_max
+    idx = np.empty(size, np.int64)
+    m = 0
+    prev = N_LABELS  # START
+    for i in range(items.shape[0]):
+        q, r, lab = items[i, 0], items[i, 1], items[i, 2]
+        idx[m] = b + prev * N_TRANS + lab
+        m += 1
+        for t in range(indptr[q], indptr[r]):
+            idx[m] = indices[t] * N_LABELS + lab
+            m += 1
+        m0 = m
+        m = write_segment_rows(bptr, bidx, has_prefix, period_prefix, nb, q, r, idx, m)
+        for t in range(m0, m):
+            idx[t] = a + idx[t] * N_LABELS + lab
+        prev = lab
+    idx[m] = b + prev * N_TRANS + N_LABELS
+    m += 1
+    return idx[:m].copy(), np.ones(m)
