@@ -76,9 +76,11 @@ def best_matches(gold: Sequence[Segment], pred: Sequence[Segment]) -> list[tuple
     return out
 
 
-def slot_errors(rows: Sequence[Mapping[str, Any]]) -> dict[str, tuple[int, int]]:
-    """slot (and 'frame') -> (wrong, matched gold segments), over each gold segment's best match."""
+def slot_errors(rows: Sequence[Mapping[str, Any]]) -> dict[str, tuple[int, int, int]]:
+    """slot -> (wrong, wrong alone, matched gold segments) over each gold segment's best match;
+    'alone' = the frames differ in that slot only. The 'frame' entry counts any difference."""
     wrong: Counter[str] = Counter()
+    alone: Counter[str] = Counter()
     n = 0
     for r in rows:
         for g, p in best_matches(_segs(r, "gold_segments"), _segs(r, "pred_segments")):
@@ -86,7 +88,10 @@ def slot_errors(rows: Sequence[Mapping[str, Any]]) -> dict[str, tuple[int, int]]
             diff = [s for s in SLOTS if g.frame.slot(s) != p.frame.slot(s)]
             wrong.update(diff)
             wrong["frame"] += bool(diff)
-    return {s: (wrong[s], n) for s in (*SLOTS, "frame")}
+            if len(diff) == 1:
+                alone[diff[0]] += 1
+    alone["frame"] = sum(alone[s] for s in SLOTS)
+    return {s: (wrong[s], alone[s], n) for s in (*SLOTS, "frame")}
 
 
 def cause(gold: Sequence[Segment], pred: Sequence[Segment]) -> str:
@@ -263,9 +268,14 @@ def build_sections(loaded: LoadedResults, system: str, against: str, partition: 
         plot_confusion(matrix, labels, f"Frame confusion of {system} ({part}), log colour scale", "error_confusion"))
     se, so = slot_errors(rows), slot_errors(other_rows)
     slots = Section("Per-slot error rates").add(
-        "Over each gold segment's best-overlapping predicted segment: how often one slot alone is wrong.",
-        table(("slot", f"{system} wrong", f"{system} %", f"{against} wrong", f"{against} %"),
-              [(s, f"{se[s][0]}/{se[s][1]}", _pct(*se[s]), f"{so[s][0]}/{so[s][1]}", _pct(*so[s])) for s in se]))
+        "Over each gold segment paired with the predicted segment sharing most tokens with it: how often "
+        "each slot is wrong, and how often it is the only wrong slot ('alone'). Row 'frame': any slot wrong "
+        "(its 'alone' column: exactly one slot wrong). Action and entity can only change together "
+        "(G goes with H, E with D), so neither is ever wrong alone.",
+        table(("slot", f"{system} wrong %", f"{system} alone %", f"{against} wrong %", f"{against} alone %",
+               "matched segments"),
+              [(s, _pct(se[s][0], se[s][2]), _pct(se[s][1], se[s][2]), _pct(so[s][0], so[s][2]),
+                _pct(so[s][1], so[s][2]), f"{se[s][2]} / {so[s][2]}") for s in se]))
     cats: dict[str, Counter[str]] = {}
     for name, rs in ((system, rows), (against, other_rows)):
         c: Counter[str] = Counter()
