@@ -21,7 +21,7 @@ import numpy as np
 from model.analysis import Analysis
 from model.features import FEATURE_VERSION, Vocabulary, token_features
 from model.perceptron import PerceptronState, SparseVector, train_perceptron
-from model.segment_decoders import Items, decode, map_succ
+from model.segment_decoders import Items, decode
 from model.segment_features import SEGMENT_FEATURE_VERSION, SegmentInputs, SegmentLayout, segment_inputs
 from schema.frames import VALID_FRAMES
 from schema.pose import Pose
@@ -83,6 +83,7 @@ class SegmentModel:
 
     name: ClassVar[str]
     """System name without `-backend`."""
+    has_backend: ClassVar[bool] = True
 
     def __init__(self, token_vocab: Vocabulary, state: PerceptronState, max_len: int, backend: bool = False,
                  epochs: int = DEFAULT_EPOCHS) -> None:
@@ -94,6 +95,8 @@ class SegmentModel:
         self.epochs = int(epochs)
         if self.max_len < 1:
             raise ValueError(f"max_len {self.max_len} must be positive")
+        if self.backend and not self.has_backend:
+            raise ValueError(f"{self.name} has no map-aware variant")
         if state.w.shape != (self.dim,):
             raise ValueError(f"{self.system} weights: {state.w.shape[0]} values, the feature layout needs {self.dim}")
         self._averaged: np.ndarray | None = None
@@ -142,7 +145,7 @@ class SegmentModel:
             return None
         if sim is None:
             raise ValueError(f"{self.system} needs the map (a Simulator) to decode")
-        return map_succ(sim.pose_graph(start).succ)
+        return sim.pose_graph(start).succ
 
     def averaged(self) -> np.ndarray:
         if self._averaged is None:
@@ -195,7 +198,7 @@ class SegmentModel:
                 mid = ex.instruction.map_id
                 if mid not in sims:
                     sims[mid] = Simulator(maps[mid])
-                succ = map_succ(sims[mid].pose_graph(ex.instruction.start).succ)
+                succ = sims[mid].pose_graph(ex.instruction.start).succ
             items.append(_Item(model.encode_features(f), tuple(sorted(ex.segments)), succ))
         train_perceptron(items, model.dim, model._decode_item, model._phi_item, epochs=epochs, seed=seed,
                          state=model.state, progress=progress)
@@ -238,7 +241,11 @@ class SegmentModel:
         for key in ("token_vocabulary", "max_len", "backend"):
             if key not in meta:
                 raise ValueError(f"metadata has no {key!r}")
-        if not isinstance(meta["max_len"], int) or isinstance(meta["max_len"], bool):
-            raise ValueError(f"max_len must be an integer, not {meta['max_len']!r}")
+        epochs = meta.get("epochs", DEFAULT_EPOCHS)
+        for key, value in (("max_len", meta["max_len"]), ("epochs", epochs)):
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise ValueError(f"{key} must be an integer, not {value!r}")
+        if not isinstance(meta["backend"], bool):
+            raise ValueError(f"backend must be true or false, not {meta['backend']!r}")
         return cls(Vocabulary.from_json(meta["token_vocabulary"]), PerceptronState.from_arrays(dict(arrays)),
-                   meta["max_len"], bool(meta["backend"]), int(meta.get("epochs", DEFAULT_EPOCHS)))
+                   meta["max_len"], meta["backend"], epochs)

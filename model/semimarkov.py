@@ -33,6 +33,7 @@ class SemiMarkovModel(SegmentModel):
     """Semi-Markov chain of atomically labelled segments (no map variant)."""
 
     name: ClassVar[str] = "semimarkov"
+    has_backend: ClassVar[bool] = False
 
     @classmethod
     def layout_dim(cls, n_token_features: int, n_segment_features: int) -> int:

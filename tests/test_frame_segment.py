@@ -80,8 +80,12 @@ def test_from_arrays_refuses_mismatches(trained):
         FrameSegmentModel.from_arrays({**arrays, "w": arrays["w"][:-1], "u": arrays["u"][:-1]}, meta)
     with pytest.raises(ValueError, match="max_len"):
         FrameSegmentModel.from_arrays(arrays, {**meta, "max_len": "7"})
+    with pytest.raises(ValueError, match="backend"):
+        FrameSegmentModel.from_arrays(arrays, {**meta, "backend": "yes"})
+    with pytest.raises(ValueError, match="no map-aware variant"):
+        SemiMarkovModel.from_arrays(arrays, meta)  # an fs-backend file
     with pytest.raises(ValueError, match="weights"):
-        SemiMarkovModel.from_arrays(arrays, meta)  # another system's layout
+        SemiMarkovModel.from_arrays(arrays, {**meta, "backend": False})  # another system's layout
 
 
 def test_backend_predictions_are_feasible_and_k_best_distinct(trained):
@@ -155,6 +159,13 @@ def test_learn_refuses_segments_outside_the_tokens(trained):
     model = models[(FrameSegmentModel, False)]
     with pytest.raises(ValueError, match="ends past"):
         model.learn(["go", "left"], HAND_START, SIM, [Segment(0, 3, Frame.parse("GHL1"))])
+
+
+def test_empty_instruction():
+    model = random_model(FrameSegmentModel, np.random.default_rng(0), backend=True)
+    model._averaged = model.state.w
+    (only,) = model.predict([], HAND_START, SIM, 3)
+    assert only.segments == () and only.score == model.score(model.state.w, model.encode([]), [])
 
 
 def test_o_items_are_single_tokens():
