@@ -108,3 +108,11 @@ def test_import_is_registered_from_corpus_importing() -> None:
     from corpus.importing import run_import
 
     assert args.run is run_import
+
+
+def test_synthesize_refuses_a_file_as_out(capsys, tmp_path) -> None:
+    target = tmp_path / "file.txt"
+    target.write_text("keep me")
+    code, _, err = run(capsys, "corpus", "synthesize", "--instructions", "50", "--out", str(target))
+    assert code == 2 and "is a file" in err
+    assert target.read_text() == "keep me"

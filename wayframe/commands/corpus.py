@@ -62,6 +62,7 @@ def register(subparsers: Any) -> None:
 def run_synthesize(args: argparse.Namespace) -> int:
     import time
     from dataclasses import replace
+    from pathlib import Path
 
     from corpus.dataset import DEFAULT_FOLDER, save_dataset
     from corpus.synthesize import PER_INSTRUCTION, SynthesisConfig, phenomenon_rates, synthesize
@@ -75,6 +76,8 @@ def run_synthesize(args: argparse.Namespace) -> int:
             raise WayframeError("corpus synthesize: a non-default configuration needs --out DIR "
                                 "(the bundled corpus is written only from the default one)")
         out = DEFAULT_FOLDER
+    if Path(out).exists() and not Path(out).is_dir():
+        raise WayframeError(f"corpus synthesize: --out {out}: is a file, not a dataset folder")
     t0 = time.perf_counter()
     result = synthesize(config)
     folder = save_dataset(result.dataset, out)
