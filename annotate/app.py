@@ -132,7 +132,9 @@ class AnnotateApp(App[None]):
         self.current: Any = None
         self.editor: Editor | None = None
         self.suggestions: tuple[Suggestion, ...] = ()
+        self.suggestions_for: str | None = None  # the instruction the shown suggestions belong to
         self.applied: int | None = None
+        self._preapplied: int | None = None  # the editor generation right after a pre-apply
         self.loaded_at = 0.0
         self.saved = "saved ✓"
         self.message = ""
@@ -234,7 +236,7 @@ class AnnotateApp(App[None]):
         t.append(f" {self.ws.folder.name} · {self.ws.annotator} · model: {self.model_name} · ")
         t.append(self.saved, Style(color="#00d787" if self.saved.startswith("saved") else "#ffaf00", bold=True))
         t.append("   ? help · ctrl+p commands", Style(dim=True))
-        self.query_one("#titlebar", Static).update(t)
+        self.query_one("#titlebar", Static).update(t, layout=False)
 
     def _update_row(self, iid: str) -> None:
         inst = self.by_id[iid]
@@ -254,8 +256,8 @@ class AnnotateApp(App[None]):
             snapshot = Snapshot(tuple(Span(s.start, s.end, s.frame) for s in record.segments))
         self.current = inst
         self.editor = Editor(words, snapshot)
-        self.suggestions = self.suggester.cached(iid) or () if self.suggester else ()
         self.applied = None
+        self._preapplied: int | None = None
         self.loaded_at = self._monotonic()
         self.message = ""
         self._confirm = None
@@ -266,33 +268,58 @@ class AnnotateApp(App[None]):
         self.map_view.highlight = None
         self.suggestions_view.graph = graph
         self.queue.set_current(iid)
-        if self.suggestions:
+        # show what the model already said (perhaps with the weights before the last learn step)
+        latest = self.suggester.latest(iid) if self.suggester else None
+        self.suggestions = latest[1] if latest else ()
+        self.suggestions_for = iid if latest else None
+        if latest:
             self._maybe_preapply(iid, self.editor.generation)
         self._refresh_all()
         self.request_suggestions_for(iid)
 
     def request_suggestions_for(self, iid: str) -> None:
+        """Fresh suggestions for `iid` unless the current weights already made them."""
         if self.suggester is None or self.editor is None:
             return
         if self.suggester.cached(iid) is not None:
-            self._suggestions_ready(iid, self.editor.generation, self.suggester.cached(iid) or ())
+            self._prefetch_after(iid)
             return
-        self.suggestions_view.status = "thinking…"
-        self.suggestions_view.refresh_view()
+        if not self.suggestions:
+            self.suggestions_view.status = "thinking…"
+            self.suggestions_view.refresh_view()
         self.suggest(iid, self.editor.generation)
 
     @work(thread=True, exclusive=True, group="suggest")
     def suggest(self, iid: str, generation: int) -> None:
         """Ask the model for the k best analyses of `iid`; the result is tagged (iid, generation)."""
         assert self.suggester is not None
-        inst = self.by_id[iid]
         try:
-            result = self.suggester.suggest(inst, self.ws.goal_of(inst))
+            result = self.suggester.suggest(self.by_id[iid])
         except Exception as err:  # a model bug must not take the annotator's session down
             self.call_from_thread(self._model_failed, f"suggestion failed: {err}")
             return
         if not get_current_worker().is_cancelled:
             self.call_from_thread(self._suggestions_ready, iid, generation, result)
+
+    @work(thread=True, exclusive=True, group="prefetch")
+    def prefetch(self, ids: list[str]) -> None:
+        """Suggestions for the next instructions in the queue, so moving on shows them at once."""
+        worker = get_current_worker()
+        for iid in ids:
+            if worker.is_cancelled or self.suggester is None:
+                return
+            if self.suggester.cached(iid) is None:
+                try:
+                    self.suggester.suggest(self.by_id[iid])
+                except Exception:
+                    return
+                self.call_from_thread(self._update_row, iid)
+
+    def _prefetch_after(self, iid: str, count: int = 3) -> None:
+        ids = self._visible_ids()
+        if iid in ids and self.suggester is not None:
+            k = ids.index(iid)
+            self.prefetch([i for i in ids[k + 1 : k + 1 + count] if self.suggester.cached(i) is None])
 
     def _model_failed(self, text: str) -> None:
         self.suggestions_view.status = text
@@ -303,18 +330,24 @@ class AnnotateApp(App[None]):
         if self.current is None or self.current.id != iid or self.editor is None:
             return  # the annotator moved on: keep it in the cache only
         self.suggestions = suggestions
+        self.suggestions_for = iid
         self._maybe_preapply(iid, generation)
         self._refresh_all()
+        self._prefetch_after(iid)
 
     def _maybe_preapply(self, iid: str, generation: int) -> None:
-        """Pre-apply the best suggestion only on an untouched instruction (stale tags are ignored)."""
+        """Pre-apply the best suggestion on an untouched instruction, or refresh a pre-applied one
+        nobody has edited since; a result tagged with an older generation is never applied."""
         ed = self.editor
         if ed is None or not self.suggestions or generation != ed.generation:
             return
-        if ed.spans or ed.can_undo or self.ws.draft(iid) is not None or self.ws.record(iid) is not None:
+        untouched = not ed.spans and not ed.can_undo and self.ws.draft(iid) is None and self.ws.record(iid) is None
+        if not untouched and self._preapplied != ed.generation:
             return
-        best = self.suggestions[0]
-        ed.apply(tuple(Span(s.start, s.end, s.frame) for s in best.segments), suggested=True)
+        best = tuple(Span(s.start, s.end, s.frame) for s in self.suggestions[0].segments)
+        if ed.spans != best or not ed.suggested:
+            ed.apply(best, suggested=True)
+        self._preapplied = ed.generation
         self.applied = 1
 
     # -- model ------------------------------------------------------------------------------------
@@ -431,6 +464,7 @@ class AnnotateApp(App[None]):
     def _refresh_suggestions(self) -> None:
         sv = self.suggestions_view
         sv.suggestions = self.suggestions
+        sv.goal = self.ws.goal_of(self.current) if self.current is not None else None
         sv.applied = self.applied if self.editor is not None and self.editor.suggested else None
         if self.suggester is None:
             sv.status = sv.status if self.model_loader is None or sv.status else "loading model…"

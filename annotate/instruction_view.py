@@ -94,4 +94,4 @@ class InstructionView(Static, can_focus=True):
             body.append("\n" + self.info, Style(color="#8a8a8a"))
         if self.message:
             body.append("\n" + self.message, Style(color="#ffaf00", bold=True))
-        self.update(body)
+        self.update(body, layout=False)  # fixed height (app.tcss): no relayout per keystroke

@@ -2,13 +2,14 @@
 with the start pose, the route of the current segments, the goal, and the verdict line."""
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 from typing import Any
 
-from rich.console import Group
+from rich.segment import Segment
 from rich.style import Style
-from rich.text import Text
-from textual.widgets import Static
+from textual.strip import Strip
+from textual.widget import Widget
 
 from schema.frames import Frame
 from schema.pose import Pose
@@ -79,44 +80,55 @@ VERDICT_STYLE = {
 VERDICT_MARK = {"ok": "✓ ", "elsewhere": "✗ ", "impossible": "✗ ", "nogoal": "? ", "empty": "· "}
 
 
-def render_floor(graph: Any, width: int, height: int, pose: Pose | None, route: tuple[str, ...],
-                 goal: str | None, highlight: str | None = None) -> Text:
-    """The floor as coloured text (the renderer knows nothing of Rich; we map its style classes)."""
+def floor_strips(graph: Any, width: int, height: int, pose: Pose | None, route: tuple[str, ...],
+                 goal: str | None, highlight: str | None = None) -> list[Strip]:
+    """The floor as one Strip per line, coloured from the renderer's style grid (the renderer
+    knows nothing of Textual; building Strips directly keeps a redraw to about a millisecond)."""
     from corpus.render import MIN_HEIGHT, MIN_WIDTH, render_map
 
     rendered = render_map(graph, width=max(MIN_WIDTH, width), height=max(MIN_HEIGHT, height), pose=pose,
                           route=route, goal=goal, highlight=(highlight,) if highlight else ())
-    out = Text(no_wrap=True, overflow="crop")
-    for row in range(rendered.height):
-        if row:
-            out.append("\n")
-        for chunk, style in rendered.runs(row):
-            out.append(chunk, STYLE_OF.get(style, Style()))
-    return out
+    plain = Style()
+    return [
+        Strip([Segment(chunk, STYLE_OF.get(style, plain)) for chunk, style in rendered.runs(row)])
+        for row in range(rendered.height)
+    ]
 
 
-class MapView(Static):
-    """The app sets `graph`, `start`, `route`, `goal`, `verdict` and calls `refresh_view`."""
+class MapView(Widget):
+    """The app sets `graph`, `start`, `goal`, `highlight`, `verdict` and calls `refresh_view`."""
 
-    def __init__(self, **kwargs: object) -> None:
-        super().__init__("", **kwargs)  # type: ignore[arg-type]
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
         self.graph: Any = None
         self.start: Pose | None = None
         self.goal: str | None = None
         self.highlight: str | None = None
         self.verdict: Verdict | None = None
+        self._lines: list[Strip] = []
 
     def on_resize(self) -> None:
         self.refresh_view()
 
     def refresh_view(self) -> None:
-        if self.graph is None:
-            self.update("")
+        width, height = self.content_size.width, self.content_size.height
+        if self.graph is None or width <= 0 or height <= 0:
+            self._lines = []
+            self.refresh()
             return
         v = self.verdict
-        line = Text(VERDICT_MARK[v.kind] + v.text, VERDICT_STYLE[v.kind]) if v is not None else Text("")
-        width = self.content_size.width or 60
-        verdict_rows = max(1, -(-line.cell_len // max(1, width)))
-        height = (self.content_size.height or 20) - verdict_rows
-        floor = render_floor(self.graph, width, height, self.start, v.route if v else (), self.goal, self.highlight)
-        self.update(Group(floor, line))
+        verdict_lines: list[Strip] = []
+        if v is not None:
+            style = VERDICT_STYLE[v.kind]
+            for chunk in textwrap.wrap(VERDICT_MARK[v.kind] + v.text, width) or [""]:
+                verdict_lines.append(Strip([Segment(chunk, style)]))
+        floor = floor_strips(self.graph, width, height - len(verdict_lines), self.start,
+                             v.route if v else (), self.goal, self.highlight)
+        self._lines = floor[: max(0, height - len(verdict_lines))] + verdict_lines
+        self.refresh()
+
+    def render_line(self, y: int) -> Strip:
+        width = self.content_size.width
+        base = self.rich_style
+        line = self._lines[y] if y < len(self._lines) else Strip.blank(width)
+        return line.crop_extend(0, width, base).apply_style(base)

@@ -1,16 +1,23 @@
 """The queue panel: every instruction of the workspace with its status, a filter, and progress
-(`312 / 840 done`, done today, mean seconds per instruction). Picking a row posts `Picked` up."""
+(`312 / 840 done`, done today, mean seconds per instruction). Clicking a row posts `Picked` up.
+
+The list draws only the rows on screen, straight into Strips: with 840 instructions a generic
+option list re-measures every row on each change, which cost hundreds of milliseconds per move.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rich.segment import Segment
 from rich.style import Style
 from rich.text import Text
+from textual import events
 from textual.app import ComposeResult
 from textual.containers import Vertical
 from textual.message import Message
-from textual.widgets import Input, OptionList, Static
-from textual.widgets.option_list import Option
+from textual.strip import Strip
+from textual.widget import Widget
+from textual.widgets import Input, Static
 
 STATUS_MARK: dict[str, tuple[str, str]] = {
     "to do": ("·", "#8a8a8a"),
@@ -21,6 +28,9 @@ STATUS_MARK: dict[str, tuple[str, str]] = {
     "skipped": ("↷", "#af87ff"),
 }
 STATUS_WORDS = {"todo": "to do", "to-do": "to do", "progress": "in progress", "draft": "in progress"}
+_ID = Style(color="#d0d0d0", bold=True)
+_TEXT = Style(color="#9e9e9e")
+_CURRENT = Style(bgcolor="#1f3a5f")
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,20 +53,60 @@ def matches(row: Row, query: str) -> bool:
     return True
 
 
-def prompt(row: Row) -> Text:
+def row_strip(row: Row, width: int, current: bool) -> Strip:
     mark, colour = STATUS_MARK.get(row.status, ("?", "#ffffff"))
-    text = Text(no_wrap=True, overflow="ellipsis")
-    text.append(f"{mark} ", Style(color=colour, bold=True))
-    text.append(f"{row.id} ", Style(color="#d0d0d0", bold=True))
-    text.append(row.text, Style(color="#9e9e9e"))
-    return text
+    extra = _CURRENT if current else Style()
+    strip = Strip([
+        Segment(f"{mark} ", Style(color=colour, bold=True) + extra),
+        Segment(f"{row.id} ", _ID + extra),
+        Segment(" ".join(row.text.split()), _TEXT + extra),
+    ])
+    if strip.cell_length > width:
+        return strip.crop(0, max(0, width - 1)) + Strip([Segment("…", _TEXT + extra)])
+    return strip.extend_cell_length(width, extra)
+
+
+class QueueList(Widget):
+    """The visible window of rows; the current row stays in view."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__(**kwargs)  # type: ignore[arg-type]
+        self.rows: list[Row] = []
+        self.current: int | None = None
+        self.top = 0
+
+    def show(self, rows: list[Row], current: int | None) -> None:
+        self.rows, self.current = rows, current
+        height = max(1, self.content_size.height)
+        if current is not None:
+            if current < self.top:
+                self.top = current
+            elif current >= self.top + height:
+                self.top = current - height + 1
+        self.top = max(0, min(self.top, max(0, len(rows) - height)))
+        self.refresh()
+
+    def on_resize(self) -> None:
+        self.show(self.rows, self.current)
+
+    def render_line(self, y: int) -> Strip:
+        width = self.content_size.width
+        i = self.top + y
+        if i >= len(self.rows):
+            return Strip.blank(width)
+        return row_strip(self.rows[i], width, i == self.current)
+
+    def on_click(self, event: events.Click) -> None:
+        i = self.top + event.y
+        if 0 <= i < len(self.rows):
+            self.post_message(QueuePanel.Picked(self.rows[i].id))
 
 
 class QueuePanel(Vertical):
     """The app sets rows with `set_rows`/`set_row`/`set_current`/`set_progress` (attributes down)."""
 
     class Picked(Message):
-        """The annotator chose an instruction in the queue (enter on a row)."""
+        """The annotator chose an instruction in the queue (a click, or enter in the filter)."""
 
         def __init__(self, instruction_id: str) -> None:
             super().__init__()
@@ -65,37 +115,30 @@ class QueuePanel(Vertical):
     def __init__(self, **kwargs: object) -> None:
         super().__init__(**kwargs)  # type: ignore[arg-type]
         self.rows: list[Row] = []
+        self._index: dict[str, int] = {}
         self.query = ""
         self.current: str | None = None
+        self._visible: list[Row] = []
 
     def compose(self) -> ComposeResult:
         yield Static("", id="progress")
         yield Input(placeholder="/ filter", id="filter")
-        yield OptionList(id="queue-list")
-
-    @property
-    def option_list(self) -> OptionList:
-        return self.query_one("#queue-list", OptionList)
+        yield QueueList(id="queue-list")
 
     def visible(self) -> list[Row]:
-        return [r for r in self.rows if matches(r, self.query)] if self.query else list(self.rows)
+        return self._visible
 
     def set_rows(self, rows: list[Row]) -> None:
         self.rows = rows
+        self._index = {r.id: i for i, r in enumerate(rows)}
         self._rebuild()
 
     def set_row(self, row: Row) -> None:
-        for i, r in enumerate(self.rows):
-            if r.id == row.id:
-                self.rows[i] = row
-                break
-        if self.query and not matches(row, self.query):
-            self._rebuild()
+        index = self._index.get(row.id)
+        if index is None or self.rows[index] == row:
             return
-        try:
-            self.option_list.replace_option_prompt(row.id, prompt(row))
-        except Exception:  # the row is filtered out: rebuild to show it again if it now matches
-            self._rebuild()
+        self.rows[index] = row
+        self._rebuild()
 
     def set_filter(self, query: str) -> None:
         self.query = query.strip()
@@ -103,34 +146,25 @@ class QueuePanel(Vertical):
 
     def set_current(self, instruction_id: str | None) -> None:
         self.current = instruction_id
-        ol = self.option_list
-        if instruction_id is None:
-            return
-        try:
-            ol.highlighted = ol.get_option_index(instruction_id)
-        except Exception:
-            ol.highlighted = None
+        self._show()
 
     def set_progress(self, text: Text | str) -> None:
-        self.query_one("#progress", Static).update(text)
+        self.query_one("#progress", Static).update(text, layout=False)
 
     def _rebuild(self) -> None:
-        ol = self.option_list
-        ol.clear_options()
-        ol.add_options([Option(prompt(r), id=r.id) for r in self.visible()])
-        self.set_current(self.current)
+        self._visible = [r for r in self.rows if matches(r, self.query)] if self.query else list(self.rows)
+        self._show()
+
+    def _show(self) -> None:
+        ids = [r.id for r in self._visible]
+        current = ids.index(self.current) if self.current in ids else None
+        self.query_one(QueueList).show(self._visible, current)
 
     def on_input_changed(self, event: Input.Changed) -> None:
         event.stop()
         self.set_filter(event.value)
 
     def on_input_submitted(self, event: Input.Submitted) -> None:
-        event.stop()
         self.set_filter(event.value)
-        if self.visible():
-            self.post_message(self.Picked(self.visible()[0].id))
-
-    def on_option_list_option_selected(self, event: OptionList.OptionSelected) -> None:
-        event.stop()
-        if event.option.id is not None:
-            self.post_message(self.Picked(event.option.id))
+        if self._visible:
+            self.post_message(self.Picked(self._visible[0].id))

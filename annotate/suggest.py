@@ -2,7 +2,9 @@
 
 No Textual here: the app calls these methods from thread workers. One lock serialises every use
 of the model, because `learn` updates the weights that `predict` reads. Suggestions are cached per
-(instruction, model version); learning bumps the version, so the next request sees the new weights.
+instruction with the model version that made them; learning bumps the version, so `cached` (same
+version) misses and the next request recomputes, while `latest` still offers the previous answer to
+show at once until the fresh one arrives.
 """
 from __future__ import annotations
 
@@ -31,7 +33,9 @@ class Suggestion:
     margin: float
     destination: str | None
     failed_at: int | None
-    reaches_goal: bool
+
+    def reaches(self, goal: str | None) -> bool:
+        return goal is not None and self.failed_at is None and self.destination == goal
 
 
 class Suggester:
@@ -44,7 +48,7 @@ class Suggester:
         self.k = max(1, min(MAX_K, k))
         self._lock = threading.Lock()
         self.version = 0
-        self._cache: dict[tuple[str, int], tuple[Suggestion, ...]] = {}
+        self._cache: dict[str, tuple[int, tuple[Suggestion, ...]]] = {}
         self.learned = 0
 
     @property
@@ -52,12 +56,17 @@ class Suggester:
         return callable(getattr(self.model, "learn", None))
 
     def cached(self, instruction_id: str) -> tuple[Suggestion, ...] | None:
-        return self._cache.get((instruction_id, self.version))
+        """Suggestions made by the current weights, or None."""
+        hit = self._cache.get(instruction_id)
+        return hit[1] if hit is not None and hit[0] == self.version else None
 
-    def suggest(self, instruction: Any, goal: str | None) -> tuple[Suggestion, ...]:
+    def latest(self, instruction_id: str) -> tuple[int, tuple[Suggestion, ...]] | None:
+        """(version, suggestions) of the newest answer for the instruction, perhaps from older weights."""
+        return self._cache.get(instruction_id)
+
+    def suggest(self, instruction: Any) -> tuple[Suggestion, ...]:
         """The k best analyses of `instruction` (a `corpus.dataset.Instruction`), best first."""
-        key = (instruction.id, self.version)
-        hit = self._cache.get(key)
+        hit = self.cached(instruction.id)
         if hit is not None:
             return hit
         sim = self._simulator(instruction.map_id)
@@ -73,15 +82,17 @@ class Suggester:
                 margin = analyses[0].score - a.score
             result = sim.follow(instruction.start, [s.frame for s in a.segments])
             out.append(Suggestion(rank, tuple(a.segments), float(a.score), float(margin), result.destination,
-                                  result.failed_at, goal is not None and result.reaches(goal)))
+                                  result.failed_at))
         suggestions = tuple(out)
-        if version == self.version:
-            self._cache[(instruction.id, version)] = suggestions
+        old = self._cache.get(instruction.id)
+        if old is None or old[0] <= version:
+            self._cache[instruction.id] = (version, suggestions)
         return suggestions
 
     def margin(self, instruction: Any) -> float:
         """Best minus second-best score (inf when there is a single analysis): uncertainty order."""
-        s = self.suggest(instruction, None) if self.cached(instruction.id) is None else self.cached(instruction.id)
+        hit = self.latest(instruction.id)
+        s = hit[1] if hit is not None else self.suggest(instruction)
         return s[0].margin if s else float("inf")
 
     def learn(self, instruction: Any, segments: tuple[Segment, ...]) -> bool:
@@ -94,7 +105,6 @@ class Suggester:
             self.learned += 1
             if changed:
                 self.version += 1
-                self._cache.clear()
         return changed
 
 

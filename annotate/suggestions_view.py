@@ -20,16 +20,17 @@ def short_place(graph: Any, node: str | None) -> str:
     return str(attrs.get("label") or node) if attrs.get("kind") == "room" else f"hall {node}"
 
 
-def outcome(graph: Any, s: Suggestion) -> tuple[str, Style]:
+def outcome(graph: Any, s: Suggestion, goal: str | None) -> tuple[str, Style]:
     if s.failed_at is not None:
         return f"impossible at {s.failed_at + 1}", Style(color="#ff5f5f")
     where = short_place(graph, s.destination)
-    if s.reaches_goal:
+    if s.reaches(goal):
         return f"→ {where} ✓", Style(color="#00ff87")
     return f"→ {where}", Style(color="#ffaf00")
 
 
-def render_suggestions(graph: Any, suggestions: tuple[Suggestion, ...], applied: int | None, status: str) -> Text:
+def render_suggestions(graph: Any, suggestions: tuple[Suggestion, ...], applied: int | None, status: str,
+                       goal: str | None = None) -> Text:
     text = Text()
     if status:
         text.append(status + "\n", Style(color="#8a8a8a"))
@@ -43,7 +44,7 @@ def render_suggestions(graph: Any, suggestions: tuple[Suggestion, ...], applied:
         for seg in s.segments:
             text.append(f"{seg.frame}", Style(color=frame_colour(seg.frame), bold=True))
             text.append(f" {seg.start + 1}-{seg.end} ", Style(color="#6c6c6c"))
-        where, style = outcome(graph, s)
+        where, style = outcome(graph, s, goal)
         text.append(where, style)
         margin = "∞" if s.margin == float("inf") else f"{abs(s.margin):.1f}"
         text.append(f"  {'' if s.rank == 1 else '-'}{margin}\n", Style(color="#8a8a8a"))
@@ -59,6 +60,7 @@ class SuggestionsView(Static):
         self.suggestions: tuple[Suggestion, ...] = ()
         self.applied: int | None = None
         self.status = ""
+        self.goal: str | None = None
 
     def refresh_view(self) -> None:
-        self.update(render_suggestions(self.graph, self.suggestions, self.applied, self.status))
+        self.update(render_suggestions(self.graph, self.suggestions, self.applied, self.status, self.goal), layout=False)

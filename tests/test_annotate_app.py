@@ -12,7 +12,7 @@ import pytest
 from annotate.app import AnnotateApp
 from corpus.store import read_table
 from corpus.workspace import Workspace, read_journal
-from tests.test_annotate_helpers import StandInModel, make_tiny_workspace
+from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 SIZE = (120, 36)
 
@@ -28,14 +28,8 @@ def run_async(fn):
 
 
 def open_app(ws: Workspace, model: StandInModel | None = None, **kw) -> AnnotateApp:
-    loader = (lambda: (model, "stand-in")) if model is not None else None
+    loader = (lambda say: (model, "stand-in")) if model is not None else None
     return AnnotateApp(ws, model_loader=loader, monotonic=lambda: 100.0, today=lambda: date(2026, 1, 5), **kw)
-
-
-async def settle(pilot) -> None:
-    await pilot.pause()
-    await pilot.app.workers.wait_for_complete()
-    await pilot.pause()
 
 
 def spans(app: AnnotateApp) -> list[tuple[int, int, str | None]]:

@@ -92,5 +92,16 @@ class StandInModel:
         return True
 
 
-def stand_in_loader():
+def stand_in_loader(say=None):
     return StandInModel(), "stand-in"
+
+
+async def settle(pilot) -> None:
+    """Let the app process its messages and every worker finish (a cancelled exclusive worker
+    counts as finished; `WorkerManager.wait_for_complete` would raise for it)."""
+    import asyncio
+
+    await pilot.pause()
+    while any(not w.is_finished for w in pilot.app.workers):
+        await asyncio.sleep(0.005)
+    await pilot.pause()

@@ -14,7 +14,7 @@ from pathlib import Path
 from annotate.app import AnnotateApp
 from corpus.store import read_table
 from corpus.workspace import Workspace, compact, read_journal
-from tests.test_annotate_helpers import StandInModel, make_tiny_workspace
+from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -23,19 +23,15 @@ CHILD = textwrap.dedent(
     import asyncio, sys
     from corpus.workspace import Workspace
     from annotate.app import AnnotateApp
-    from tests.test_annotate_helpers import stand_in_loader
+    from tests.test_annotate_helpers import settle, stand_in_loader
 
     async def main():
         ws = Workspace.open(sys.argv[1], "ana")
         app = AnnotateApp(ws, model_loader=stand_in_loader)
         async with app.run_test(size=(120, 36)) as pilot:
-            async def settle():
-                await pilot.pause()
-                await app.workers.wait_for_complete()
-                await pilot.pause()
-            await settle()
+            await settle(pilot)
             await pilot.press("enter")            # accept t1's suggestion
-            await settle()
+            await settle(pilot)
             await pilot.press("u", *["right"] * 5, *["shift+right"] * 6, "m", "e", "d", "r", "1", "enter")
             await pilot.pause()
             print("READY", app.current.id, flush=True)
@@ -70,13 +66,11 @@ def test_sigkill_mid_session_loses_nothing_and_reopening_resumes(tmp_path: Path)
     assert read_table(folder / "annotations.parquet", "annotations").num_rows == 0
 
     ws = Workspace.open(folder, "ana")  # the dead process's lock is gone with it
-    app = AnnotateApp(ws, model_loader=lambda: (StandInModel(), "stand-in"), today=lambda: date(2026, 1, 5))
+    app = AnnotateApp(ws, model_loader=lambda say: (StandInModel(), "stand-in"), today=lambda: date(2026, 1, 5))
 
     async def reopen() -> None:
         async with app.run_test(size=(120, 36)) as pilot:
-            await pilot.pause()
-            await app.workers.wait_for_complete()
-            await pilot.pause()
+            await settle(pilot)
             assert app.current.id == "t2"
             assert [(s.start, s.end, str(s.frame)) for s in app.editor.spans] == [(5, 12, "EDR1")]
             assert not app.editor.suggested  # the late suggestion did not replace the restored draft

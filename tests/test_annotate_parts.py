@@ -26,15 +26,17 @@ def test_suggester_margins_cache_and_learning_bumps_the_version() -> None:
     model = StandInModel()
     sug = Suggester(model, lambda _: sim, k=3)
     inst = Inst("a", "enter the second door on the left")
-    first = sug.suggest(inst, "R102")
+    first = sug.suggest(inst)
     assert [s.rank for s in first] == [1, 2, 3]
-    assert str(first[0].segments[0].frame) == "EDL2" and first[0].reaches_goal and first[0].destination == "R102"
+    assert str(first[0].segments[0].frame) == "EDL2" and first[0].reaches("R102") and not first[1].reaches("R102") and first[0].destination == "R102"
     assert first[0].margin == first[0].score - first[1].score > 0
     assert all(s.margin == first[0].score - s.score for s in first[1:])
-    assert sug.suggest(inst, "R102") is first  # cached
+    assert sug.suggest(inst) is first  # cached
     assert sug.learn(inst, first[1].segments) and sug.version == 1
-    assert sug.cached("a") is None  # new weights: suggestions are recomputed
-    assert sug.suggest(inst, "R102") is not first
+    assert sug.cached("a") is None  # new weights: suggestions are recomputed...
+    assert sug.latest("a") == (0, first)  # ...while the previous answer can still be shown
+    fresh = sug.suggest(inst)
+    assert fresh is not first and sug.latest("a") == (1, fresh)
     assert model.learned == [(str(first[1].segments[0].frame),)]
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from annotate.app import AnnotateApp
 from corpus.workspace import Workspace
-from tests.test_annotate_helpers import StandInModel, make_tiny_workspace
+from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 
 def make_app(tmp_path: Path) -> AnnotateApp:
@@ -26,15 +26,10 @@ def keys(*presses: str):
     it keeps the verdict on screen in SEEN (the app has exited once snap_compare returns)."""
 
     async def run(pilot) -> None:
-        for batch in ((), presses):
-            await pilot.pause()
-            await pilot.app.workers.wait_for_complete()
-            await pilot.pause()
-            if batch:
-                await pilot.press(*batch)
-        await pilot.pause()
-        await pilot.app.workers.wait_for_complete()
-        await pilot.pause()
+        await settle(pilot)
+        if presses:
+            await pilot.press(*presses)
+        await settle(pilot)
         await pilot.wait_for_scheduled_animations()
         await pilot.pause(0.2)
         SEEN["verdict"] = pilot.app.map_view.verdict
