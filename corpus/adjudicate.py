@@ -68,76 +68,95 @@ class Adjudication:
 
 def adjudicate(instructions: pa.Table, annotations: pa.Table, maps: Mapping[str, Any], *,
                rule: str = "unanimous", adjudicator: str = ADJUDICATOR) -> Adjudication:
-    """Decide gold for every instruction finished by two or more annotators (see the module doc)."""
-    from corpus.agreement import annotation_rows, destinations
+    """Decide gold for every instruction finished by two or more annotators (see the module doc).
+    Column-wise: one row per instruction and condition arrays, no per-instruction DataFrame work."""
+    from corpus.agreement import annotation_rows, destinations, join_groups
 
     if rule not in RULES:
         raise WayframeError(f"adjudication rule {rule!r}: choose one of {', '.join(RULES)}")
     rows, _ = annotation_rows(instructions, annotations)
     rows = rows[rows["n_tokens"].notna()]
-    voters = rows[rows["annotator"] != adjudicator]
-    n_voters = voters.groupby("instruction_id")["annotator"].size()
-    adjudicated = set(rows.loc[rows["annotator"] == adjudicator, "instruction_id"])
-    considered = set(n_voters.index[n_voters.to_numpy() >= 2]) | adjudicated
+    is_adj = (rows["annotator"] == adjudicator).to_numpy()
+    n_voters = rows[~is_adj].groupby("instruction_id")["annotator"].size()
+    considered = set(n_voters.index[n_voters.to_numpy() >= 2]) | set(rows.loc[is_adj, "instruction_id"])
     rows = rows[rows["instruction_id"].isin(considered)].reset_index(drop=True)
     if rows.empty:
         return Adjudication(rule, (), (), annotations, 0, 0)
     rows["destination"] = destinations(rows, maps).to_numpy()
-    rows["reaches"] = [g is not None and d == g for d, g in zip(rows["destination"], rows["goal"])]
+    rows["reaches"] = rows["goal"].notna().to_numpy() & (rows["destination"].to_numpy() == rows["goal"].to_numpy())
+    is_adj = (rows["annotator"] == adjudicator).to_numpy()
 
-    # candidate segmentations per instruction: annotators sharing a key
-    votes = (rows[rows["annotator"] != adjudicator].groupby(["instruction_id", "key"], sort=True)
+    # the distinct segmentations of each instruction's voters, most votes first (ties: by name)
+    votes = (rows[~is_adj].groupby(["instruction_id", "key"], sort=True)
              .agg(n=("annotator", "size"), first=("annotator", "min"), reaches=("reaches", "first"))
-             .reset_index())
-    top = votes.sort_values(["instruction_id", "n", "first"], ascending=[True, False, True])
-    best = top.drop_duplicates("instruction_id").set_index("instruction_id")
-    kinds = votes.groupby("instruction_id").size()
-    by_id = {iid: g for iid, g in rows.groupby("instruction_id", sort=True)}
+             .reset_index().sort_values(["instruction_id", "n", "first"], ascending=[True, False, True]))
+    per = rows.drop_duplicates("instruction_id").set_index("instruction_id")[["goal"]].sort_index()
+    ids = per.index
+    best = votes.drop_duplicates("instruction_id").set_index("instruction_id").reindex(ids)
+    kinds = votes.groupby("instruction_id").size().reindex(ids, fill_value=0).to_numpy()
+    total = n_voters.reindex(ids, fill_value=0).to_numpy()
+    split = pd.Series(join_groups(kinds, pa.array(votes["n"].astype(str).tolist(), pa.string()), " vs "), index=ids) \
+        if len(votes) else pd.Series("", index=ids)
+    adj = rows[is_adj].drop_duplicates("instruction_id").set_index("instruction_id")["reaches"]
+    has_adj = ids.isin(adj.index)
+    adj_ok = adj.reindex(ids, fill_value=False).to_numpy(dtype=bool)
+    n = best["n"].fillna(0).to_numpy(dtype=np.int64)
+    agreed = kinds == 1 if rule == "unanimous" else n * 2 > total
+    goal_none = per["goal"].isna().to_numpy()
+    best_reaches = best["reaches"].fillna(False).to_numpy(dtype=bool)
 
-    decisions: list[Decision] = []
-    disagreements: list[Disagreement] = []
-    for iid in sorted(considered):
-        group = by_id[iid]
-        total = int(n_voters.get(iid, 0))
-        adj = group[group["annotator"] == adjudicator]
-        if len(adj):
-            if bool(adj["reaches"].iat[0]):
-                decisions.append(Decision(iid, adjudicator, "adjudicator", 1, total))
-            else:
-                disagreements.append(_queued(iid, group, rule, "the adjudicator's annotation does not reach the goal"))
-            continue
-        b = best.loc[iid]
-        n = int(b["n"])
-        agreed = kinds[iid] == 1 if rule == "unanimous" else n * 2 > total
-        if not agreed:
-            split = " vs ".join(str(x) for x in sorted(votes.loc[votes["instruction_id"] == iid, "n"], reverse=True))
-            why = "no majority" if rule == "majority" else "not unanimous"
-            disagreements.append(_queued(iid, group, rule, f"annotators disagree ({why}: {split})"))
-        elif group["goal"].iat[0] is None:
-            disagreements.append(_queued(iid, group, rule, "the instruction has no goal yet (pick it on the map)"))
-        elif not bool(b["reaches"]):
-            disagreements.append(_queued(iid, group, rule, "the agreed annotation does not reach the goal"))
-        else:
-            decisions.append(Decision(iid, str(b["first"]), "unanimous" if n == total else "majority", n, total))
+    why = "no majority" if rule == "majority" else "not unanimous"
+    reason = np.full(len(ids), "", dtype=object)
+    rest = ~has_adj
+    reason[has_adj & ~adj_ok] = "the adjudicator's annotation does not reach the goal"
+    disagree = rest & ~agreed
+    reason[disagree] = [f"annotators disagree ({why}: {x})" for x in split.to_numpy()[disagree]]
+    reason[rest & agreed & goal_none] = "the instruction has no goal yet (pick it on the map)"
+    reason[rest & agreed & ~goal_none & ~best_reaches] = "the agreed annotation does not reach the goal"
 
+    decisions = [Decision(iid, adjudicator, "adjudicator", 1, int(t))
+                 for iid, t in zip(ids[has_adj & adj_ok], total[has_adj & adj_ok])]
+    won = rest & agreed & ~goal_none & best_reaches
+    decisions += [Decision(iid, str(first), "unanimous" if v == t else "majority", int(v), int(t))
+                  for iid, first, v, t in zip(ids[won], best["first"].to_numpy()[won], n[won], total[won])]
+    decisions.sort(key=lambda d: d.instruction_id)
+    queued = reason != ""
+    disagreements = _queue(rows[rows["instruction_id"].isin(set(ids[queued]))],
+                           dict(zip(ids[queued], reason[queued])), rule)
     table, changed = _with_gold(annotations, rows, decisions, considered)
     return Adjudication(rule, tuple(decisions), tuple(disagreements), table, changed, len(considered))
 
 
-def _queued(iid: str, group: pd.DataFrame, rule: str, reason: str) -> Disagreement:
-    candidates = []
-    for key, g in group.groupby("key", sort=False):
-        candidates.append({
-            "annotators": sorted(g["annotator"]),
-            "segments": [[int(s), int(e), f] for s, e, f in (p.split(":") for p in key.split())] if key else [],
-            "frames": g["frames"].iat[0],
-            "destination": g["destination"].iat[0],
-            "reaches_goal": bool(g["reaches"].iat[0]),
-        })
-    candidates.sort(key=lambda c: (-len(c["annotators"]), c["annotators"]))
-    line = {"v": QUEUE_VERSION, "id": iid, "reason": reason, "rule": rule, "goal": group["goal"].iat[0],
-            "candidates": candidates}
-    return Disagreement(iid, reason, line)
+def _queue(rows: pd.DataFrame, reasons: dict[str, str], rule: str) -> list[Disagreement]:
+    """Queue entries (one pass over the rows, sorted by instruction, segmentation and annotator)."""
+    out: list[Disagreement] = []
+    rows = rows.sort_values(["instruction_id", "key", "annotator"])
+    current: str | None = None
+    candidates: dict[str, dict[str, Any]] = {}
+    goal: Any = None
+
+    def close() -> None:
+        if current is None:
+            return
+        cands = sorted(candidates.values(), key=lambda c: (-len(c["annotators"]), c["annotators"]))
+        line = {"v": QUEUE_VERSION, "id": current, "reason": reasons[current], "rule": rule, "goal": goal,
+                "candidates": cands}
+        out.append(Disagreement(current, reasons[current], line))
+
+    cols = ["instruction_id", "key", "annotator", "frames", "destination", "reaches", "goal"]
+    for iid, key, who, frames, dest, reaches, g in zip(*(rows[c].to_numpy() for c in cols)):
+        if iid != current:
+            close()
+            current, candidates, goal = iid, {}, g
+        cand = candidates.get(key)
+        if cand is None:
+            candidates[key] = cand = {
+                "annotators": [],
+                "segments": [[int(s), int(e), f] for s, e, f in (p.split(":") for p in key.split())],
+                "frames": frames, "destination": dest, "reaches_goal": bool(reaches)}
+        cand["annotators"].append(who)
+    close()
+    return out
 
 
 def _with_gold(annotations: pa.Table, rows: pd.DataFrame, decisions: list[Decision],

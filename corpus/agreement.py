@@ -64,15 +64,17 @@ def annotation_rows(instructions: pa.Table, annotations: pa.Table, *, statuses: 
         keep = np.arange(ann.num_rows)
     ann = ann.take(pa.array(keep, pa.int64()))
     seg_col = ann.column("segments").combine_chunks()
-    parents = pc.list_parent_indices(seg_col).to_numpy()
+    parents = pc.list_parent_indices(seg_col)
     flat = pc.list_flatten(seg_col)
+    start, end, frame = (pc.struct_field(flat, f) for f in ("start", "end", "frame"))
+    order = pc.sort_indices(pa.table({"p": parents, "s": start}), sort_keys=[("p", "ascending"), ("s", "ascending")])
+    parents, start, end, frame = (a.take(order) for a in (parents, start, end, frame))
     segs = pd.DataFrame({
-        "pos": parents.astype(np.int64),
-        "start": pc.struct_field(flat, "start").to_numpy(zero_copy_only=False).astype(np.int64),
-        "end": pc.struct_field(flat, "end").to_numpy(zero_copy_only=False).astype(np.int64),
-        "frame": pc.struct_field(flat, "frame").to_numpy(zero_copy_only=False).astype(object),
+        "pos": parents.to_numpy().astype(np.int64),
+        "start": start.to_numpy(zero_copy_only=False).astype(np.int64),
+        "end": end.to_numpy(zero_copy_only=False).astype(np.int64),
+        "frame": frame.to_numpy(zero_copy_only=False).astype(object),
     })
-    segs = segs.sort_values(["pos", "start"], kind="stable").reset_index(drop=True)
     rows = pd.DataFrame({
         "row": keep,
         "instruction_id": ann.column("instruction_id").to_numpy(zero_copy_only=False).astype(object),
@@ -80,22 +82,26 @@ def annotation_rows(instructions: pa.Table, annotations: pa.Table, *, statuses: 
         "gold": ann.column("gold").to_numpy(zero_copy_only=False).astype(bool),
         "status": ann.column("status").to_numpy(zero_copy_only=False).astype(object),
     })
-    piece = segs["start"].astype(str) + ":" + segs["end"].astype(str) + ":" + segs["frame"].astype(str)
-    keys = piece.groupby(segs["pos"].to_numpy(), sort=False).agg(" ".join)
-    rows["key"] = ""
-    if len(keys):
-        rows.loc[keys.index.to_numpy(), "key"] = keys.to_numpy()
-    frames = segs["frame"].groupby(segs["pos"].to_numpy(), sort=False).agg(" ".join)
-    rows["frames"] = ""
-    if len(frames):
-        rows.loc[frames.index.to_numpy(), "frames"] = frames.to_numpy()
+    # per-row strings joined in Arrow (the segments are sorted by row, then start)
+    counts = np.bincount(segs["pos"].to_numpy(), minlength=len(rows)) if len(rows) else np.zeros(0, np.int64)
+    pieces = pc.binary_join_element_wise(pc.cast(start, pa.string()), pc.cast(end, pa.string()), frame, ":")
+    rows["key"] = join_groups(counts, pieces, " ")
+    rows["frames"] = join_groups(counts, frame, " ")
 
-    inst = instruction_frame(instructions)
+    inst = instruction_frame(instructions).drop_duplicates("id")  # a duplicate id is reported elsewhere
     rows = rows.merge(inst, left_on="instruction_id", right_on="id", how="left", sort=False).drop(columns="id")
     segs["row"] = rows["row"].to_numpy()[segs["pos"].to_numpy()]
     segs["instruction_id"] = rows["instruction_id"].to_numpy()[segs["pos"].to_numpy()]
     segs["annotator"] = rows["annotator"].to_numpy()[segs["pos"].to_numpy()]
     return rows, segs.drop(columns="pos")
+
+
+def join_groups(counts: np.ndarray, strings: pa.Array, sep: str) -> np.ndarray:
+    """`strings` cut into consecutive groups of `counts[i]` items, each group joined by `sep`
+    (in Arrow, not a Python loop): one string per group, "" for an empty group."""
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+    lists = pa.ListArray.from_arrays(pa.array(offsets, pa.int32()), strings)
+    return pc.binary_join(lists, sep).to_numpy(zero_copy_only=False).astype(object)
 
 
 def instruction_frame(instructions: pa.Table) -> pd.DataFrame:

@@ -10,7 +10,7 @@ exports/<name>/v3/
 A version is written into a hidden folder beside its final place and renamed into place in one
 step (`corpus.store.atomic_folder`), so a crash leaves the complete version or nothing; its files
 are then made read-only. Exporting content identical to the latest version (same
-`Dataset.content_hash()`) makes no new version. `verify` recomputes every file's hash and names
+`table_hash`) makes no new version. `verify` recomputes every file's hash and names
 each file changed, missing or added since export. The exports root is `./exports` unless
 `WAYFRAME_EXPORTS` or an explicit root says otherwise. A version is named `NAME@vN`
 (`NAME@latest` for the newest).
@@ -29,7 +29,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from schema.errors import WayframeError
+from schema.errors import Problem, ValidationError, WayframeError
 from schema.frames import VALID_FRAMES
 
 EXPORTS_ENV = "WAYFRAME_EXPORTS"
@@ -188,21 +188,28 @@ class ExportResult:
 def export_version(workspace: str | os.PathLike[str], *, name: str | None = None, message: str = "",
                    root: str | os.PathLike[str] | None = None, now: datetime | None = None) -> ExportResult:
     """Freeze a workspace (its journals compacted first) or dataset folder as the next version of
-    `name` (default: the folder's name). Checks the data as `load_dataset` does; writes nothing
-    when it is invalid or unchanged since the latest version."""
-    from corpus.dataset import load_dataset, save_dataset
-    from corpus.store import atomic_folder, atomic_write_text
+    `name` (default: the folder's name). Column-wise throughout (100,000 instructions in seconds):
+    the tables are checked (`check_tables`), hashed (`table_hash`) and rewritten; nothing is
+    written when they have problems or equal the latest version."""
+    from corpus.floor import save_map
+    from corpus.store import atomic_folder, atomic_write_text, read_table, write_table
 
     source = Path(workspace)
-    if not source.is_dir():
-        raise WayframeError(f"{source}: no such workspace or dataset folder")
+    if not (source / "instructions.parquet").is_file():
+        raise WayframeError(f"{source}: no such workspace or dataset folder (no instructions.parquet)")
     if (source / "journals").is_dir():
         from corpus.workspace import compact
 
         compact(source)
     name = check_name(name or source.resolve().name)
-    ds = load_dataset(source)
-    content = ds.content_hash()
+    instructions = read_table(source / "instructions.parquet", "instructions")
+    ann_path = source / "annotations.parquet"
+    annotations = read_table(ann_path, "annotations") if ann_path.exists() else _empty_annotations()
+    maps = _maps(source)
+    problems = check_tables(instructions, annotations, maps, str(source))
+    if problems:
+        raise ValidationError(problems, f"{source}: not exported")
+    content = table_hash(instructions, annotations, maps)
     base = exports_root(root)
     numbers = version_numbers(name, root)
     if numbers:
@@ -211,26 +218,49 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
         if previous.get("content_hash") == content:
             return ExportResult(previous["spec"], latest, False, previous)
     number = numbers[-1] + 1 if numbers else 1
-    spec = f"{name}@v{number}"
     (base / name).mkdir(parents=True, exist_ok=True)
     target = base / name / f"v{number}"
     with atomic_folder(target) as build:
-        save_dataset(ds, build, verify=False)  # load_dataset has just verified it
+        write_table(instructions, build / "instructions.parquet", "instructions")
+        write_table(annotations, build / "annotations.parquet", "annotations")
+        (build / "maps").mkdir()
+        for map_id, graph in sorted(maps.items()):
+            save_map(graph, build / "maps" / f"{map_id}.json")
         files = {rel: {"sha256": file_sha256(build / rel), "bytes": (build / rel).stat().st_size}
                  for rel in _data_files(build)}
-        manifest = _manifest(ds, name=name, number=number, parent=f"{name}@v{numbers[-1]}" if numbers else None,
-                             message=message, source=source, files=files, content=content, now=now)
+        manifest = _manifest(instructions, annotations, maps, name=name, number=number,
+                             parent=f"{name}@v{numbers[-1]}" if numbers else None, message=message,
+                             source=source, files=files, content=content, now=now)
         atomic_write_text(build / MANIFEST, json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
         _make_read_only(build)
-    return ExportResult(spec, target, True, manifest)
+        build.chmod(0o755)
+    return ExportResult(f"{name}@v{number}", target, True, manifest)
 
 
-def _manifest(ds: Any, *, name: str, number: int, parent: str | None, message: str, source: Path,
-              files: dict[str, dict[str, Any]], content: str, now: datetime | None) -> dict[str, Any]:
+def _empty_annotations() -> Any:
+    from corpus.dataset import annotations_to_table
+
+    return annotations_to_table([])
+
+
+def _maps(folder: Path) -> dict[str, Any]:
+    from corpus.floor import load_map
+
+    return {p.stem: load_map(p) for p in sorted((folder / "maps").glob("*.json"))}
+
+
+def _manifest(instructions: Any, annotations: Any, maps: dict[str, Any], *, name: str, number: int,
+              parent: str | None, message: str, source: Path, files: dict[str, dict[str, Any]], content: str,
+              now: datetime | None) -> dict[str, Any]:
+    import pyarrow.compute as pc
+
     from schema.tables import SCHEMA_VERSION
 
-    gold = [a for a in ds.annotations if a.gold]
-    frames = Counter(str(s.frame) for a in gold for s in a.segments)
+    gold = annotations.filter(annotations.column("gold"))
+    frames_col = pc.struct_field(pc.list_flatten(gold.column("segments")), "frame")
+    frames = {d["values"]: d["counts"] for d in pc.value_counts(frames_col).to_pylist()} if len(frames_col) else {}
+    annotators = {d["values"]: d["counts"] for d in pc.value_counts(annotations.column("annotator")).to_pylist()} \
+        if annotations.num_rows else {}
     return {
         "format": MANIFEST_FORMAT,
         "name": name,
@@ -242,10 +272,10 @@ def _manifest(ds: Any, *, name: str, number: int, parent: str | None, message: s
         "source": str(source.resolve()),
         "schema_version": SCHEMA_VERSION,
         "wayframe_version": _wayframe_version(),
-        "rows": {"instructions": len(ds.instructions), "annotations": len(ds.annotations), "gold": len(gold),
-                 "gold_segments": sum(frames.values()), "maps": len(ds.maps)},
-        "frames": {str(f): frames[str(f)] for f in VALID_FRAMES if frames[str(f)]},
-        "annotators": dict(sorted(Counter(a.annotator for a in ds.annotations).items())),
+        "rows": {"instructions": instructions.num_rows, "annotations": annotations.num_rows, "gold": gold.num_rows,
+                 "gold_segments": len(frames_col), "maps": len(maps)},
+        "frames": {str(f): frames[str(f)] for f in VALID_FRAMES if frames.get(str(f))},
+        "annotators": dict(sorted(annotators.items())),
         "files": files,
         "files_hash": files_hash(files),
         "content_hash": content,
@@ -265,6 +295,171 @@ def _make_read_only(folder: Path) -> None:
     for p in folder.rglob("*"):
         if p.is_file():
             p.chmod(p.stat().st_mode & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
+
+
+# ----------------------------------------------------------------------------- checks and hashes of tables
+
+
+def check_tables(instructions: Any, annotations: Any, maps: dict[str, Any], where: str = "") -> list[Problem]:
+    """Every problem that would make the tables an invalid dataset, found column-wise: duplicate
+    ids, token lists of unequal length, unknown maps/nodes/goals, annotations of unknown
+    instructions, an annotator twice on one instruction, two gold annotations, segments out of
+    range, overlapping or with invalid frames, and gold annotations that do not reach the goal.
+    (Token offsets against the text are checked row by row on import and by `corpus validate`.)"""
+    import numpy as np
+    import pandas as pd
+    import pyarrow.compute as pc
+
+    from corpus.agreement import annotation_rows, destinations
+
+    ip = f"{where}/instructions.parquet" if where else "instructions.parquet"
+    ap = f"{where}/annotations.parquet" if where else "annotations.parquet"
+    problems: list[Problem] = []
+    ids = pd.Series(instructions.column("id").to_pylist(), dtype=object)
+    first = {}
+    for row in np.flatnonzero(ids.duplicated(keep=False).to_numpy()):
+        iid = ids.iat[row]
+        if iid in first:
+            problems.append(Problem(f"{ip} row {row} (id {iid}), field id", f"duplicate id (first at row {first[iid]})"))
+        else:
+            first[iid] = row
+    lengths = [pc.list_value_length(instructions.column(c)).to_numpy(zero_copy_only=False)
+               for c in ("tokens", "token_starts", "token_ends")]
+    for row in np.flatnonzero((lengths[0] != lengths[1]) | (lengths[0] != lengths[2])):
+        problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field tokens",
+                                "tokens, token_starts and token_ends differ in length"))
+    map_ids = instructions.column("map_id").to_numpy(zero_copy_only=False)
+    nodes = instructions.column("start_node").to_numpy(zero_copy_only=False)
+    goals = np.asarray(instructions.column("goal").to_pylist(), dtype=object)
+    for map_id in pd.unique(map_ids):
+        rows = np.flatnonzero(map_ids == map_id)
+        graph = maps.get(map_id)
+        if graph is None:
+            for row in rows:
+                problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field map_id",
+                                        f"map {map_id!r} is not in the dataset (maps/{map_id}.json)"))
+            continue
+        known = pd.Index(list(graph.nodes))
+        rooms = pd.Index([n for n, d in graph.nodes(data=True) if d.get("kind") == "room"])
+        for row in rows[~pd.Index(nodes[rows]).isin(known)]:
+            problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field start_node",
+                                    f"node {nodes[row]!r} is not on map {map_id}"))
+        for row in rows[pd.Index(nodes[rows]).isin(rooms)]:
+            problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field start_node",
+                                    f"node {nodes[row]!r} is a room; a start pose is on a hallway node"))
+        g = goals[rows]
+        for row in rows[pd.notna(g) & ~pd.Index(g).isin(known)]:
+            problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field goal",
+                                    f"node {goals[row]!r} is not on map {map_id}"))
+
+    rows, segs = annotation_rows(instructions, annotations, statuses=None)
+    label = (" (instruction " + rows["instruction_id"].astype(str) + ")").to_numpy()
+    for k in np.flatnonzero(rows["n_tokens"].isna().to_numpy()):
+        problems.append(Problem(f"{ap} row {rows['row'].iat[k]}{label[k]}, field instruction_id",
+                                "no such instruction in instructions.parquet"))
+    for k in np.flatnonzero(rows.duplicated(["instruction_id", "annotator"]).to_numpy()):
+        problems.append(Problem(f"{ap} row {rows['row'].iat[k]}{label[k]}, field annotator",
+                                f"{rows['annotator'].iat[k]!r} annotates this instruction twice"))
+    golds = rows[rows["gold"]]
+    for k in np.flatnonzero(golds.duplicated("instruction_id").to_numpy()):
+        problems.append(Problem(f"{ap} row {golds['row'].iat[k]} (instruction {golds['instruction_id'].iat[k]}), field gold",
+                                "a second gold annotation of this instruction"))
+    bad_rows: set[int] = set()
+    if len(segs):
+        n_tok = rows.set_index("row")["n_tokens"].reindex(segs["row"]).to_numpy()
+        k = segs.groupby("row").cumcount().to_numpy()
+        prev_end = segs.groupby("row")["end"].shift().to_numpy()
+        valid_frame = segs["frame"].isin([str(f) for f in VALID_FRAMES]).to_numpy()
+        out_of_range = (segs["start"].to_numpy() < 0) | (segs["end"].to_numpy() <= segs["start"].to_numpy()) \
+            | (segs["end"].to_numpy() > np.nan_to_num(n_tok, nan=-1))
+        overlap = segs["start"].to_numpy() < np.nan_to_num(prev_end, nan=-1)
+        for j in np.flatnonzero(~valid_frame | out_of_range | overlap):
+            r, iid = int(segs["row"].iat[j]), segs["instruction_id"].iat[j]
+            place = f"{ap} row {r} (instruction {iid}), field segments[{k[j]}]"
+            s0, e0, f0 = segs["start"].iat[j], segs["end"].iat[j], segs["frame"].iat[j]
+            if not valid_frame[j]:
+                problems.append(Problem(f"{place}.frame", f"{f0!r} is not a valid frame"))
+            if out_of_range[j] and not np.isnan(n_tok[j]):
+                problems.append(Problem(place, f"tokens {s0}..{e0} are not inside the {int(n_tok[j])} tokens"))
+            if overlap[j]:
+                problems.append(Problem(place, f"tokens {s0}..{e0} overlap the previous segment"))
+            bad_rows.add(r)
+    checkable = golds[golds["n_tokens"].notna() & ~golds["row"].isin(bad_rows) & golds["map_id"].isin(list(maps))]
+    if len(checkable):
+        reached = destinations(checkable, maps).to_numpy()
+        for k in range(len(checkable)):
+            goal, dest = checkable["goal"].iat[k], reached[k]
+            if goal is not None and dest == goal:
+                continue
+            place = f"{ap} row {checkable['row'].iat[k]} (instruction {checkable['instruction_id'].iat[k]}), field segments"
+            shown = checkable["frames"].iat[k] or "(none)"
+            if goal is None:
+                problems.append(Problem(place, "gold annotation, but the instruction has no goal to verify it against"))
+            elif dest is None:
+                problems.append(Problem(place, f"gold frames {shown} are not follow-able from the start pose"))
+            else:
+                problems.append(Problem(place, f"gold frames {shown} end at {dest}, not at the goal {goal}"))
+    return problems
+
+
+def table_hash(instructions: Any, annotations: Any, maps: dict[str, Any]) -> str:
+    """SHA-256 of the content of a dataset's tables and maps, independent of the Parquet encoding
+    and of row order (rows sorted by id, annotations by instruction and annotator): column values
+    are hashed from their Arrow buffers, so 100,000 instructions hash in well under a second."""
+    import pyarrow.compute as pc
+
+    from corpus.floor import map_to_json
+    from schema.tables import TABLES
+
+    h = hashlib.sha256(b"wayframe-tables/1\n")
+    orders = {"instructions": [("id", "ascending")],
+              "annotations": [("instruction_id", "ascending"), ("annotator", "ascending")]}
+    for name, table in (("instructions", instructions), ("annotations", annotations)):
+        table = table.take(pc.sort_indices(table, sort_keys=orders[name]))
+        h.update(f"{name} {table.num_rows}\n".encode())
+        for f in TABLES[name]:
+            h.update(f"{f.name}\n".encode())
+            _digest(h, table.column(f.name).combine_chunks())
+    for map_id in sorted(maps):
+        h.update(f"map {map_id}\n".encode())
+        h.update(map_to_json(maps[map_id]).encode("utf-8"))
+    return h.hexdigest()
+
+
+def _digest(h: Any, arr: Any) -> None:
+    """Feed an Arrow array's values (and nulls) into `h`, the same bytes for the same values."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    t = arr.type
+    h.update(len(arr).to_bytes(8, "little"))
+    h.update(np.packbits(arr.is_null().to_numpy(zero_copy_only=False)).tobytes())
+    if pa.types.is_string(t) or pa.types.is_large_string(t):
+        lengths = pc.fill_null(pc.binary_length(arr), 0).to_numpy(zero_copy_only=False).astype(np.int64)
+        h.update(lengths.tobytes())
+        width = 8 if pa.types.is_large_string(t) else 4
+        offsets = np.frombuffer(arr.buffers()[1], dtype=f"<i{width}")[arr.offset: arr.offset + len(arr) + 1]
+        data = arr.buffers()[2]
+        if data is not None and len(offsets):
+            h.update(memoryview(data)[int(offsets[0]): int(offsets[-1])])
+    elif pa.types.is_list(t) or pa.types.is_large_list(t):
+        lengths = pc.fill_null(pc.list_value_length(arr), 0).to_numpy(zero_copy_only=False).astype(np.int64)
+        h.update(lengths.tobytes())
+        _digest(h, arr.flatten())
+    elif pa.types.is_struct(t):
+        for i in range(t.num_fields):
+            _digest(h, pc.struct_field(arr, [i]))
+    elif pa.types.is_timestamp(t):
+        h.update(pc.fill_null(arr.cast(pa.int64()), 0).to_numpy(zero_copy_only=False).astype("<i8").tobytes())
+    elif pa.types.is_boolean(t):
+        h.update(pc.fill_null(arr, False).to_numpy(zero_copy_only=False).astype(np.uint8).tobytes())
+    elif pa.types.is_integer(t):
+        h.update(pc.fill_null(arr, 0).to_numpy(zero_copy_only=False).astype("<i8").tobytes())
+    elif pa.types.is_floating(t):
+        h.update(pc.fill_null(arr, 0.0).to_numpy(zero_copy_only=False).astype("<f8").tobytes())
+    else:
+        raise TypeError(f"cannot hash a column of type {t}")
 
 
 # ----------------------------------------------------------------------------- verify

@@ -115,7 +115,9 @@ def test_show_versions_and_convert(tmp_path: Path, capsys: pytest.CaptureFixture
     assert code == 0 and "rows      10 instructions, 20 annotations, 10 gold" in out
     assert "annotators alice 10, bob 10" in out and "Table 1" in out and "GHR1" in out
     code, out, _ = run(capsys, "dataset", "show", "corpus@v1", "--json")
-    assert json.loads(out)["content_hash"] == ds.content_hash()
+    from corpus.versions import table_hash
+
+    assert json.loads(out)["content_hash"] == table_hash(ds.instructions_table(), ds.annotations_table(), ds.maps)
 
     for fmt, name in (("conll", "c.conll"), ("jsonl", "c.jsonl"), ("raw", "c.csv")):
         code, out, _ = run(capsys, "dataset", "convert", "corpus@v1", "--to", fmt, "--out", name)

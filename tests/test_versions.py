@@ -34,7 +34,8 @@ def test_export_writes_tables_maps_and_manifest(ws: Path, tmp_path: Path) -> Non
                          "gold_segments": sum(m["frames"].values()), "maps": 1}
     assert m["annotators"] == {"alice": 12, "bob": 12}
     ds = load_dataset(r.path)
-    assert m["content_hash"] == ds.content_hash() == load_dataset(ws).content_hash()
+    assert load_dataset(ws).content_hash() == ds.content_hash()
+    assert m["content_hash"] == versions.table_hash(ds.instructions_table(), ds.annotations_table(), ds.maps)
     gold_frames: dict[str, int] = {}
     for a in ds.annotations:
         if a.gold:
@@ -138,7 +139,7 @@ def test_resolve_and_specs(ws: Path, tmp_path: Path, monkeypatch: pytest.MonkeyP
     monkeypatch.chdir(tmp_path)
     assert load_dataset("ws@v1").content_hash() == load_dataset(ws).content_hash()
     info = version_info("ws@v1")
-    assert info["spec"] == "ws@v1" and info["content_hash"] == load_dataset(ws).content_hash()
+    assert info["spec"] == "ws@v1" and info["content_hash"] == json.loads((root / "ws/v1/manifest.json").read_text())["content_hash"]
 
 
 def test_diff_lists_added_removed_edited_and_reannotated(ws: Path, tmp_path: Path) -> None:
@@ -184,3 +185,45 @@ def test_exports_root_defaults(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) 
     assert versions.exports_root() == tmp_path
     assert versions.exports_root(tmp_path / "x") == tmp_path / "x"
     assert os.fspath(versions.exports_root("y")) == "y"
+
+
+def test_table_hash_ignores_encoding_and_row_order_but_not_content(tmp_path: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    ds = make_dataset(10, ("alice", "bob"), disagree=0.5)
+    inst, ann = ds.instructions_table(), ds.annotations_table()
+    h = versions.table_hash(inst, ann, ds.maps)
+    reversed_rows = versions.table_hash(inst.take(pa.array(range(9, -1, -1))), ann.take(pa.array(range(19, -1, -1))), ds.maps)
+    pq.write_table(inst, tmp_path / "i.parquet", compression="snappy", row_group_size=3)
+    reread = versions.table_hash(pq.read_table(tmp_path / "i.parquet"), ann.slice(0, 20), ds.maps)
+    assert h == reversed_rows == reread
+    a = ds.annotations[3]
+    changed = ds.with_annotation(replace(a, note="x"))
+    assert versions.table_hash(inst, changed.annotations_table(), ds.maps) != h
+    renamed = ds.with_instructions([replace(ds.instructions[0], text=ds.instructions[0].text + " ")])
+    assert versions.table_hash(renamed.instructions_table(), ann, ds.maps) != h
+
+
+def test_check_tables_names_every_problem_with_its_row() -> None:
+    ds = make_dataset(4, ("alice", "bob"))
+    i0, i1 = ds.instructions[0], ds.instructions[1]
+    bad = type(ds)(
+        ds.instructions + (replace(i1, start=replace(i1.start, node="nowhere")),),
+        ds.annotations + (replace(ds.annotations[0], instruction_id="ghost"),
+                          replace(ds.annotation(i0.id, "bob"), gold=True, annotator="carol"),
+                          replace(ds.annotation(i1.id, "bob"), annotator="dan",
+                                  segments=(Segment(0, 99, Frame.parse("EDL1")),))),
+        ds.maps)
+    problems = [str(p) for p in versions.check_tables(bad.instructions_table(), bad.annotations_table(), bad.maps, "ws")]
+    expected = [
+        "ws/instructions.parquet row 4 (id i0001), field id: duplicate id (first at row 1)",
+        "ws/instructions.parquet row 4 (id i0001), field start_node: node 'nowhere' is not on map default",
+        "ws/annotations.parquet row 8 (instruction ghost), field instruction_id: no such instruction in instructions.parquet",
+        "ws/annotations.parquet row 9 (instruction i0000), field gold: a second gold annotation of this instruction",
+    ]
+    for line in expected:
+        assert line in problems, problems
+    assert any(p.startswith("ws/annotations.parquet row 10 (instruction i0001), field segments[0]: tokens 0..99 are not inside")
+               for p in problems), problems
+    assert versions.check_tables(ds.instructions_table(), ds.annotations_table(), ds.maps) == []
