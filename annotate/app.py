@@ -21,12 +21,13 @@ from textual.app import App, ComposeResult, SystemCommand
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
-from textual.widgets import Footer, Input, Static
+from textual.widgets import Footer, Input
 from textual.worker import get_current_worker
 
 from annotate.instruction_view import InstructionView
 from annotate.map_view import MapView, verdict
 from annotate.queue import QueuePanel, Row
+from annotate.quiet import QuietStatic
 from annotate.screens import FrameScreen, GoalScreen, HelpScreen, PromptScreen
 from annotate.state import Editor, EditRefused, Snapshot, Span
 from annotate.suggest import Suggester, Suggestion
@@ -144,7 +145,7 @@ class AnnotateApp(App[None]):
 
     # -- layout ----------------------------------------------------------------------------------
     def compose(self) -> ComposeResult:
-        yield Static("", id="titlebar")
+        yield QuietStatic("", id="titlebar")
         with Horizontal(id="main"):
             yield QueuePanel(id="queue")
             with Vertical(id="work"):
@@ -236,7 +237,7 @@ class AnnotateApp(App[None]):
         t.append(f" {self.ws.folder.name} · {self.ws.annotator} · model: {self.model_name} · ")
         t.append(self.saved, Style(color="#00d787" if self.saved.startswith("saved") else "#ffaf00", bold=True))
         t.append("   ? help · ctrl+p commands", Style(dim=True))
-        self.query_one("#titlebar", Static).update(t, layout=False)
+        self.query_one("#titlebar", QuietStatic).show(t)
 
     def _update_row(self, iid: str) -> None:
         inst = self.by_id[iid]

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from rich.style import Style
 from rich.text import Text
-from textual.widgets import Static
+
+from annotate.quiet import QuietStatic
 
 from annotate.state import Editor
 from schema.frames import Frame
@@ -58,10 +59,8 @@ def raw_differs(raw: str, tokens: tuple[str, ...]) -> bool:
     return " ".join(raw.split()) != " ".join(tokens)
 
 
-class InstructionView(Static, can_focus=True):
+class InstructionView(QuietStatic, can_focus=True):
     """Shows an `Editor`; the app sets `editor`/`raw`/`info` and calls `refresh_view` (attributes down)."""
-
-    DEFAULT_CSS = ""
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__("", **kwargs)  # type: ignore[arg-type]
@@ -94,4 +93,4 @@ class InstructionView(Static, can_focus=True):
             body.append("\n" + self.info, Style(color="#8a8a8a"))
         if self.message:
             body.append("\n" + self.message, Style(color="#ffaf00", bold=True))
-        self.update(body, layout=False)  # fixed height (app.tcss): no relayout per keystroke
+        self.show(body)  # fixed height (app.tcss): no relayout per keystroke

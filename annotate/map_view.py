@@ -6,6 +6,7 @@ import textwrap
 from dataclasses import dataclass
 from typing import Any
 
+from rich.cells import cell_len, set_cell_size
 from rich.segment import Segment
 from rich.style import Style
 from textual.strip import Strip
@@ -80,19 +81,20 @@ VERDICT_STYLE = {
 VERDICT_MARK = {"ok": "✓ ", "elsewhere": "✗ ", "impossible": "✗ ", "nogoal": "? ", "empty": "· "}
 
 
-def floor_strips(graph: Any, width: int, height: int, pose: Pose | None, route: tuple[str, ...],
-                 goal: str | None, highlight: str | None = None) -> list[Strip]:
-    """The floor as one Strip per line, coloured from the renderer's style grid (the renderer
-    knows nothing of Textual; building Strips directly keeps a redraw to about a millisecond)."""
+Run = tuple[str, Style]
+
+
+def floor_runs(graph: Any, width: int, height: int, pose: Pose | None, route: tuple[str, ...],
+               goal: str | None, highlight: str | None = None) -> list[list[Run]]:
+    """The floor as (text, style) runs per line, coloured from the renderer's style grid (the
+    renderer knows nothing of Textual or Rich)."""
     from corpus.render import MIN_HEIGHT, MIN_WIDTH, render_map
 
     rendered = render_map(graph, width=max(MIN_WIDTH, width), height=max(MIN_HEIGHT, height), pose=pose,
                           route=route, goal=goal, highlight=(highlight,) if highlight else ())
     plain = Style()
-    return [
-        Strip([Segment(chunk, STYLE_OF.get(style, plain)) for chunk, style in rendered.runs(row)])
-        for row in range(rendered.height)
-    ]
+    return [[(chunk, STYLE_OF.get(style, plain)) for chunk, style in rendered.runs(row)]
+            for row in range(rendered.height)]
 
 
 class MapView(Widget):
@@ -105,7 +107,7 @@ class MapView(Widget):
         self.goal: str | None = None
         self.highlight: str | None = None
         self.verdict: Verdict | None = None
-        self._lines: list[Strip] = []
+        self._lines: list[list[Run]] = []
 
     def on_resize(self) -> None:
         self.refresh_view()
@@ -117,18 +119,30 @@ class MapView(Widget):
             self.refresh()
             return
         v = self.verdict
-        verdict_lines: list[Strip] = []
+        verdict_lines: list[list[Run]] = []
         if v is not None:
             style = VERDICT_STYLE[v.kind]
-            for chunk in textwrap.wrap(VERDICT_MARK[v.kind] + v.text, width) or [""]:
-                verdict_lines.append(Strip([Segment(chunk, style)]))
-        floor = floor_strips(self.graph, width, height - len(verdict_lines), self.start,
-                             v.route if v else (), self.goal, self.highlight)
+            verdict_lines = [[(chunk, style)] for chunk in textwrap.wrap(VERDICT_MARK[v.kind] + v.text, width) or [""]]
+        floor = floor_runs(self.graph, width, height - len(verdict_lines), self.start,
+                           v.route if v else (), self.goal, self.highlight)
         self._lines = floor[: max(0, height - len(verdict_lines))] + verdict_lines
         self.refresh()
 
     def render_line(self, y: int) -> Strip:
+        """One Strip per line, built once (a Strip is costly to create; no crop/extend copies)."""
         width = self.content_size.width
         base = self.rich_style
-        line = self._lines[y] if y < len(self._lines) else Strip.blank(width)
-        return line.crop_extend(0, width, base).apply_style(base)
+        segments: list[Segment] = []
+        used = 0
+        for text, style in self._lines[y] if y < len(self._lines) else ():
+            n = cell_len(text)
+            if used + n > width:
+                text = set_cell_size(text, width - used)
+                n = width - used
+            segments.append(Segment(text, base + style))
+            used += n
+            if used >= width:
+                break
+        if used < width:
+            segments.append(Segment(" " * (width - used), base))
+        return Strip(segments, width)

@@ -14,10 +14,13 @@ from rich.text import Text
 from textual import events
 from textual.app import ComposeResult
 from textual.containers import Vertical
+from textual.geometry import Region
 from textual.message import Message
 from textual.strip import Strip
 from textual.widget import Widget
-from textual.widgets import Input, Static
+from textual.widgets import Input
+
+from annotate.quiet import QuietStatic
 
 STATUS_MARK: dict[str, tuple[str, str]] = {
     "to do": ("·", "#8a8a8a"),
@@ -75,7 +78,11 @@ class QueueList(Widget):
         self.current: int | None = None
         self.top = 0
 
-    def show(self, rows: list[Row], current: int | None) -> None:
+    def show(self, rows: list[Row], current: int | None, changed: int | None = None) -> None:
+        """Show `rows` with `current` in view; when only row `changed` (or the current row) moved,
+        repaint just those lines."""
+        same = rows is self.rows
+        before, top = self.current, self.top
         self.rows, self.current = rows, current
         height = max(1, self.content_size.height)
         if current is not None:
@@ -84,7 +91,12 @@ class QueueList(Widget):
             elif current >= self.top + height:
                 self.top = current - height + 1
         self.top = max(0, min(self.top, max(0, len(rows) - height)))
-        self.refresh()
+        if same and self.top == top:
+            width = self.content_size.width
+            lines = {i - self.top for i in (before, current, changed) if i is not None}
+            self.refresh(*(Region(0, y, width, 1) for y in lines if 0 <= y < height))
+        else:
+            self.refresh()
 
     def on_resize(self) -> None:
         self.show(self.rows, self.current)
@@ -119,9 +131,10 @@ class QueuePanel(Vertical):
         self.query = ""
         self.current: str | None = None
         self._visible: list[Row] = []
+        self._positions: dict[str, int] = {}
 
     def compose(self) -> ComposeResult:
-        yield Static("", id="progress")
+        yield QuietStatic("", id="progress")
         yield Input(placeholder="/ filter", id="filter")
         yield QueueList(id="queue-list")
 
@@ -138,7 +151,11 @@ class QueuePanel(Vertical):
         if index is None or self.rows[index] == row:
             return
         self.rows[index] = row
-        self._rebuild()
+        if self.query:
+            self._rebuild()
+            return
+        self._visible[index] = row  # unfiltered: the visible list is the rows, in order
+        self._show(changed=index)
 
     def set_filter(self, query: str) -> None:
         self.query = query.strip()
@@ -149,16 +166,16 @@ class QueuePanel(Vertical):
         self._show()
 
     def set_progress(self, text: Text | str) -> None:
-        self.query_one("#progress", Static).update(text, layout=False)
+        self.query_one("#progress", QuietStatic).show(text)
 
     def _rebuild(self) -> None:
         self._visible = [r for r in self.rows if matches(r, self.query)] if self.query else list(self.rows)
+        self._positions = {r.id: i for i, r in enumerate(self._visible)}
         self._show()
 
-    def _show(self) -> None:
-        ids = [r.id for r in self._visible]
-        current = ids.index(self.current) if self.current in ids else None
-        self.query_one(QueueList).show(self._visible, current)
+    def _show(self, changed: int | None = None) -> None:
+        current = self._positions.get(self.current) if self.current is not None else None
+        self.query_one(QueueList).show(self._visible, current, changed)
 
     def on_input_changed(self, event: Input.Changed) -> None:
         event.stop()

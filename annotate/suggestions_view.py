@@ -6,9 +6,9 @@ from typing import Any
 
 from rich.style import Style
 from rich.text import Text
-from textual.widgets import Static
 
 from annotate.instruction_view import frame_colour
+from annotate.quiet import QuietStatic
 from annotate.suggest import Suggestion
 
 
@@ -51,7 +51,7 @@ def render_suggestions(graph: Any, suggestions: tuple[Suggestion, ...], applied:
     return text
 
 
-class SuggestionsView(Static):
+class SuggestionsView(QuietStatic):
     """The app sets `graph`, `suggestions`, `applied`, `status` and calls `refresh_view`."""
 
     def __init__(self, **kwargs: object) -> None:
@@ -63,4 +63,4 @@ class SuggestionsView(Static):
         self.goal: str | None = None
 
     def refresh_view(self) -> None:
-        self.update(render_suggestions(self.graph, self.suggestions, self.applied, self.status, self.goal), layout=False)
+        self.show(render_suggestions(self.graph, self.suggestions, self.applied, self.status, self.goal))

@@ -7,12 +7,14 @@ once and cached by `model.default_model`), driven headless with Textual's Pilot 
 - accept: press enter on the pre-applied suggestion and time until the next instruction's
   suggestions are on screen, while the online `learn` step runs in its own worker;
 - model: `Suggester.suggest` alone (k=5 decode plus following each analysis on the map);
+- cursor: moving the token cursor (no model at all): the floor for any visible reaction of the UI;
 - reference: the model's `predict(k=1)` alone, the floor for any suggestion; ratios against it.
 Run: `.venv/bin/python bench/bench_suggest.py [N]` (N instructions per figure, default 120).
 """
 from __future__ import annotations
 
 import asyncio
+import os
 import statistics
 import sys
 import tempfile
@@ -31,7 +33,7 @@ def show(name: str, ms: list[float], ref: float) -> None:
           f"   p95/ref {p95 / ref:5.1f}x")
 
 
-async def in_app(folder: Path, n: int) -> tuple[list[float], list[float]]:
+async def in_app(folder: Path, n: int) -> tuple[list[float], list[float], list[float]]:
     """Latency from the key's action to the first screen paint that shows the new suggestions.
 
     The action is called as the binding would call it; painting is timed by wrapping the screen's
@@ -45,6 +47,7 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], list[float]]:
     app = AnnotateApp(ws, model_loader=lambda say: load_suggestion_model(None, say))
     moves: list[float] = []
     accepts: list[float] = []
+    cursor: list[float] = []
     painted = [0.0]
 
     async def idle() -> None:
@@ -63,16 +66,19 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], list[float]]:
 
         screen._compositor_refresh = timed_paint  # type: ignore[method-assign]
 
-        async def timed(action) -> float:
+        async def timed(action, suggestions: bool = True) -> float:
             t = time.perf_counter()
             action()
-            while app.suggestions_for != app.current.id:
+            while suggestions and app.suggestions_for != app.current.id:
                 await asyncio.sleep(0.0005)
             ready = time.perf_counter()
             while painted[0] < ready:
                 await asyncio.sleep(0.0005)
             return (painted[0] - t) * 1000
 
+        for _ in range(n):
+            await idle()
+            cursor.append(await timed(lambda: app.action_move(1), suggestions=False))
         for _ in range(n):
             moves.append(await timed(app.action_next))
         for _ in range(n):
@@ -85,7 +91,7 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], list[float]]:
             accepts.append(await timed(accept))
         await idle()
     ws.close(compact_now=False)
-    return moves, accepts
+    return moves, accepts, cursor
 
 
 def main() -> None:
@@ -117,12 +123,16 @@ def main() -> None:
         alone.append((time.perf_counter() - t) * 1000)
     with tempfile.TemporaryDirectory() as tmp:
         folder = create_workspace(Path(tmp) / "workspace")
-        moves, accepts = asyncio.run(in_app(folder, n))
+        moves, accepts, cursor = asyncio.run(in_app(folder, n))
     r = statistics.median(ref)
+    c = pct(cursor, 0.95)
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(f"reference  predict k=1 p50 {r:.1f} ms")
     show("model", alone, r)
+    show("cursor", cursor, r)
     show("move", moves, r)
     show("accept", accepts, r)
+    print(f"move p95 / cursor-move p95 {pct(moves, 0.95) / c:.1f}x  (a cursor move repaints the screen, no model)")
     print(f"target: p95 of move <= 100 ms: {'met' if pct(moves, 0.95) <= 100 else 'NOT met'}")
 
 

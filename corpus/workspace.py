@@ -177,8 +177,11 @@ class Journal:
             os.ftruncate(self._fd, keep)
             os.fsync(self._fd)
 
-    def append(self, kind: str, instruction: str = "", **data: Any) -> Entry:
-        """Write one entry and fsync it; when this returns the change is on disk."""
+    def append(self, kind: str, instruction: str = "", *, durable: bool = True, **data: Any) -> Entry:
+        """Write one entry and (when `durable`) fsync it; when this returns the change is on disk.
+
+        Without fsync the line is still in the kernel once `write` returns, so it survives the
+        process being killed, only not a power cut; the next durable entry fsyncs it too."""
         if kind not in KINDS:
             raise ValueError(f"journal entry kind {kind!r}")
         self._seq += 1
@@ -188,7 +191,8 @@ class Journal:
         written = 0
         while written < len(line):
             written += os.write(self._fd, line[written:])
-        os.fsync(self._fd)
+        if durable:
+            os.fsync(self._fd)
         self.entries.append(entry)
         return entry
 
@@ -453,7 +457,8 @@ def _merge_annotations(base: pa.Table | None, views: dict[str, JournalView], fol
 class Workspace:
     """A workspace opened by one annotator: the dataset, their journal and what it says.
 
-    Every `save_*`/`open_instruction`/`pick_goal` call is on disk (fsynced) when it returns."""
+    Every `save_*`/`pick_goal` call is on disk (fsynced) when it returns; `open_instruction` and
+    `set_order` (UI state) are written without fsync: they survive a kill, not a power cut."""
 
     def __init__(self, folder: Path, annotator: str, dataset: Any, journal: Journal) -> None:
         self.folder = folder
@@ -535,18 +540,19 @@ class Workspace:
         return sum(secs) / len(secs) if secs else None
 
     # -- writing (each fsynced before returning) -------------------------------------------------
-    def _append(self, kind: str, instruction: str = "", **data: Any) -> Entry:
-        entry = self.journal.append(kind, instruction, **data)
+    def _append(self, kind: str, instruction: str = "", *, durable: bool = True, **data: Any) -> Entry:
+        entry = self.journal.append(kind, instruction, durable=durable, **data)
         self.view = _fold(self.view, entry, str(self.journal.path))
         return entry
 
     def open_instruction(self, instruction_id: str) -> None:
+        """Remember the instruction on screen (UI state: written, not fsynced; see `Journal.append`)."""
         if self.view.position != instruction_id:
-            self._append("open", instruction_id)
+            self._append("open", instruction_id, durable=False)
 
     def set_order(self, order: str) -> None:
         if self.view.order != order:
-            self._append("order", order=order)
+            self._append("order", durable=False, order=order)
 
     def save_draft(self, instruction_id: str, spans: tuple[SpanTuple, ...], cursor: int, suggested: bool) -> None:
         self._append("draft", instruction_id, spans=[list(s) for s in spans], cursor=cursor, suggested=suggested)
