@@ -80,7 +80,7 @@ def test_learning_curve_uses_nested_growing_training_sets():
     small, half = training_subset(idx, 0.1, 0, 2), training_subset(idx, 0.5, 0, 2)
     assert len(small) == 10 and len(half) == 50 and set(small) <= set(half)
     assert np.array_equal(training_subset(idx, 1.0, 0, 2), idx)
-    run = small_run(fractions=(0.25, 1.0))
+    run = small_run()
     curve = run.learning.to_pylist()
     assert {r["fraction"] for r in curve} == {0.25} and {r["partition"] for r in curve} == {"mixed"}
     full = {(r["system"], r["fold"]): r["n_train"] for r in run.results.to_pylist() if r["partition"] == "mixed"}

@@ -21,8 +21,8 @@ def small_dataset(n: int = 96) -> Dataset:
 @lru_cache(maxsize=None)
 def small_run(systems: tuple[str, ...] = ("heuristic", "perceptron", "fs-backend"),
               partitions: tuple[str, ...] = ("mixed", "giver", "start"),
-              fractions: tuple[float, ...] = ()) -> EvalResult:
-    """Cross-validate a few systems (two perceptron epochs) on `small_dataset()`."""
+              fractions: tuple[float, ...] = (0.25,)) -> EvalResult:
+    """Cross-validate a few systems (two perceptron epochs) on `small_dataset()`, with a 25% learning-curve point."""
     config = EvalConfig(systems, partitions, folds=4, seed=0, epochs=2, learning_fractions=fractions)
     return evaluate(small_dataset(), config, jobs=1)
 

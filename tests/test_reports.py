@@ -21,7 +21,7 @@ from wayframe.cli import main
 
 @pytest.fixture(scope="module")
 def run():
-    return small_run(fractions=(0.25, 1.0))
+    return small_run()
 
 
 def _tables(sections) -> list[Table]:
@@ -125,7 +125,7 @@ def test_main_table_text(run):
 
 
 def test_cli_report_build_reproduces_the_report(tmp_path, capsys):
-    folder = written_run(tmp_path / "run", fractions=(0.25, 1.0))
+    folder = written_run(tmp_path / "run")
     loaded = read_results(folder)
     write_evaluation_report(tmp_path / "direct", loaded.table, loaded.info,
                             learning=read_results(folder / "learning_curve.parquet").table)
