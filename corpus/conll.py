@@ -33,7 +33,8 @@ from datetime import datetime
 from typing import Any, TextIO
 
 from corpus.dataset import Annotation, Instruction
-from corpus.jsonl import DEFAULT_ANNOTATOR, Record, Rejected, _Checker, _lines, align_tokens, annotation_dict, build_record
+from corpus.jsonl import (DEFAULT_ANNOTATOR, FieldProblems, Record, Rejected, align_tokens, annotation_dict, build_record,
+                          numbered_lines)
 from schema.errors import BIOError, Problem, WayframeError
 from schema.segments import bio_to_segments, segments_to_bio
 
@@ -45,7 +46,7 @@ _ALIASES = {"map_id": "map", "start pose": "start", "start_pose": "start"}
 def read_conll(handle: TextIO, name: str, *, now: datetime | None = None) -> Iterator[Record | Rejected]:
     """Stream the instructions of a CoNLL file, one Record (or Rejected, with every problem) each."""
     block: list[tuple[int, str]] = []
-    for number, line in _lines(handle, name):
+    for number, line in numbered_lines(handle, name):
         if line.strip():
             block.append((number, line))
         elif block:
@@ -63,7 +64,7 @@ def _parse_block(block: list[tuple[int, str]], name: str, now: datetime | None) 
     first = block[0][0]
     where = f"{name} line {first}"
     raw = "\n".join(line for _, line in block)
-    bad = _Checker(where)
+    bad = FieldProblems(where)
 
     def at(number: int, message: str) -> None:
         bad.problems.append(Problem(f"{name} line {number}", message))
@@ -155,7 +156,7 @@ def _parse_block(block: list[tuple[int, str]], name: str, now: datetime | None) 
 
 
 def _column_metas(annotations: list[dict[str, Any]], shorthand: dict[str, Any], n_columns: int,
-                  bad: _Checker) -> list[dict[str, Any]]:
+                  bad: FieldProblems) -> list[dict[str, Any]]:
     if annotations and shorthand:
         bad("annotation", f"use either '# annotation = {{...}}' lines or {', '.join(shorthand)} headers, not both")
         return []
@@ -234,8 +235,8 @@ def block_text(instruction: Instruction, annotations: Iterable[Annotation]) -> s
 def write_conll(items: Iterable[tuple[Instruction, Iterable[Annotation]]], handle: TextIO) -> int:
     """Write one block per instruction; returns the number written."""
     n = 0
-    for instruction, annotations in items:
-        handle.write(block_text(instruction, annotations))
+    for instruction, anns in items:
+        handle.write(block_text(instruction, anns))
         n += 1
     return n
 

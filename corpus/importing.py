@@ -127,7 +127,7 @@ def import_file(file: str | os.PathLike[str], workspace: str | os.PathLike[str] 
         raise WayframeError(f"{ws}: exists but is not a workspace (no instructions.parquet)")
     rejects_path = Path(rejects) if rejects else source.with_name(f"{source.stem}.rejects{source.suffix}")
     now = now or datetime.now(timezone.utc)
-    checker = _Checker(ws if exists else None, source.name)
+    checker = _WorkspaceChecks(ws if exists else None, source.name)
 
     problems: list[Problem] = []
     n_inst = n_ann = n_bad = 0
@@ -175,7 +175,7 @@ def _csv_header(source: Path) -> str:
         return f.readline().rstrip("\r\n")
 
 
-class _Checker:
+class _WorkspaceChecks:
     """Checks records against the workspace: maps, nodes, ids, gold follow-ability."""
 
     def __init__(self, ws: Path | None, name: str) -> None:
@@ -361,3 +361,4 @@ def _create_workspace(ws: Path, staged: _Staged, maps: dict[str, nx.Graph]) -> N
         for map_id, graph in sorted(maps.items()):
             save_map(graph, build / "maps" / f"{map_id}.json")
         (build / "journals").mkdir()
+        build.chmod(0o755)  # the temporary folder it was built in is private

@@ -59,7 +59,7 @@ class Rejected:
     problems: tuple[Problem, ...]
 
 
-class _Checker:
+class FieldProblems:
     """Collects the problems of one record, each naming `where` and the field."""
 
     def __init__(self, where: str) -> None:
@@ -78,7 +78,7 @@ def build_record(fields: Mapping[str, Any], *, line: int, raw: str, where: str,
     """Check a field dictionary and turn it into a Record; every problem found goes into a Rejected.
 
     `where` names the place (`file.jsonl line 12`); problems read `where, field X: message`."""
-    bad = _Checker(where)
+    bad = FieldProblems(where)
     problems = bad.problems
     unknown = sorted(set(fields) - INSTRUCTION_KEYS)
     if unknown:
@@ -122,7 +122,7 @@ def build_record(fields: Mapping[str, Any], *, line: int, raw: str, where: str,
     return Record(line, instruction, tuple(annotations), raw, absent)
 
 
-def _string(fields: Mapping[str, Any], key: str, bad: _Checker, *, required: bool = False) -> str:
+def _string(fields: Mapping[str, Any], key: str, bad: FieldProblems, *, required: bool = False) -> str:
     value = fields.get(key)
     if value is None:
         if required:
@@ -136,7 +136,7 @@ def _string(fields: Mapping[str, Any], key: str, bad: _Checker, *, required: boo
     return value
 
 
-def _pose(value: Any, bad: _Checker) -> Pose | None:
+def _pose(value: Any, bad: FieldProblems) -> Pose | None:
     if value is None:
         bad("start", "missing (the start pose, NODE@HEADING, e.g. J3@90)")
         return None
@@ -150,7 +150,7 @@ def _pose(value: Any, bad: _Checker) -> Pose | None:
         return None
 
 
-def _tokens(text: str, tokens: Any, offsets: Any, bad: _Checker) -> tuple[Token, ...] | None:
+def _tokens(text: str, tokens: Any, offsets: Any, bad: FieldProblems) -> tuple[Token, ...] | None:
     if tokens is None:
         if offsets is not None:
             bad("offsets", "given without tokens")
@@ -176,7 +176,7 @@ def _tokens(text: str, tokens: Any, offsets: Any, bad: _Checker) -> tuple[Token,
     return tuple(out)
 
 
-def align_tokens(text: str, tokens: Iterable[str], bad: _Checker, first_line: int | None = None) -> tuple[Token, ...] | None:
+def align_tokens(text: str, tokens: Iterable[str], bad: FieldProblems, first_line: int | None = None) -> tuple[Token, ...] | None:
     """Character offsets of `tokens` found in order in `text`, with only white space between them.
     `first_line`, when tokens come one per line, names the token's line in the problem."""
     out = []
@@ -195,7 +195,7 @@ def align_tokens(text: str, tokens: Iterable[str], bad: _Checker, first_line: in
     return tuple(out)
 
 
-def _annotation_entries(fields: Mapping[str, Any], bad: _Checker) -> list[Mapping[str, Any]]:
+def _annotation_entries(fields: Mapping[str, Any], bad: FieldProblems) -> list[Mapping[str, Any]]:
     entries = fields.get("annotations")
     if entries is not None and not isinstance(entries, list):
         bad("annotations", "must be a list of annotation objects")
@@ -208,7 +208,7 @@ def _annotation_entries(fields: Mapping[str, Any], bad: _Checker) -> list[Mappin
     return entries
 
 
-def _annotation(inst: Instruction, entry: Any, field: str, bad: _Checker, now: datetime | None) -> Annotation | None:
+def _annotation(inst: Instruction, entry: Any, field: str, bad: FieldProblems, now: datetime | None) -> Annotation | None:
     if not isinstance(entry, Mapping):
         bad(field, "must be an object")
         return None
@@ -235,7 +235,7 @@ def _annotation(inst: Instruction, entry: Any, field: str, bad: _Checker, now: d
     return Annotation(inst.id, annotator, segments, created, gold, status, note)
 
 
-def _created(value: Any, field: str, bad: _Checker, now: datetime | None) -> datetime | None:
+def _created(value: Any, field: str, bad: FieldProblems, now: datetime | None) -> datetime | None:
     if value is None:
         return now or datetime.now(timezone.utc)
     if not isinstance(value, str):
@@ -252,7 +252,7 @@ def _created(value: Any, field: str, bad: _Checker, now: datetime | None) -> dat
     return moment
 
 
-def _segments(inst: Instruction, value: Any, field: str, bad: _Checker) -> tuple[Segment, ...] | None:
+def _segments(inst: Instruction, value: Any, field: str, bad: FieldProblems) -> tuple[Segment, ...] | None:
     if not isinstance(value, list):
         bad(field, "must be a list of segments")
         return None
@@ -303,7 +303,7 @@ def _segments(inst: Instruction, value: Any, field: str, bad: _Checker) -> tuple
 
 def read_jsonl(handle: TextIO, name: str, *, now: datetime | None = None) -> Iterator[Record | Rejected]:
     """Stream the records of a JSON Lines file; blank lines are skipped."""
-    for number, line in _lines(handle, name):
+    for number, line in numbered_lines(handle, name):
         if not line.strip():
             continue
         where = f"{name} line {number}"
@@ -318,7 +318,7 @@ def read_jsonl(handle: TextIO, name: str, *, now: datetime | None = None) -> Ite
         yield build_record(obj, line=number, raw=line, where=where, now=now)
 
 
-def _lines(handle: TextIO, name: str) -> Iterator[tuple[int, str]]:
+def numbered_lines(handle: TextIO, name: str) -> Iterator[tuple[int, str]]:
     """(line number, line without its end) for each line; a decoding error names its line."""
     number = 0
     try:
@@ -355,8 +355,8 @@ def annotation_dict(a: Annotation, *, segments: bool = True) -> dict[str, Any]:
 def write_jsonl(items: Iterable[tuple[Instruction, Iterable[Annotation]]], handle: TextIO) -> int:
     """Write one line per instruction; returns the number written."""
     n = 0
-    for instruction, annotations in items:
-        handle.write(json.dumps(record_dict(instruction, annotations), ensure_ascii=False))
+    for instruction, anns in items:
+        handle.write(json.dumps(record_dict(instruction, anns), ensure_ascii=False))
         handle.write("\n")
         n += 1
     return n

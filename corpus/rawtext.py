@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TextIO
 
 from corpus.dataset import Annotation, Instruction
-from corpus.jsonl import Record, Rejected, _lines, build_record
+from corpus.jsonl import Record, Rejected, build_record, numbered_lines
 from schema.errors import Problem, WayframeError
 
 CSV_COLUMNS = ("id", "text", "start", "start_node", "start_heading", "goal", "giver", "route", "map", "area")
@@ -84,7 +84,7 @@ def _csv_line(row: list[str]) -> str:
 def read_raw_jsonl(handle: TextIO, name: str, *, now: datetime | None = None) -> Iterator[Record | Rejected]:
     """Stream a JSON Lines file of raw instructions (`id` optional)."""
     n = 0
-    for number, line in _lines(handle, name):
+    for number, line in numbered_lines(handle, name):
         if not line.strip():
             continue
         n += 1

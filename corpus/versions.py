@@ -22,7 +22,6 @@ import json
 import os
 import re
 import stat
-from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -233,7 +232,7 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
                              source=source, files=files, content=content, now=now)
         atomic_write_text(build / MANIFEST, json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
         _make_read_only(build)
-        build.chmod(0o755)
+        build.chmod(0o755)  # the temporary folder it was built in is private
     return ExportResult(f"{name}@v{number}", target, True, manifest)
 
 
