@@ -113,6 +113,7 @@ class AnnotateApp(App[None]):
         model_loader: ModelLoader | None = None,
         order: str | None = None,
         k: int = 5,
+        only: list[str] | None = None,
         monotonic: Callable[[], float] = time.monotonic,
         today: Callable[[], date] = date.today,
     ) -> None:
@@ -129,6 +130,10 @@ class AnnotateApp(App[None]):
         self.suggester: Suggester | None = None
         self.model_name = "loading model…" if model_loader else "no model"
         self.by_id = {i.id: i for i in workspace.instructions}
+        unknown = [i for i in only or () if i not in self.by_id]
+        if unknown:
+            raise WayframeError(f"queue: instruction {unknown[0]!r} is not in the workspace")
+        self.only = list(dict.fromkeys(only)) if only is not None else None
         self.margins: dict[str, float] = {}
         self.current: Any = None
         self.editor: Editor | None = None
@@ -177,8 +182,10 @@ class AnnotateApp(App[None]):
         self.map_view.border_title = "Map"
         self.suggestions_view.border_title = "Suggestions"
         self.queue.set_rows(self._rows())
-        start = self.ws.view.position if self.ws.view.position in self.by_id else None
-        first = start or self._first_unfinished() or (self.ws.instructions[0].id if self.ws.instructions else None)
+        allowed = set(self.only) if self.only is not None else self.by_id
+        start = self.ws.view.position if self.ws.view.position in allowed else None
+        ordered = self._ordered()
+        first = start or self._first_unfinished() or (ordered[0].id if ordered else None)
         if first is not None:
             self.load(first)
         self.instruction_view.focus()
@@ -194,7 +201,9 @@ class AnnotateApp(App[None]):
         return status
 
     def _ordered(self) -> list[Any]:
-        items = list(self.ws.instructions)
+        """The queue: every instruction (or only those of `--queue`, in its order), by corpus order
+        or by uncertainty (unfinished first, smallest margin first)."""
+        items = [self.by_id[i] for i in self.only] if self.only is not None else list(self.ws.instructions)
         if self.order == "uncertainty" and self.margins:
             pos = {inst.id: n for n, inst in enumerate(items)}
 
@@ -219,8 +228,9 @@ class AnnotateApp(App[None]):
         return next((i for i in ids if self.ws.status(i) not in FINISHED and i != after), None)
 
     def _refresh_progress(self) -> None:
-        total = len(self.ws.instructions)
-        done = self.ws.done_count()
+        ids = self.only if self.only is not None else None
+        total = len(ids) if ids is not None else len(self.ws.instructions)
+        done = self.ws.done_count(ids)
         mean = self.ws.mean_seconds()
         t = Text()
         t.append(f"{done} / {total} done\n", Style(bold=True, color="#00d787"))
@@ -406,7 +416,7 @@ class AnnotateApp(App[None]):
         if self.suggester is None:
             return
         worker = get_current_worker()
-        todo = [i for i in self.ws.instructions if self.ws.status(i.id) not in FINISHED and i.id not in self.margins]
+        todo = [i for i in self._ordered() if self.ws.status(i.id) not in FINISHED and i.id not in self.margins]
         for n, inst in enumerate(todo, 1):
             if worker.is_cancelled:
                 return

@@ -319,6 +319,8 @@ def is_workspace(folder: str | os.PathLike[str]) -> bool:
 
 @contextlib.contextmanager
 def _compact_lock(folder: Path) -> Iterator[None]:
+    """Serialises writers of the workspace's Parquet tables (compaction, adjudication), across
+    processes: an flock on WORKSPACE/.compact.lock. Not re-entrant."""
     fd = os.open(folder / ".compact.lock", os.O_RDWR | os.O_CREAT, 0o644)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX)
@@ -528,8 +530,10 @@ class Workspace:
             return rec.status
         return "in progress" if instruction_id in self.view.drafts else "to do"
 
-    def done_count(self) -> int:
-        return sum(1 for r in self.view.records.values() if r.status == "done")
+    def done_count(self, among: Any = None) -> int:
+        """Instructions this annotator has done (among the ids `among`, when given)."""
+        keep = None if among is None else set(among)
+        return sum(1 for r in self.view.records.values() if r.status == "done" and (keep is None or r.instruction in keep))
 
     def done_on(self, day: Any) -> int:
         """Instructions this annotator finished on `day` (a date, in local time)."""

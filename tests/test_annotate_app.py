@@ -12,6 +12,7 @@ import pytest
 from annotate.app import AnnotateApp
 from corpus.store import read_table
 from corpus.workspace import Workspace, read_journal
+from schema.errors import WayframeError
 from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 SIZE = (120, 36)
@@ -201,3 +202,32 @@ def test_cli_compact_and_bad_model(tmp_path: Path, capsys: pytest.CaptureFixture
     assert main(["annotate", str(folder), "--model", str(tmp_path / "nope.npz")]) == 2
     assert "no such model file" in capsys.readouterr().err
     assert main(["annotate", str(tmp_path / "nothing"), "--compact"]) == 2
+
+
+@run_async
+async def test_queue_file_restricts_and_orders_the_queue(tmp_path: Path) -> None:
+    ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "adjudicator")
+    app = open_app(ws, StandInModel(), only=["t3", "t1"])
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        assert [r.id for r in app.queue.rows] == ["t3", "t1"] and app.current.id == "t3"
+        await pilot.press("n")
+        assert app.current.id == "t1"
+        assert "0 / 2 done" in str(app.queue.query_one("#progress").render())
+    ws.close()
+    with pytest.raises(WayframeError, match="'zz' is not in the workspace"):
+        open_app(Workspace.open(tmp_path / "ws", "other"), only=["zz"])
+
+
+def test_read_queue_ids(tmp_path: Path) -> None:
+    from wayframe.commands.annotate import read_queue_ids
+
+    q = tmp_path / "queues" / "adjudication.jsonl"
+    q.parent.mkdir()
+    q.write_text('{"v": 1, "id": "t2", "reason": "x"}\n{"v": 1, "id": "t1"}\n')
+    assert read_queue_ids("adjudication", str(tmp_path)) == ["t2", "t1"]
+    q.write_text('{"v": 1, "id": "t2"}\n[1]\n')
+    with pytest.raises(WayframeError, match="line 2: not a JSON object with an id"):
+        read_queue_ids(str(q), str(tmp_path))
+    with pytest.raises(WayframeError, match="no such file"):
+        read_queue_ids("adjudication", str(tmp_path / "nowhere"))

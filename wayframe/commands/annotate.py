@@ -22,6 +22,9 @@ def register(subparsers: Any) -> None:
                         help="model file for suggestions (default: the bundled fs-backend model)")
     parser.add_argument("--order", choices=("corpus", "uncertainty"),
                         help="queue order (default: the last one used, else corpus); o switches it in the UI")
+    parser.add_argument("--queue", metavar="FILE",
+                        help="annotate only the instructions of a queue file (JSON lines with an id), in its "
+                        "order; 'adjudication' means WORKSPACE/queues/adjudication.jsonl from `dataset adjudicate`")
     parser.add_argument("--from", dest="source", metavar="DATASET",
                         help="dataset folder to create a new workspace from (default: the bundled corpus)")
     parser.add_argument("--compact", action="store_true",
@@ -51,10 +54,39 @@ def run(args: argparse.Namespace) -> int:
 
     if args.model and not Path(args.model).is_file():
         raise WayframeError(f"--model {args.model}: no such model file")
+    only = read_queue_ids(args.queue, args.workspace) if args.queue else None
     ws = Workspace.open(args.workspace, args.annotator, create_from=args.source)
-    app = AnnotateApp(ws, model_loader=lambda: load_suggestion_model(args.model), order=args.order)
+    try:
+        app = AnnotateApp(ws, model_loader=lambda say: load_suggestion_model(args.model, say), order=args.order,
+                          only=only)
+    except BaseException:
+        ws.close(compact_now=False)
+        raise
     try:
         app.run()
     finally:
         ws.close(compact_now=not app.compacted_on_exit)
     return 0
+
+
+def read_queue_ids(spec: str, workspace: str) -> list[str]:
+    """Instruction ids of a queue file (one JSON object with an `id` per line), in order."""
+    import json
+    from pathlib import Path
+
+    from schema.errors import WayframeError
+
+    path = Path(workspace) / "queues" / "adjudication.jsonl" if spec == "adjudication" else Path(spec)
+    if not path.is_file():
+        raise WayframeError(f"--queue {path}: no such file (run `wayframe dataset adjudicate` first?)")
+    ids = []
+    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            ids.append(str(json.loads(line)["id"]))
+        except (json.JSONDecodeError, KeyError, TypeError):
+            raise WayframeError(f"{path}, line {number}: not a JSON object with an id") from None
+    if not ids:
+        raise WayframeError(f"{path}: the queue is empty (nothing to resolve)")
+    return ids
