@@ -142,3 +142,19 @@ def test_user_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[
     code, _, err = run(capsys, "dataset", "convert", "bad.conll", "--to", "jsonl", "--out", "x.jsonl")
     assert code == 2 and "bad.conll line 4" in err and not Path("x.jsonl").exists()
     assert not any(p.name.endswith(".tmp") for p in tmp_path.iterdir())
+
+
+def test_diff_against_a_live_workspace_sees_uncompacted_edits(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    from corpus.dataset import save_dataset
+
+    monkeypatch.chdir(tmp_path)
+    ds = make_dataset(3, seed=4)
+    Path("ws").mkdir()
+    save_dataset(ds, "ws")
+    assert run(capsys, "dataset", "export", "ws", "--exports", "ex")[0] == 0
+    w = Workspace.open("ws", "carol")
+    w.save_annotation("i0001", ds.gold("i0001").segments)
+    w.journal.close()  # the UI still open: nothing compacted yet
+    code, out, _ = run(capsys, "dataset", "diff", "ws@v1", "ws", "--exports", "ex")
+    assert code == 0 and "i0001 carol: new annotation" in out

@@ -148,9 +148,22 @@ def run_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _compact_if_workspace(spec: str) -> None:
+    """Fold a live workspace's journals into its tables first, so that its latest edits count."""
+    from pathlib import Path
+
+    folder = Path(spec)
+    if (folder / "journals").is_dir() and (folder / "instructions.parquet").is_file():
+        from corpus.workspace import compact
+
+        compact(folder)
+
+
 def run_diff(args: argparse.Namespace) -> int:
     from corpus.versions import diff_datasets
 
+    for spec in (args.a, args.b):
+        _compact_if_workspace(spec)
     d = diff_datasets(args.a, args.b, args.exports)
     if args.json:
         print(json.dumps(d.to_dict(), indent=2, ensure_ascii=False))
@@ -198,10 +211,7 @@ def run_agreement(args: argparse.Namespace) -> int:
     from corpus.versions import dataset_folder
 
     folder = Path(dataset_folder(args.workspace, args.exports))
-    if (folder / "journals").is_dir():
-        from corpus.workspace import compact
-
-        compact(folder)
+    _compact_if_workspace(str(folder))
     instructions = read_table(folder / "instructions.parquet", "instructions")
     annotations = read_table(folder / "annotations.parquet", "annotations")
     if not args.include_adjudicator:
