@@ -231,3 +231,23 @@ def test_read_queue_ids(tmp_path: Path) -> None:
         read_queue_ids(str(q), str(tmp_path))
     with pytest.raises(WayframeError, match="no such file"):
         read_queue_ids("adjudication", str(tmp_path / "nowhere"))
+
+
+@run_async
+async def test_command_palette_runs_compaction(tmp_path: Path) -> None:
+    folder = make_tiny_workspace(tmp_path / "ws")
+    ws = Workspace.open(folder, "ana")
+    app = open_app(ws, StandInModel())
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        await pilot.press("enter")  # accept t1
+        await settle(pilot)
+        await pilot.press("ctrl+p")
+        await pilot.press(*"Compact journal")
+        await pilot.pause(0.3)
+        await pilot.press("enter")
+        await settle(pilot)
+        assert app.message.startswith("compacted: 1 annotation rows (1 from journals)")
+        rows = read_table(folder / "annotations.parquet", "annotations").to_pylist()
+        assert [(r["instruction_id"], r["annotator"]) for r in rows] == [("t1", "ana")]
+    ws.close(compact_now=False)
