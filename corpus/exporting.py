@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from corpus.dataset import Annotation, Dataset, Instruction
+from corpus.dataset import Annotation, Instruction
 from schema.errors import Problem, ValidationError, WayframeError
 
 FORMATS = ("conll", "jsonl", "raw", "parquet")
@@ -56,12 +56,6 @@ def atomic_text_file(path: str | os.PathLike[str]) -> Iterator[TextIO]:
         raise
 
 
-def dataset_items(ds: Dataset) -> Iterator[tuple[Instruction, tuple[Annotation, ...]]]:
-    """Each instruction (stored order) with its annotations (stored order)."""
-    for inst in ds.instructions:
-        yield inst, ds.annotations_for(inst.id)
-
-
 def write_items(items: Items, fmt: str, out: str | os.PathLike[str]) -> int:
     """Write instructions with their annotations as `fmt` (conll, jsonl, raw) to the file `out`."""
     from corpus.conll import write_conll
@@ -75,28 +69,69 @@ def write_items(items: Items, fmt: str, out: str | os.PathLike[str]) -> int:
         return writers[fmt](items, handle)
 
 
+def folder_items(folder: str | os.PathLike[str], batch: int = 5000
+                 ) -> Iterator[tuple[Instruction, tuple[Annotation, ...]]]:
+    """Each instruction of a dataset folder (stored order) with its annotations (stored order),
+    built from the Arrow tables `batch` instructions at a time: the whole dataset is never held
+    as Python objects."""
+    import numpy as np
+    import pandas as pd
+    import pyarrow as pa
+
+    from corpus.dataset import annotations_from_table, instructions_from_table
+    from corpus.store import read_table
+
+    inst = read_table(Path(folder) / "instructions.parquet", "instructions")
+    ann_path = Path(folder) / "annotations.parquet"
+    ann = read_table(ann_path, "annotations") if ann_path.exists() else None
+    n = inst.num_rows
+    if ann is not None and ann.num_rows:
+        where = pd.Index(inst.column("id").to_pylist()).get_indexer(ann.column("instruction_id").to_pylist())
+        order = np.argsort(where, kind="stable")
+        bounds = np.searchsorted(where[order], np.arange(n + 1))
+    else:
+        order, bounds = np.zeros(0, dtype=np.int64), np.zeros(n + 1, dtype=np.int64)
+    for lo in range(0, n, batch):
+        hi = min(lo + batch, n)
+        instructions = instructions_from_table(inst.slice(lo, hi - lo))
+        rows = order[bounds[lo]:bounds[hi]]
+        annotations = annotations_from_table(ann.take(pa.array(rows))) if ann is not None and len(rows) else ()
+        for k, instruction in enumerate(instructions):
+            a, b = bounds[lo + k] - bounds[lo], bounds[lo + k + 1] - bounds[lo]
+            yield instruction, tuple(annotations[a:b])
+
+
 def convert(source: str | os.PathLike[str], out: str | os.PathLike[str], to: str, *,
             source_format: str | None = None, root: str | os.PathLike[str] | None = None) -> ConvertResult:
-    """Convert `source` (a dataset version, a dataset folder, or a CoNLL/JSONL/raw file) to `to`."""
+    """Convert `source` (a dataset version, a dataset folder, or a CoNLL/JSONL/raw file) to `to`.
+    A dataset is checked column-wise first (`corpus.versions.check_tables`); nothing is written
+    when it has problems."""
     if to not in FORMATS:
         raise WayframeError(f"format {to!r}: choose one of {', '.join(FORMATS)}")
     target = Path(out)
     src = Path(source)
     if src.is_file():
         return _convert_file(src, target, to, source_format)
-    from corpus.dataset import load_dataset, save_dataset
-    from corpus.versions import dataset_folder
+    from corpus.versions import dataset_folder, read_checked
 
-    ds = load_dataset(dataset_folder(source, root), verify=False)
+    folder = dataset_folder(source, root)
+    instructions, annotations, maps = read_checked(folder, "not converted")
     if to == "parquet":
-        from corpus.store import atomic_folder
+        from corpus.floor import save_map
+        from corpus.store import atomic_folder, write_table
 
         if target.parent != Path() and not target.parent.is_dir():
             target.parent.mkdir(parents=True)
         with atomic_folder(target) as build:
-            save_dataset(ds, build, verify=False)
-        return ConvertResult(target, to, len(ds))
-    return ConvertResult(target, to, write_items(dataset_items(ds), to, target))
+            write_table(instructions, build / "instructions.parquet", "instructions")
+            write_table(annotations, build / "annotations.parquet", "annotations")
+            (build / "maps").mkdir()
+            for map_id, graph in sorted(maps.items()):
+                save_map(graph, build / "maps" / f"{map_id}.json")
+            build.chmod(0o755)
+        return ConvertResult(target, to, instructions.num_rows)
+    del instructions, annotations, maps
+    return ConvertResult(target, to, write_items(folder_items(folder), to, target))
 
 
 def _convert_file(src: Path, target: Path, to: str, source_format: str | None) -> ConvertResult:

@@ -191,7 +191,7 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
     the tables are checked (`check_tables`), hashed (`table_hash`) and rewritten; nothing is
     written when they have problems or equal the latest version."""
     from corpus.floor import save_map
-    from corpus.store import atomic_folder, atomic_write_text, read_table, write_table
+    from corpus.store import atomic_folder, atomic_write_text, write_table
 
     source = Path(workspace)
     if not (source / "instructions.parquet").is_file():
@@ -201,13 +201,7 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
 
         compact(source)
     name = check_name(name or source.resolve().name)
-    instructions = read_table(source / "instructions.parquet", "instructions")
-    ann_path = source / "annotations.parquet"
-    annotations = read_table(ann_path, "annotations") if ann_path.exists() else _empty_annotations()
-    maps = _maps(source)
-    problems = check_tables(instructions, annotations, maps, str(source))
-    if problems:
-        raise ValidationError(problems, f"{source}: not exported")
+    instructions, annotations, maps = read_checked(source, "not exported")
     content = table_hash(instructions, annotations, maps)
     base = exports_root(root)
     numbers = version_numbers(name, root)
@@ -236,16 +230,22 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
     return ExportResult(f"{name}@v{number}", target, True, manifest)
 
 
-def _empty_annotations() -> Any:
+def read_checked(folder: str | os.PathLike[str], refusal: str = "invalid dataset") -> tuple[Any, Any, dict[str, Any]]:
+    """A dataset folder's instructions and annotations tables and its maps, checked column-wise
+    (`check_tables`); ValidationError listing every problem, prefixed `<folder>: <refusal>`."""
+    from corpus.agreement import folder_maps
     from corpus.dataset import annotations_to_table
+    from corpus.store import read_table
 
-    return annotations_to_table([])
-
-
-def _maps(folder: Path) -> dict[str, Any]:
-    from corpus.floor import load_map
-
-    return {p.stem: load_map(p) for p in sorted((folder / "maps").glob("*.json"))}
+    source = Path(folder)
+    instructions = read_table(source / "instructions.parquet", "instructions")
+    ann_path = source / "annotations.parquet"
+    annotations = read_table(ann_path, "annotations") if ann_path.exists() else annotations_to_table([])
+    maps = folder_maps(source)
+    problems = check_tables(instructions, annotations, maps, str(source))
+    if problems:
+        raise ValidationError(problems, f"{source}: {refusal}")
+    return instructions, annotations, maps
 
 
 def _manifest(instructions: Any, annotations: Any, maps: dict[str, Any], *, name: str, number: int,

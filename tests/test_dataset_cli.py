@@ -127,6 +127,8 @@ def test_show_versions_and_convert(tmp_path: Path, capsys: pytest.CaptureFixture
         code, _, _ = run(capsys, "dataset", "convert", name, "--to", "parquet", "--out", f"back-{name}")
         assert code == 0
         assert load_dataset(f"back-{name}").content_hash() == ds.content_hash()
+    assert run(capsys, "dataset", "convert", "corpus@v1", "--to", "parquet", "--out", "copy")[0] == 0
+    assert load_dataset("copy").content_hash() == ds.content_hash()
     assert Path("c.csv").read_text().splitlines()[0] == "id,text,start,goal,giver,route,map,area"
     code, out, _ = run(capsys, "dataset", "convert", "c.conll", "--to", "jsonl", "--out", "d.jsonl")
     assert code == 0 and Path("d.jsonl").read_text() == Path("c.jsonl").read_text()
