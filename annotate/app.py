@@ -451,6 +451,7 @@ class AnnotateApp(App[None]):
         view.editor = self.editor
         if inst is not None:
             view.raw = inst.text
+            view.offsets = inst.tokens
             goal = self.ws.goal_of(inst)
             graph = self.ws.dataset.maps[inst.map_id]
             goal_text = "no goal (G picks one)" if goal is None else f"goal {graph.nodes[goal].get('label') or goal}"

@@ -2,11 +2,12 @@
 the token cursor and the selection, and the raw text when it differs from the tokens."""
 from __future__ import annotations
 
+from typing import Any
+
 from rich.style import Style
 from rich.text import Text
 
 from annotate.quiet import QuietStatic
-
 from annotate.state import Editor
 from schema.frames import Frame
 
@@ -55,17 +56,31 @@ def render_tokens(editor: Editor, *, focused: bool = True) -> Text:
     return text
 
 
-def raw_differs(raw: str, tokens: tuple[str, ...]) -> bool:
-    return " ".join(raw.split()) != " ".join(tokens)
+_SENTENCE_MARKS = frozenset(".,;:!?")
+
+
+def raw_differs(tokens: tuple[Any, ...]) -> bool:
+    """Whether the raw text says something the spaced tokens hide: a sentence mark glued to the
+    next word (`left.Then`, `left,then`) or a space before one (`left .`). Tokens carry character
+    offsets (`corpus.tokenizer.Token`), so the check reads the giver's own spacing."""
+    for a, b in zip(tokens, tokens[1:]):
+        if a.end == b.start and a.text[-1] in _SENTENCE_MARKS and b.text[0].isalnum():
+            return True
+        if a.end < b.start and b.text[0] in _SENTENCE_MARKS:
+            return True
+    return False
 
 
 class InstructionView(QuietStatic, can_focus=True):
     """Shows an `Editor`; the app sets `editor`/`raw`/`info` and calls `refresh_view` (attributes down)."""
 
+    relayout = True  # height follows the instruction's length (up to half the screen)
+
     def __init__(self, **kwargs: object) -> None:
         super().__init__("", **kwargs)  # type: ignore[arg-type]
         self.editor: Editor | None = None
         self.raw = ""
+        self.offsets: tuple[Any, ...] = ()  # the instruction's Tokens (text and character offsets)
         self.info = ""
         self.message = ""
 
@@ -75,7 +90,7 @@ class InstructionView(QuietStatic, can_focus=True):
             body.append("no instruction open", Style(dim=True))
         else:
             body.append_text(render_tokens(self.editor))
-            if raw_differs(self.raw, self.editor.tokens):
+            if raw_differs(self.offsets):
                 body.append("\nraw: ", Style(dim=True))
                 body.append(self.raw, Style(color="#bcbcbc"))
             body.append("\n")
@@ -93,4 +108,4 @@ class InstructionView(QuietStatic, can_focus=True):
             body.append("\n" + self.info, Style(color="#8a8a8a"))
         if self.message:
             body.append("\n" + self.message, Style(color="#ffaf00", bold=True))
-        self.show(body)  # fixed height (app.tcss): no relayout per keystroke
+        self.show(body)

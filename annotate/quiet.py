@@ -7,7 +7,11 @@ from textual.widgets import Static
 
 
 class QuietStatic(Static):
+    """`relayout`: whether a change may change the widget's height (a `height: auto` panel)."""
+
+    relayout = False
+
     def show(self, content: Text | str) -> None:
         if getattr(self, "_shown", None) != content:
             self._shown = content
-            self.update(content, layout=False)
+            self.update(content, layout=self.relayout)

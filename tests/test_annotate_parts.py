@@ -67,3 +67,11 @@ def test_guidelines_cover_every_frame() -> None:
     rows = frame_rows()
     assert [r[0] for r in rows] == [str(f) for f in VALID_FRAMES]
     assert all(meaning and example for _, meaning, example in rows)
+
+
+def test_raw_text_shown_only_when_spacing_says_more_than_the_tokens() -> None:
+    from annotate.instruction_view import raw_differs
+
+    assert raw_differs(tokenize("turn left.Then enter"))
+    assert raw_differs(tokenize("walk down the hall , take"))
+    assert not raw_differs(tokenize("Turn left. Then enter the right-hand door, it's 214!"))
