@@ -612,7 +612,7 @@ class AnnotateApp(App[None]):
             self._refuse(f"the route does not reach the goal ({v.text}): enter again accepts anyway, F flags")
             return
         self._finish("done", segments, "suggestion" if ed.suggested else "edited")
-        self.learn_from(inst.id, segments)
+        self.call_after_refresh(self.learn_from, inst.id, segments)  # paint the next one first
         self._go(self._first_unfinished(after=inst.id))
 
     def _refuse(self, text: str) -> None:
