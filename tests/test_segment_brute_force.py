@@ -1,4 +1,5 @@
-"""semimarkov, fs and fs-backend against brute force: random weights, random words, random small maps.
+"""semimarkov, fs and fs-backend against brute force: random weights, random words (fs-backend: up to
+6 tokens), random small maps.
 
 Every structure is enumerated (O tokens and action segments up to the length cap, all 18 frames;
 for fs-backend only frame sequences feasible on the map from the start pose) and scored by the
@@ -40,13 +41,13 @@ def test_without_map(cls, seed):
     check(model, words, None, None, int(rng.integers(1, 6)))
 
 
-@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("seed", range(16))
 def test_fs_backend(seed):
     rng = np.random.default_rng(100 + seed)
     sim = Simulator(random_floor(rng))
     succ = sim.pose_graph(START).succ
     model = random_model(FrameSegmentModel, rng, backend=True, max_len=int(rng.integers(1, 5)))
-    words = list(rng.choice(LEXICON, size=int(rng.integers(1, 5 if seed % 3 else 6))))
+    words = list(rng.choice(LEXICON, size=int(rng.integers(1, 7))))
     check(model, words, sim, succ, int(rng.integers(1, 6)))
 
 
