@@ -1,5 +1,5 @@
-"""Dataset management at scale: export, verify, diff, agreement, adjudicate and `corpus stats` on
-about 100,000 instructions annotated by two annotators.
+"""Dataset management at scale: export, verify, diff, agreement, adjudicate, convert, import and
+`corpus stats` on about 100,000 instructions annotated by two annotators.
 
 The corpus is the bundled one tiled (ids made unique) to about 100,000 instructions; `alice`
 holds the gold annotations, `bob` the same ones with about 15% changed (last segment shortened
@@ -116,6 +116,14 @@ def main() -> None:
               f"kappa {rep.overall.kappa:.3f}, same destination {rep.overall.destination_agreement:.3f}")
         (adj, _), _ = timed("dataset adjudicate --rule majority", lambda: adjudicate_workspace(ws, rule="majority"), ref)
         print(f"    -> {len(adj.decisions):,} decided, {len(adj.disagreements):,} queued")
+        from corpus.exporting import convert
+        from corpus.importing import import_file
+
+        conll = Path(tmp) / "all.conll"
+        c, _ = timed("dataset convert v2 --to conll", lambda: convert(r2.spec, conll, "conll", root=root), ref)
+        print(f"    -> {c.instructions:,} instructions, {conll.stat().st_size / 1e6:.1f} MB")
+        imp, _ = timed("corpus import all.conll (new ws)", lambda: import_file(conll, Path(tmp) / "back"), ref)
+        print(f"    -> {imp.instructions:,} instructions, {imp.annotations:,} annotations")
         timed("corpus stats (table_stats)", lambda: table_stats(read_table(r2.path / "instructions.parquet", "instructions"),
                                                                read_table(r2.path / "annotations.parquet", "annotations")), ref)
         env = {**os.environ, "WAYFRAME_EXPORTS": str(root)}

@@ -192,7 +192,7 @@ def _bio(tags: list[str], lines: list[int], annotator: str, at: Any) -> list[lis
             try:
                 bio_to_segments(tags[:k])
             except BIOError as err:
-                at(lines[k - 1], f"tag column of {annotator}: {err}")
+                at(lines[k - 1], f"tags of annotator {annotator!r}: {err}")
                 return None
         raise
     return [[s.start, s.end, str(s.frame)] for s in segments]
