@@ -281,7 +281,9 @@ NEXT_APPROACH = (
     "keep walking", "walk a bit", "go straight again", "head straight again", "follow that hallway",
 )
 CONNECTORS = ("then", "and", "and then", "after that", "next", "now", "from there", "once you're there,", "then")
-OPENERS = ("first,", "ok,", "so", "alright,", "well,")
+OPENERS = ("first,", "first of all,", "to start,")
+"""Openers that sequence the first action (inside its segment); discourse markers such as "ok so" are
+non-action text (GREETINGS), outside every segment."""
 PARTICIPIAL = (
     "ignoring the rooms to the left and right of you", "ignoring the doors on both sides", "passing a few offices",
     "past the water fountain", "past the elevators", "past the restrooms", "past the stairs", "for a little while",
@@ -401,7 +403,7 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
 # ---- text outside segments -----------------------------------------------------------------------
 
 GREETINGS = (
-    "hi!", "hello.", "sure.", "ok so", "okay,", "sure thing!", "hey.", "no problem.", "from where you're standing:",
+    "hi!", "hello.", "sure.", "ok so", "okay,", "alright,", "well,", "so", "sure thing!", "hey.", "no problem.", "from where you're standing:",
     "to get to room {room}:", "here's how to get to {room}.", "room {room}? easy.", "directions to room {room}:",
 )
 INTERJECTIONS = (
