@@ -207,6 +207,12 @@ class HelpScreen(ModalScreen[None]):
             yield Static(self._frames_table())
             yield Static("Guidelines", classes="dialog-title")
             yield Static(Text("\n".join(f"• {r}" for r in RULES)))
+            yield Static("Queue", classes="dialog-title")
+            yield Static(Text(
+                "• / filters by status (done, todo, progress, suggested, flagged, skipped) and by words of the id or text.\n"
+                "• o switches the order: corpus, or uncertainty (smallest margin between the best two suggestions first).\n"
+                "• Every change is in journals/<you>.jsonl before the title bar says saved; q compacts into annotations.parquet."
+            ))
 
     def _keys_table(self) -> Table:
         table = Table(show_header=False, box=None, padding=(0, 1), expand=True)

@@ -202,6 +202,9 @@ def test_cli_compact_and_bad_model(tmp_path: Path, capsys: pytest.CaptureFixture
     assert main(["annotate", str(folder), "--model", str(tmp_path / "nope.npz")]) == 2
     assert "no such model file" in capsys.readouterr().err
     assert main(["annotate", str(tmp_path / "nothing"), "--compact"]) == 2
+    capsys.readouterr()
+    assert main(["annotate", str(folder)]) == 2  # pytest's stdin is no terminal
+    assert "needs an interactive terminal" in capsys.readouterr().err
 
 
 @run_async

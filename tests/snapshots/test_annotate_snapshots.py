@@ -52,6 +52,10 @@ def test_help_screen(snap_compare, tmp_path: Path) -> None:
     assert snap_compare(make_app(tmp_path), terminal_size=(120, 36), run_before=keys("question_mark"))
 
 
+def test_help_screen_frame_guidelines(snap_compare, tmp_path: Path) -> None:
+    assert snap_compare(make_app(tmp_path), terminal_size=(120, 36), run_before=keys("question_mark", "end"))
+
+
 def test_verdict_reaches_another_room(snap_compare, tmp_path: Path) -> None:
     app = make_app(tmp_path)
     assert snap_compare(app, terminal_size=(120, 36), run_before=keys("2"))

@@ -2,7 +2,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 from typing import Any
+
+from schema.errors import WayframeError
 
 
 def register(subparsers: Any) -> None:
@@ -37,8 +41,6 @@ def run(args: argparse.Namespace) -> int:
 
     if args.compact:
         if not is_workspace(args.workspace):
-            from schema.errors import WayframeError
-
             raise WayframeError(f"{args.workspace}: not a workspace (no instructions.parquet)")
         result = compact(args.workspace)
         print(f"{args.workspace}: {result.rows} annotation rows written "
@@ -46,14 +48,13 @@ def run(args: argparse.Namespace) -> int:
               f"{result.goals} goal(s) set")
         return 0
 
-    from pathlib import Path
-
     from annotate.app import AnnotateApp
     from annotate.suggest import load_suggestion_model
-    from schema.errors import WayframeError
 
     if args.model and not Path(args.model).is_file():
         raise WayframeError(f"--model {args.model}: no such model file")
+    if not (sys.stdin.isatty() and sys.stdout.isatty()):
+        raise WayframeError("wayframe annotate needs an interactive terminal (use --compact to fold journals)")
     only = read_queue_ids(args.queue, args.workspace) if args.queue else None
     ws = Workspace.open(args.workspace, args.annotator, create_from=args.source)
     try:
@@ -72,9 +73,6 @@ def run(args: argparse.Namespace) -> int:
 def read_queue_ids(spec: str, workspace: str) -> list[str]:
     """Instruction ids of a queue file (one JSON object with an `id` per line), in order."""
     import json
-    from pathlib import Path
-
-    from schema.errors import WayframeError
 
     path = Path(workspace) / "queues" / "adjudication.jsonl" if spec == "adjudication" else Path(spec)
     if not path.is_file():
