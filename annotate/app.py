@@ -266,11 +266,16 @@ class AnnotateApp(App[None]):
         elif record is not None:
             snapshot = Snapshot(tuple(Span(s.start, s.end, s.frame) for s in record.segments))
         self.current = inst
-        self.editor = Editor(words, snapshot)
+        try:
+            self.editor = Editor(words, snapshot)
+            note = ""
+        except ValueError:  # the workspace's text changed under a saved draft or record
+            self.editor = Editor(words)
+            note = f"{iid}: the saved segments no longer fit its {len(words)} tokens; start again"
         self.applied = None
         self._preapplied: int | None = None
         self.loaded_at = self._monotonic()
-        self.message = ""
+        self.message = note
         self._confirm = None
         self.ws.open_instruction(iid)
         graph = self.ws.dataset.maps[inst.map_id]

@@ -222,6 +222,8 @@ class Editor:
 
     def make_segment(self, frame: Frame | None = None) -> None:
         """The selection (or the cursor token) becomes one span; spans it overlaps are trimmed."""
+        if self.n == 0:
+            raise EditRefused("make a segment: this instruction has no tokens")
         lo, hi = self.selection()
         kept = _cut(self.spans, lo, hi)
         self._commit(kept + (Span(lo, hi, frame),), cursor=lo)
@@ -229,7 +231,7 @@ class Editor:
     def mark_outside(self) -> None:
         """The selected tokens (or the cursor token) describe no action: cut them out of every span."""
         lo, hi = self.selection()
-        if not any(s.start < hi and lo < s.end for s in self.spans):
+        if self.n == 0 or not any(s.start < hi and lo < s.end for s in self.spans):
             raise EditRefused("mark as non-action: those tokens are already outside every segment")
         self._commit(_cut(self.spans, lo, hi))
 

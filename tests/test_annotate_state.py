@@ -249,3 +249,20 @@ def test_random_edit_sequences_keep_spans_valid_and_undo_restores(ops) -> None:
     while ed.can_undo:
         ed.undo()
     assert ed.spans == ()
+
+
+def test_an_instruction_without_tokens_refuses_edits() -> None:
+    ed = Editor([])
+    ed.move(1)
+    with pytest.raises(EditRefused, match="no tokens"):
+        ed.make_segment()
+    with pytest.raises(EditRefused):
+        ed.mark_outside()
+    assert ed.segments() == ()
+
+
+def test_snapshot_that_does_not_fit_is_refused() -> None:
+    from annotate.state import Snapshot
+
+    with pytest.raises(ValueError):
+        Editor(["a", "b"], Snapshot((Span(0, 5, EDL1),)))

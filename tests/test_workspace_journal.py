@@ -137,3 +137,28 @@ def test_create_workspace_copies_a_dataset_folder_atomically(tmp_path: Path) -> 
         create_workspace(tmp_path / "other", tmp_path / "nowhere")
     assert not (tmp_path / "other").exists()
     assert sorted(os.listdir(tmp_path)) == ["new", "src"]
+
+
+def test_two_annotators_at_once_never_overwrite_each_other(tmp_path: Path) -> None:
+    from corpus.workspace import Workspace
+    from schema.frames import Frame
+    from schema.segments import Segment
+
+    folder = make_tiny_workspace(tmp_path / "ws")
+    ana = Workspace.open(folder, "ana")
+    bob = Workspace.open(folder, "bob")  # both open at the same time, each with their own journal
+    ana.save_annotation("t1", (Segment(0, 7, Frame.parse("EDL2")),), seconds=3)
+    bob.save_annotation("t1", (Segment(0, 7, Frame.parse("EDL1")),), seconds=4)
+    assert ana.compact().rows == 2  # ana's compaction already includes bob's row
+    bob.save_annotation("t2", (Segment(5, 12, Frame.parse("EDR1")),), seconds=5)
+    ana.close()  # compacts on close, while bob keeps working
+    bob.close()
+    rows = read_table(folder / "annotations.parquet", "annotations").to_pylist()
+    got = {(r["instruction_id"], r["annotator"]): r["segments"][0]["frame"] for r in rows}
+    assert got == {("t1", "ana"): "EDL2", ("t1", "bob"): "EDL1", ("t2", "bob"): "EDR1"}
+    # t1: only ana's frames reach the goal (bob's EDL1 ends in room 101), so hers is gold
+    gold = {(r["instruction_id"], r["annotator"]) for r in rows if r["gold"]}
+    assert gold == {("t1", "ana"), ("t2", "bob")}
+    reopened = Workspace.open(folder, "ana")
+    assert reopened.status("t1") == "done" and reopened.status("t2") == "to do"
+    reopened.close(compact_now=False)
