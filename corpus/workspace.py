@@ -292,10 +292,12 @@ def journal_path(folder: str | os.PathLike[str], annotator: str) -> Path:
 
 
 def create_workspace(folder: str | os.PathLike[str], source: str | os.PathLike[str] | None = None) -> Path:
-    """Create `folder` as a copy of a dataset folder (the bundled corpus when `source` is None),
-    atomically: a half-created workspace never appears."""
+    """Create `folder` as a copy of a dataset (the bundled corpus when `source` is None, a folder,
+    or an exported `NAME@vN`), atomically: a half-created workspace never appears."""
+    from corpus.dataset import resolve_spec
+
     target = Path(folder)
-    src = Path(source) if source is not None else bundled_corpus_folder()
+    src = resolve_spec(source)  # None: the bundled corpus; a folder; or an exported NAME@vN
     missing = [n for n in ("instructions.parquet", "maps") if not (src / n).exists()]
     if missing:
         raise WayframeError(f"{src}: not a dataset folder (missing {', '.join(missing)})")
@@ -307,10 +309,6 @@ def create_workspace(folder: str | os.PathLike[str], source: str | os.PathLike[s
         shutil.copytree(src / "maps", build / "maps")
         (build / "journals").mkdir()
     return target
-
-
-def bundled_corpus_folder() -> Path:
-    return Path(__file__).resolve().parent / "data" / "default"
 
 
 def is_workspace(folder: str | os.PathLike[str]) -> bool:

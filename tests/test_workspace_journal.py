@@ -133,10 +133,13 @@ def test_create_workspace_copies_a_dataset_folder_atomically(tmp_path: Path) -> 
     assert (ws / "maps" / "tiny.json").exists() and (ws / "journals").is_dir()
     with pytest.raises(WayframeError, match="already exists"):
         create_workspace(ws, src)
-    with pytest.raises(WayframeError, match="not a dataset folder"):
+    with pytest.raises(WayframeError, match="no such dataset folder"):
         create_workspace(tmp_path / "other", tmp_path / "nowhere")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(WayframeError, match="not a dataset folder"):
+        create_workspace(tmp_path / "other", tmp_path / "empty")
     assert not (tmp_path / "other").exists()
-    assert sorted(os.listdir(tmp_path)) == ["new", "src"]
+    assert sorted(os.listdir(tmp_path)) == ["empty", "new", "src"]
 
 
 def test_two_annotators_at_once_never_overwrite_each_other(tmp_path: Path) -> None:

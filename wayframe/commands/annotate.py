@@ -30,7 +30,7 @@ def register(subparsers: Any) -> None:
                         help="annotate only the instructions of a queue file (JSON lines with an id), in its "
                         "order; 'adjudication' means WORKSPACE/queues/adjudication.jsonl from `dataset adjudicate`")
     parser.add_argument("--from", dest="source", metavar="DATASET",
-                        help="dataset folder to create a new workspace from (default: the bundled corpus)")
+                        help="dataset folder or NAME@vN to create a new workspace from (default: the bundled corpus)")
     parser.add_argument("--compact", action="store_true",
                         help="do not open the UI: fold every journal into the Parquet tables and exit")
     parser.set_defaults(run=run)
