@@ -157,12 +157,19 @@ def _viterbi_backend(
     tag_frame: np.ndarray,
     succ: np.ndarray,
     k: int,
+    future: np.ndarray,
+    floor: float,
 ):
     """V(i, p, L): the k best scores of tag sequences 0..i ending in tag L at pose p.
 
     Only three kinds of moves exist, so each live (pose, tag) state at i - 1 is extended directly:
     `O` (same pose), `I-X` after `B-X`/`I-X` (same pose), `B-X` to `succ[p, X]` when feasible.
     Arrays are laid out pose-major so that the tags of one pose are contiguous.
+
+    Exact pruning: `future[i, L]` bounds from above what any completion after tag L at i can add
+    (the map ignored), and `floor` is the k-th best score of feasible complete sequences already
+    known; a partial score with `score + future < floor` can never reach the k best, so it is not
+    stored.
     """
     n, n_tags = emit.shape
     n_poses, n_frames = succ.shape
@@ -181,7 +188,7 @@ def _viterbi_backend(
             q = succ[0, tag_frame[t]]
         elif tag_kind[t] == 2:
             continue
-        if q >= 0:
+        if q >= 0 and not s + future[0, t] < floor:
             prev[q, t, 0] = s
             prev_on[q] = True
     top_s = np.empty(k)
@@ -213,6 +220,7 @@ def _viterbi_backend(
                 e = emit[i, t]
                 if e == -np.inf:
                     continue
+                bound = floor - e - future[i, t]  # a predecessor score below this cannot matter
                 top_s[:] = -np.inf
                 for j in range(n_live):
                     tp = live[j]
@@ -221,7 +229,7 @@ def _viterbi_backend(
                         continue
                     for r in range(k):
                         s = prev[p, tp, r]
-                        if s == -np.inf:
+                        if s == -np.inf or s + tr < bound:
                             break
                         _insert(top_s, top_b, s + tr, (p * n_tags + tp) * k + r)
                 for r in range(k):
@@ -239,11 +247,12 @@ def _viterbi_backend(
                 e = emit[i, t]
                 if tr == -np.inf or e == -np.inf:
                     continue
+                bound = floor - future[i, t]
                 for r in range(k):
-                    s = prev[p, tp, r]
-                    if s == -np.inf:
+                    s = prev[p, tp, r] + tr + e
+                    if s < bound or s == -np.inf:
                         break
-                    _insert_at(cur, bpi, p, t, s + tr + e, (p * n_tags + tp) * k + r)
+                    _insert_at(cur, bpi, p, t, s, (p * n_tags + tp) * k + r)
                     cur_on[p] = True
         prev, cur = cur, prev
         prev_on, cur_on = cur_on, prev_on
@@ -270,6 +279,33 @@ def _viterbi_backend(
             if i > 0:
                 b = bp[i, p, t, r]
     return best, paths
+
+
+@njit(cache=True)
+def _future_bound(emit: np.ndarray, trans: np.ndarray) -> np.ndarray:
+    """future[i, L]: the best score tags i+1..n-1 can add after tag L at i, ignoring the map."""
+    n, n_tags = emit.shape
+    future = np.zeros((n, n_tags))
+    for i in range(n - 2, -1, -1):
+        for t in range(n_tags):
+            best = -np.inf
+            for u in range(n_tags):
+                s = trans[t, u] + emit[i + 1, u] + future[i + 1, u]
+                if s > best:
+                    best = s
+            future[i, t] = best
+    return future
+
+
+@njit(cache=True)
+def _feasible(path: np.ndarray, tag_kind: np.ndarray, tag_frame: np.ndarray, succ: np.ndarray) -> bool:
+    p = 0
+    for t in path:
+        if tag_kind[t] == 1:
+            p = succ[p, tag_frame[t]]
+            if p < 0:
+                return False
+    return True
 
 
 def _check_k(k: int) -> int:
@@ -317,12 +353,17 @@ def decode_backend(
     succ = np.ascontiguousarray(succ, np.int64)
     if succ.ndim != 2 or succ.shape[1] != N_FRAMES or succ.shape[0] < 1:
         raise ValueError(f"succ must be (poses, {N_FRAMES}), not {succ.shape}")
-    best, paths = _viterbi_backend(
-        np.ascontiguousarray(emit, np.float64),
-        np.ascontiguousarray(trans + BIO_TRANS_MASK, np.float64),
-        np.ascontiguousarray(start + BIO_START_MASK, np.float64),
-        TAG_KIND, TAG_FRAME, succ, k,
-    )
+    emit = np.ascontiguousarray(emit, np.float64)
+    trans = np.ascontiguousarray(trans + BIO_TRANS_MASK, np.float64)
+    start = np.ascontiguousarray(start + BIO_START_MASK, np.float64)
+    # A floor for exact pruning: the k-th best feasible sequence among the plain k + 2 best.
+    plain_best, plain_paths = _viterbi(emit, trans, start, k + 2)
+    feasible = sorted((s for s, path in zip(plain_best, plain_paths)
+                       if s > -np.inf and _feasible(path, TAG_KIND, TAG_FRAME, succ)), reverse=True)
+    floor = feasible[k - 1] if len(feasible) >= k else -np.inf
+    floor -= 1e-9 * (1.0 + abs(floor)) if np.isfinite(floor) else 0.0  # rounding must not prune a tie
+    best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k,
+                                   _future_bound(emit, trans), floor)
     return _results(best, paths)
 
 

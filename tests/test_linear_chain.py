@@ -51,10 +51,11 @@ def _random_problem(rng, n: int, frames: list[int]):
     return tags, emit, trans, start
 
 
-def _random_pose_graph(rng, n_poses: int) -> np.ndarray:
-    """A random small map's pose table: each frame feasible from a pose with probability 0.3."""
+def _random_pose_graph(rng, n_poses: int, density: float = 0.3) -> np.ndarray:
+    """A random small map's pose table: each frame feasible from a pose with probability `density`
+    (dense tables make the plain best path feasible more often, which exercises the pruning floor)."""
     succ = rng.integers(0, n_poses, size=(n_poses, N_FRAMES))
-    succ[rng.random(succ.shape) > 0.3] = -1
+    succ[rng.random(succ.shape) > density] = -1
     return succ
 
 
@@ -84,13 +85,14 @@ def test_plain_viterbi_equals_brute_force(seed: int) -> None:
         _expect_same(got, _scores(seqs[keep], emit, trans, start), seqs[keep], k, emit, trans, start)
 
 
+@pytest.mark.parametrize("density", [0.3, 0.9])
 @pytest.mark.parametrize("seed", range(40))
-def test_map_aware_viterbi_equals_brute_force(seed: int) -> None:
+def test_map_aware_viterbi_equals_brute_force(seed: int, density: float) -> None:
     rng = np.random.default_rng(1000 + seed)
     n = int(rng.integers(1, 7))
     frames = sorted(rng.choice(N_FRAMES, size=2 if n > 4 else 3, replace=False).tolist())
     tags, emit, trans, start = _random_problem(rng, n, frames)
-    succ = _random_pose_graph(rng, int(rng.integers(1, 7)))
+    succ = _random_pose_graph(rng, int(rng.integers(1, 7)), density)
     seqs = _all_sequences(tags, n)
     keep = _well_formed(seqs) & _feasible(seqs, succ)
     k = int(rng.integers(1, 6))
