@@ -11,8 +11,11 @@ never first). The map-aware decoder puts the pose into the state, `V(i, L, p)`: 
 frame X from the pose left by the previous tag (`succ[p, X]`; infeasible -> never extended), `I-X`
 continues `B-X`/`I-X` at the same pose and `O` keeps the pose. For `O` and `B-X` the best over the
 previous tags is taken once per pose, then pushed along the pose graph, so the cost per token is
-O(active poses x 19 x 37 x k). Both decoders are exact: they return the k highest scoring (feasible)
-tag sequences, best first; distinct tag sequences are distinct analyses.
+O(active poses x 19 x 37 x k). States that provably cannot reach the k best are not stored: a
+backward pass bounds what the rest of the sentence can add (the map ignored), and the plain
+decoder's k + 2 best paths that happen to be feasible give a floor. Both decoders are exact: they
+return the k highest scoring (feasible) tag sequences, best first; distinct tag sequences are
+distinct analyses.
 
 `k` in 1..5. Tag ids index `schema.segments.TAGS`: 0 is `O`, `1 + 2f` is `B-` and `2 + 2f` is `I-`
 of frame f (`Frame.index`).
