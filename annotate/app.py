@@ -409,11 +409,17 @@ class AnnotateApp(App[None]):
             return
         self.call_from_thread(self._learned, changed)
 
+    RERANK_EVERY = 25
+    """In uncertainty order, margins are recomputed with the learned weights this often."""
+
     def _learned(self, changed: bool) -> None:
         if self.suggester is None:
             return
         self.suggestions_view.status = f"learned from {self.suggester.learned} accepted · model v{self.suggester.version}"
         self.suggestions_view.refresh_view()
+        if self.order == "uncertainty" and self.suggester.learned % self.RERANK_EVERY == 0:
+            self.margins.clear()
+            self.rank_by_uncertainty()
 
     @work(thread=True, exclusive=True, group="order")
     def rank_by_uncertainty(self) -> None:
@@ -484,9 +490,10 @@ class AnnotateApp(App[None]):
         sv.goal = self.ws.goal_of(self.current) if self.current is not None else None
         sv.applied = self.applied if self.editor is not None and self.editor.suggested else None
         if self.suggester is None:
-            sv.status = sv.status if self.model_loader is None or sv.status else "loading model…"
             if self.model_loader is None:
                 sv.status = "no model: annotate by hand"
+            elif not sv.status:
+                sv.status = "loading model…"
         elif sv.status == "thinking…" and self.suggestions:
             sv.status = ""
         sv.refresh_view()

@@ -91,8 +91,7 @@ class Suggester:
 
     def margin(self, instruction: Any) -> float:
         """Best minus second-best score (inf when there is a single analysis): uncertainty order."""
-        hit = self.latest(instruction.id)
-        s = hit[1] if hit is not None else self.suggest(instruction)
+        s = self.suggest(instruction)  # with the current weights (cached when they made it)
         return s[0].margin if s else float("inf")
 
     def learn(self, instruction: Any, segments: tuple[Segment, ...]) -> bool:

@@ -254,3 +254,21 @@ async def test_command_palette_runs_compaction(tmp_path: Path) -> None:
         rows = read_table(folder / "annotations.parquet", "annotations").to_pylist()
         assert [(r["instruction_id"], r["annotator"]) for r in rows] == [("t1", "ana")]
     ws.close(compact_now=False)
+
+
+@run_async
+async def test_uncertainty_order_is_recomputed_after_learning(tmp_path: Path) -> None:
+    ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "ana")
+    app = open_app(ws, StandInModel(), order="uncertainty")
+    app.RERANK_EVERY = 1
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        before = dict(app.margins)
+        await pilot.press("enter")  # accept: learn (the stand-in always changes) -> re-rank
+        await settle(pilot)
+        assert app.suggester.version == 1
+        assert set(app.margins) == {"t2", "t3"}  # the finished t1 is no longer ranked
+        assert all(app.suggester.cached(i) is not None for i in app.margins)  # with the new weights
+        assert all(app.margins[i] == app.suggester.cached(i)[0].margin for i in app.margins)
+        assert set(before) == {"t1", "t2", "t3"}
+    ws.close()
