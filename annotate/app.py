@@ -418,27 +418,33 @@ class AnnotateApp(App[None]):
         self.suggestions_view.status = f"learned from {self.suggester.learned} accepted · model v{self.suggester.version}"
         self.suggestions_view.refresh_view()
         if self.order == "uncertainty" and self.suggester.learned % self.RERANK_EVERY == 0:
-            self.margins.clear()
-            self.rank_by_uncertainty()
+            self.rank_by_uncertainty(fresh=True)
 
     @work(thread=True, exclusive=True, group="order")
-    def rank_by_uncertainty(self) -> None:
-        """Margins of every unfinished instruction (smallest first in the queue)."""
+    def rank_by_uncertainty(self, fresh: bool = False) -> None:
+        """Margins of every unfinished instruction (smallest first in the queue), computed here and
+        handed to the UI thread at the end; `fresh` recomputes those already known."""
         if self.suggester is None:
             return
         worker = get_current_worker()
-        todo = [i for i in self._ordered() if self.ws.status(i.id) not in FINISHED and i.id not in self.margins]
+        known = {} if fresh else dict(self.margins)
+        todo = [i for i in self._ordered() if self.ws.status(i.id) not in FINISHED and i.id not in known]
+        margins: dict[str, float] = {}
         for n, inst in enumerate(todo, 1):
             if worker.is_cancelled:
                 return
             try:
-                self.margins[inst.id] = self.suggester.margin(inst)
+                margins[inst.id] = self.suggester.margin(inst)
             except Exception:
-                self.margins[inst.id] = float("inf")
+                margins[inst.id] = float("inf")
             if n % 25 == 0:
                 self.call_from_thread(self._ranking_progress, n, len(todo))
         if not worker.is_cancelled:
-            self.call_from_thread(self._apply_order)
+            self.call_from_thread(self._ranked, {**known, **margins})
+
+    def _ranked(self, margins: dict[str, float]) -> None:
+        self.margins = margins
+        self._apply_order()
 
     def _ranking_progress(self, n: int, total: int) -> None:
         self.queue.set_progress(f"ranking by uncertainty {n} / {total}…")
