@@ -86,6 +86,9 @@ class Editor:
         self._undo: list[Snapshot] = []
         self._redo: list[Snapshot] = []
         self.generation = 0
+        # An anchor set with `v` stays while the cursor moves; one made by extending (shift+arrow)
+        # is dropped by the next plain move.
+        self._anchor_is_sticky = False
 
     # -- reading -------------------------------------------------------------------------------
     @property
@@ -156,13 +159,9 @@ class Editor:
         anchor = self.anchor
         if extend and anchor is None:
             anchor = self.cursor
-        elif not extend and anchor is not None and self._anchor_is_sticky is False:
+        elif not extend and anchor is not None and not self._anchor_is_sticky:
             anchor = None
         self._now = replace(self._now, cursor=index, anchor=anchor)
-
-    # An anchor set explicitly with `v` stays while the cursor moves; one made by shift+arrow
-    # stays as long as the annotator keeps extending.
-    _anchor_is_sticky = False
 
     def toggle_anchor(self) -> None:
         if self.anchor is None:
@@ -304,7 +303,7 @@ class Editor:
             elif prev is not None and prev.end == span.start and delta > 0:
                 spans[i - 1] = replace(prev, end=new)
             spans[i] = replace(span, start=new)
-            cursor = max(self.cursor, new) if self.cursor < new else self.cursor
+            cursor = max(self.cursor, new)
         else:
             new = span.end + delta
             if new > self.n or new <= span.start:
