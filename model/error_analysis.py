@@ -14,6 +14,7 @@ at a frame impossible from the pose reached) or `feasible but wrong place`.
 """
 from __future__ import annotations
 
+import re
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -143,7 +144,8 @@ def breakdown(rows: Sequence[Mapping[str, Any]], other: Mapping[str, Mapping[str
     groups: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
         groups.setdefault(keyf(r), []).append(r)
-    order = sorted(groups, key=(lambda k: (len(k), k)) if key in ("length", "actions") else (lambda k: k))
+    numeric = key in ("length", "actions")  # "11-20 tokens", "41+ tokens", "2 action(s)": by the leading number
+    order = sorted(groups, key=lambda k: (int(re.match(r"\d+", k).group()), k) if numeric else (0, k))  # type: ignore[union-attr]
     out = [(k, len(groups[k]), _rate([r["success"] for r in groups[k]]),
             _rate([other[r["instruction_id"]]["success"] for r in groups[k] if r["instruction_id"] in other]))
            for k in order]

@@ -72,12 +72,14 @@ def test_slot_errors_use_the_best_overlapping_match():
 def test_breakdown_by_length_and_actions():
     rows = [row(GOLD, GOLD, success=True, instruction_id="a", tokens=["w"] * 8),
             row(GOLD, [], instruction_id="b", tokens=["w"] * 25),
-            row(GOLD[:1], [], instruction_id="c", tokens=["w"] * 9)]
+            row(GOLD[:1], [], instruction_id="c", tokens=["w"] * 9),
+            row(GOLD[:1], GOLD[:1], success=True, instruction_id="d", tokens=["w"] * 45)]
     other = {r["instruction_id"]: {**r, "success": True} for r in rows}
     t = breakdown(rows, other, "length", "x", "y")
-    assert t.rows == (("1-10 tokens", "2", "50.0", "100.0"), ("21-30 tokens", "1", "0.0", "100.0"))
+    assert t.rows == (("1-10 tokens", "2", "50.0", "100.0"), ("21-30 tokens", "1", "0.0", "100.0"),
+                      ("41+ tokens", "1", "100.0", "100.0"))
     t = breakdown(rows, other, "actions", "x", "y")
-    assert [r[:3] for r in t.rows] == [("1 action(s)", "1", "0.0"), ("2 action(s)", "2", "50.0")]
+    assert [r[:3] for r in t.rows] == [("1 action(s)", "2", "50.0"), ("2 action(s)", "2", "50.0")]
     assert length_bin(41) == "41+ tokens" and length_bin(10) == "1-10 tokens"
 
 
