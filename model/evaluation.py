@@ -194,6 +194,7 @@ class RunInfo:
     format: str = RESULTS_FORMAT
     format_version: str = RESULTS_VERSION
     timings: dict[str, float] = field(default_factory=dict)  # "partition/system" -> train + decode seconds
+    command: str = ""  # the command line that made the run, when it came from the CLI
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)

@@ -355,7 +355,7 @@ def learning_points(learning: pa.Table | None, main: pa.Table, part: str) -> dic
                 sizes = {r["fold"]: r["n_train"] for r in rs}
                 out.setdefault(s, []).append((frac, float(np.mean(list(sizes.values()))),
                                               float(np.mean([r["success"] for r in rs]))))
-    return {s: sorted(v) for s, v in out.items()}
+    return {s: sorted(out[s]) for s in ordered_systems(list(out))}
 
 
 def build_sections(main: pa.Table, info: RunInfo, *, learning: pa.Table | None = None,
@@ -374,8 +374,8 @@ def build_sections(main: pa.Table, info: RunInfo, *, learning: pa.Table | None =
         f"wayframe {info.wayframe_version}, {info.created}. Each instruction is tested exactly once per "
         f"partition; figures are pooled over the test folds.",
     )
-    if command:
-        about.add(f"Command: `{command}`")
+    if command or info.command:
+        about.add(f"Command: `{command or info.command}`")
     sections = [about]
     for part in parts:
         sections.append(Section(f"Overall results — {PARTITION_TITLES.get(part, part)}").add(table3(part, systems, sc)))

@@ -154,6 +154,7 @@ def test_cli_evaluate_writes_results_and_reports(tiny_dataset_folder, tmp_path, 
     loaded = read_results(out)
     assert loaded.info.dataset == str(tiny_dataset_folder) and loaded.info.partitions == ("mixed", "start")
     assert loaded.table.num_rows == 2 * 2 * 48
+    assert loaded.info.command.startswith("wayframe evaluate --dataset ") and "--epochs 1" in loaded.info.command
     md = (out / "report.md").read_text()
     assert "heuristic → perceptron" in md and "--systems heuristic,perceptron" in md
 

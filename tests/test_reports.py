@@ -132,3 +132,9 @@ def test_cli_report_build_reproduces_the_report(tmp_path, capsys):
     assert main(["report", "build", str(folder), "--out", str(tmp_path / "rebuilt")]) == 0
     assert "Mixed partition" in capsys.readouterr().out
     assert (tmp_path / "rebuilt" / "report.md").read_text() == (tmp_path / "direct" / "report.md").read_text()
+
+
+def test_learning_curve_rows_in_spec_order(run):
+    from model.reports import learning_points
+
+    assert list(learning_points(run.learning, run.results, "mixed")) == ["heuristic", "perceptron", "fs-backend"]

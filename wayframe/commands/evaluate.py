@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import shlex
 import sys
 from pathlib import Path
@@ -121,10 +122,9 @@ def run(args: argparse.Namespace) -> int:
             bar.update(1)
 
         result = evaluate(dataset, config, jobs=args.jobs, dataset_spec=args.dataset, progress=progress)
+    result = dataclasses.replace(result, info=dataclasses.replace(result.info, command=command_line(args, out)))
     write_run(result, out)
-    command = command_line(args, out)
-    md, page = write_evaluation_report(out, result.results, result.info, learning=result.learning,
-                                       pairs=pairs, command=command)
+    md, page = write_evaluation_report(out, result.results, result.info, learning=result.learning, pairs=pairs)
     print(main_table_text(scores(result.results)))
     print(f"wrote {out / 'results.parquet'}, {md}, {page} ({result.info.seconds:.0f} s)")
     return 0
