@@ -196,7 +196,7 @@ def contrast_section(title: str, wrong_rows: Sequence[Mapping[str, Any]], other:
 
     sec = Section(title)
     sec.add(f"{len(wrong_rows)} instruction(s); showing {min(limit, len(wrong_rows))} (by instruction id). "
-            "Maps: `>` the start pose, heavy lines the route walked, the goal marked.")
+            "Maps: the arrow is the start pose, heavy lines the route walked, the goal is marked.")
     sims: dict[str, Simulator] = {}
     for r in wrong_rows[:limit]:
         o = other[r["instruction_id"]]
