@@ -50,7 +50,8 @@ def _load_map_file(path: Path) -> tuple[nx.Graph | None, list[Problem]]:
     except ValidationError as err:
         return None, list(err.problems)
     except WayframeError as err:
-        return None, [Problem(str(path), str(err))]
+        message = str(err)  # load_map's errors already start with the file's name
+        return None, [Problem("" if message.startswith(str(path)) else str(path), message)]
 
 
 @dataclass(frozen=True)

@@ -43,9 +43,10 @@ def register(subparsers: Any) -> None:
     stats.set_defaults(run=run_stats)
 
     val = sub.add_parser("validate", help="list every problem of a dataset, a table or a map",
-                         description="Validate a dataset folder, one Parquet table, or a map file/folder; "
-                         "prints every problem, one per line, and exits 1 when there are any.")
-    val.add_argument("path", metavar="PATH")
+                         description="Validate a dataset folder, one Parquet table, or a map file/folder "
+                         "(the bundled corpus when PATH is omitted); prints every problem, one per line, "
+                         "and exits 1 when there are any.")
+    val.add_argument("path", nargs="?", metavar="PATH", help="what to check (default: the bundled corpus)")
     val.set_defaults(run=run_validate)
 
     try:
@@ -107,8 +108,11 @@ def run_stats(args: argparse.Namespace) -> int:
 
 
 def run_validate(args: argparse.Namespace) -> int:
+    from corpus.dataset import DEFAULT_FOLDER
     from corpus.validate import validate_path
 
+    if args.path is None:
+        args.path = str(DEFAULT_FOLDER)
     problems = validate_path(args.path)
     for problem in problems:
         print(problem)

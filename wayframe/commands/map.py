@@ -47,10 +47,12 @@ def run_show(args: argparse.Namespace) -> int:
     if pose is not None and pose.node not in graph:
         raise WayframeError(f"--pose {args.pose}: map {name!r} has no node {pose.node!r}")
     frames: tuple[Frame, ...] = ()
-    if args.frames:
+    if args.frames is not None:
         if pose is None:
             raise WayframeError("--frames needs --pose (where to start following)")
         frames = tuple(Frame.parse(f) for f in args.frames.replace(",", " ").split())
+        if not frames:
+            raise WayframeError(f"--frames {args.frames!r}: no frames given (e.g. GHL2,EDR2)")
 
     route: list[str] = []
     goal = None
