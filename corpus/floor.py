@@ -408,6 +408,8 @@ def load_map(path: str | os.PathLike[str], *, validate: bool = True) -> nx.Graph
     p = Path(path)
     if not p.exists():
         raise WayframeError(f"{p}: no such map file or folder")
+    if p.is_file() and p.suffix.lower() == ".parquet":
+        raise WayframeError(f"{p}: a Parquet map is a folder holding {NODES_FILE} and {EDGES_FILE}; name the folder")
     graph, problems = _read_parquet(p) if p.is_dir() else _read_json(p)
     if problems:
         raise ValidationError(problems, "malformed map")

@@ -49,14 +49,14 @@ def bio_to_segments(tags: Sequence[str], where: str = "") -> list[Segment]:
             frame = Frame.parse(label) if kind in ("B", "I") and label == label.strip() else None
         except FrameError as err:
             raise BIOError(f"{prefix}token {i}: tag {tag!r}: {err}") from None
-        if frame is None:
+        if frame is None or str(frame) != label:  # tags are exact: B-edl2 is not repaired into B-EDL2
             raise BIOError(f"{prefix}token {i}: tag {tag!r} is not O, B-<frame> or I-<frame>")
         if kind == "B":
             if current is not None:
                 segments.append(Segment(start, i, current))  # type: ignore[arg-type]
             start, current = i, frame
         elif current != frame:
-            after = "O" if current is None else f"a {current} segment"
+            after = "O" if current is None else f"an {current} segment" if current.action == "E" else f"a {current} segment"
             raise BIOError(f"{prefix}token {i}: {tag} follows {after}, not B-{frame} or I-{frame}")
     if current is not None:
         segments.append(Segment(start, len(tags), current))  # type: ignore[arg-type]

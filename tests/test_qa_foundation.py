@@ -46,3 +46,30 @@ def test_validate_names_a_broken_map_file_once(tmp_path, capsys: pytest.CaptureF
 def test_map_show_refuses_empty_frames(frames: str, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["map", "show", "--pose", "J2@0", "--frames", frames]) == 2
     assert "no frames given" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("tags", [["B-edl2"], ["B-EDL2", "I-edl2"], ["b-EDL2"]])
+def test_bio_tags_are_exact_not_repaired(tags: list[str]) -> None:
+    from schema.errors import BIOError
+    from schema.segments import bio_to_segments
+
+    with pytest.raises(BIOError, match=r"f\.conll line 3: token \d: tag"):
+        bio_to_segments(tags, "f.conll line 3")
+
+
+def test_bio_error_after_an_e_frame_reads_well() -> None:
+    from schema.errors import BIOError
+    from schema.segments import bio_to_segments
+
+    with pytest.raises(BIOError, match="I-GHR1 follows an EDL2 segment, not B-GHR1 or I-GHR1"):
+        bio_to_segments(["B-EDL2", "I-GHR1"])
+
+
+def test_map_show_given_a_parquet_file_says_to_name_the_folder(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    from corpus.floor import default_map, save_map
+
+    folder = save_map(default_map(), tmp_path / "floor")
+    assert main(["map", "show", str(folder / "nodes.parquet")]) == 2
+    err = capsys.readouterr().err
+    assert "a Parquet map is a folder holding nodes.parquet and edges.parquet; name the folder" in err
+    assert main(["map", "show", str(folder)]) == 0
