@@ -24,6 +24,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
+from bench_corpus import _tile as tile  # the bundled corpus tiled, ids made unique
 
 
 def timed(label: str, fn: Any, reference: float | None = None) -> Any:
@@ -34,14 +35,6 @@ def timed(label: str, fn: Any, reference: float | None = None) -> Any:
     ratio = f"   cpu x{cpu / reference:6.1f} reference" if reference else ""
     print(f"  {label:<34} wall {wall:7.2f} s   cpu {cpu:7.2f} s{ratio}", flush=True)
     return out, cpu
-
-
-def tile(table: pa.Table, column: str, copies: int) -> pa.Table:
-    parts = []
-    for k in range(copies):
-        ids = pc.binary_join_element_wise(table.column(column), pa.scalar(f"~{k}"), "")
-        parts.append(table.set_column(table.schema.get_field_index(column), column, ids))
-    return pa.concat_tables(parts)
 
 
 def second_annotator(gold: pa.Table, rate: float, seed: int, name: str = "bob") -> pa.Table:

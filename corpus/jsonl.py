@@ -20,7 +20,7 @@ are errors, so nothing is dropped silently.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from typing import Any, TextIO
@@ -301,11 +301,15 @@ def _segments(inst: Instruction, value: Any, field: str, bad: FieldProblems) -> 
 # ----------------------------------------------------------------------------- reading and writing
 
 
-def read_jsonl(handle: TextIO, name: str, *, now: datetime | None = None) -> Iterator[Record | Rejected]:
-    """Stream the records of a JSON Lines file; blank lines are skipped."""
+def read_jsonl(handle: TextIO, name: str, *, now: datetime | None = None,
+               default_id: Callable[[int], str] | None = None) -> Iterator[Record | Rejected]:
+    """Stream the records of a JSON Lines file; blank lines are skipped. `default_id(n)` names
+    the n-th record (from 1) when it has no `id` (raw text for annotation)."""
+    n = 0
     for number, line in numbered_lines(handle, name):
         if not line.strip():
             continue
+        n += 1
         where = f"{name} line {number}"
         try:
             obj = json.loads(line)
@@ -315,6 +319,8 @@ def read_jsonl(handle: TextIO, name: str, *, now: datetime | None = None) -> Ite
         if not isinstance(obj, dict):
             yield Rejected(number, line, (Problem(where, "must be a JSON object, one instruction per line"),))
             continue
+        if default_id is not None:
+            obj.setdefault("id", default_id(n))
         yield build_record(obj, line=number, raw=line, where=where, now=now)
 
 

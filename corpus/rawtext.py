@@ -9,14 +9,13 @@ none yet, the annotator picks it on the map), `giver`, `route`, `map` (default `
 from __future__ import annotations
 
 import csv
-import json
 from collections.abc import Iterable, Iterator
 from datetime import datetime
 from pathlib import Path
 from typing import TextIO
 
 from corpus.dataset import Annotation, Instruction
-from corpus.jsonl import Record, Rejected, build_record, numbered_lines
+from corpus.jsonl import Record, Rejected, build_record, read_jsonl
 from schema.errors import Problem, WayframeError
 
 CSV_COLUMNS = ("id", "text", "start", "start_node", "start_heading", "goal", "giver", "route", "map", "area")
@@ -83,22 +82,7 @@ def _csv_line(row: list[str]) -> str:
 
 def read_raw_jsonl(handle: TextIO, name: str, *, now: datetime | None = None) -> Iterator[Record | Rejected]:
     """Stream a JSON Lines file of raw instructions (`id` optional)."""
-    n = 0
-    for number, line in numbered_lines(handle, name):
-        if not line.strip():
-            continue
-        n += 1
-        where = f"{name} line {number}"
-        try:
-            obj = json.loads(line)
-        except json.JSONDecodeError as err:
-            yield Rejected(number, line, (Problem(where, f"not valid JSON ({err.msg} at column {err.colno})"),))
-            continue
-        if not isinstance(obj, dict):
-            yield Rejected(number, line, (Problem(where, "must be a JSON object, one instruction per line"),))
-            continue
-        obj.setdefault("id", default_id(name, n))
-        yield build_record(obj, line=number, raw=line, where=where, now=now)
+    return read_jsonl(handle, name, now=now, default_id=lambda n: default_id(name, n))
 
 
 CSV_HEADER = ("id", "text", "start", "goal", "giver", "route", "map", "area")
