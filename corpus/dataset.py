@@ -497,8 +497,9 @@ def load_dataset(spec: str | os.PathLike[str] | None = None, *, verify: bool = T
 
 
 def save_dataset(dataset: Dataset, folder: str | os.PathLike[str], *, verify: bool = True) -> Path:
-    """Write `dataset` into `folder` (created if needed), each file atomically; map files of maps
-    no longer in the dataset are removed last, so the folder then holds exactly `dataset`.
+    """Write `dataset` into `folder` (created if needed): every file is staged and fsynced before
+    any is renamed into place (`corpus.store.atomic_write_files`); map files of maps no longer in
+    the dataset are removed last, so the folder then holds exactly `dataset`.
 
     Everything is checked first (the same checks as `load_dataset`); on any problem nothing is
     written and ValidationError lists every problem."""
@@ -510,17 +511,20 @@ def save_dataset(dataset: Dataset, folder: str | os.PathLike[str], *, verify: bo
     problems = validate_dataset(dataset, str(target), follow=verify)
     if problems:
         raise ValidationError(problems, f"{target}: dataset not saved")
-    payloads = {
-        INSTRUCTIONS_FILE: table_to_bytes(dataset.instructions_table(), "instructions", str(target / INSTRUCTIONS_FILE)),
-        ANNOTATIONS_FILE: table_to_bytes(dataset.annotations_table(), "annotations", str(target / ANNOTATIONS_FILE)),
+    payloads: dict[Path, bytes] = {
+        target / MAPS_FOLDER / f"{map_id}.json": floor.map_to_json(dataset.maps[map_id]).encode("utf-8")
+        for map_id in sorted(dataset.maps)
     }
-    from corpus.store import atomic_write_bytes
+    payloads[target / INSTRUCTIONS_FILE] = table_to_bytes(
+        dataset.instructions_table(), "instructions", str(target / INSTRUCTIONS_FILE)
+    )
+    payloads[target / ANNOTATIONS_FILE] = table_to_bytes(
+        dataset.annotations_table(), "annotations", str(target / ANNOTATIONS_FILE)
+    )
+    from corpus.store import atomic_write_files
 
     (target / MAPS_FOLDER).mkdir(parents=True, exist_ok=True)
-    for map_id in sorted(dataset.maps):
-        floor.save_map(dataset.maps[map_id], target / MAPS_FOLDER / f"{map_id}.json")
-    for name, data in payloads.items():
-        atomic_write_bytes(target / name, data)
+    atomic_write_files(payloads)  # all staged first: a failed write leaves the old dataset whole
     for stale in (target / MAPS_FOLDER).glob("*.json"):
         if stale.stem not in dataset.maps:  # the folder holds exactly this dataset
             stale.unlink()

@@ -11,7 +11,7 @@ import contextlib
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 import pyarrow as pa
@@ -51,9 +51,8 @@ def _umask() -> int:
     return mask
 
 
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Replace `path` with `data` atomically; on any failure the old file (if any) is untouched."""
-    target = Path(path)
+def _stage(target: Path, data: bytes) -> Path:
+    """`data` in a fsynced temporary file beside `target`, with the permissions `target` will have."""
     folder = target.parent
     if not folder.is_dir():
         raise WayframeError(f"{target}: cannot write, folder {folder} does not exist")
@@ -69,12 +68,37 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
                 os.chmod(tmp, target.stat().st_mode & 0o7777)
         else:
             os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
-    _fsync_folder(folder)
+    return tmp
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Replace `path` with `data` atomically; on any failure the old file (if any) is untouched."""
+    atomic_write_files({path: data})
+
+
+def atomic_write_files(files: Mapping[str | os.PathLike[str], bytes]) -> None:
+    """Replace several files together: every one is written and fsynced to a temporary file first,
+    and only then are they all renamed into place. A failure while writing (a full disk, a bad
+    folder) leaves every old file untouched; only a crash during the final renames, a window of a
+    few system calls, can leave some files new and others old."""
+    staged: list[tuple[Path, Path]] = []
+    try:
+        for path, data in files.items():
+            target = Path(path)
+            staged.append((_stage(target, data), target))
+        for tmp, target in staged:
+            os.replace(tmp, target)
+    except BaseException:
+        for tmp, _ in staged:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+        raise
+    for folder in dict.fromkeys(target.parent for _, target in staged):
+        _fsync_folder(folder)
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "utf-8") -> None:

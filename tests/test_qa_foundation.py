@@ -73,3 +73,32 @@ def test_map_show_given_a_parquet_file_says_to_name_the_folder(tmp_path, capsys:
     err = capsys.readouterr().err
     assert "a Parquet map is a folder holding nodes.parquet and edges.parquet; name the folder" in err
     assert main(["map", "show", str(folder)]) == 0
+
+
+def test_a_failed_save_leaves_the_old_dataset_whole(tmp_path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A disk that fills up while annotations.parquet is written must not leave new instructions
+    beside old annotations (before the fix, instructions and maps were already replaced)."""
+    import os
+
+    from corpus.dataset import Dataset, load_dataset, save_dataset
+
+    bundled = load_dataset()
+    folder = save_dataset(bundled, tmp_path / "ds")
+    before = {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+    kept = bundled.instructions[:10]
+    ids = {i.id for i in kept}
+    smaller = Dataset(kept, tuple(a for a in bundled.annotations if a.instruction_id in ids), bundled.maps)
+    real_fsync = os.fsync
+
+    def failing_fsync(fd: int) -> None:
+        if ".annotations.parquet." in os.readlink(f"/proc/self/fd/{fd}"):
+            raise OSError(28, "No space left on device")
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", failing_fsync)
+    with pytest.raises(OSError, match="No space left"):
+        save_dataset(smaller, folder)
+    monkeypatch.setattr(os, "fsync", real_fsync)
+    after = {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+    assert after == before  # nothing replaced, no temporary file left behind
+    assert load_dataset(folder).content_hash() == bundled.content_hash()
