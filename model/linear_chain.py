@@ -13,7 +13,7 @@ continues `B-X`/`I-X` at the same pose and `O` keeps the pose. For `O` and `B-X`
 previous tags is taken once per pose, then pushed along the pose graph, so the cost per token is
 O(active poses x 19 x 37 x k). States that provably cannot reach the k best are not stored: a
 backward pass bounds what the rest of the sentence can add (the map ignored), and the plain
-decoder's k + 2 best paths that happen to be feasible give a floor. Both decoders are exact: they
+decoder's k + 2 best paths, with their infeasible segments relabelled, give a floor. Both decoders are exact: they
 return the k highest scoring (feasible) tag sequences, best first; distinct tag sequences are
 distinct analyses.
 
@@ -301,14 +301,56 @@ def _future_bound(emit: np.ndarray, trans: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def _feasible(path: np.ndarray, tag_kind: np.ndarray, tag_frame: np.ndarray, succ: np.ndarray) -> bool:
+def _repaired(path: np.ndarray, emit: np.ndarray, trans: np.ndarray, tag_kind: np.ndarray,
+              tag_frame: np.ndarray, succ: np.ndarray) -> np.ndarray:
+    """A feasible, well-formed sequence close to `path`: left to right, each segment keeps its span
+    and takes the best scoring frame feasible from the pose the earlier segments leave (its own
+    when feasible), or becomes O when none is. Only a floor for pruning, so greedy is enough."""
+    n = path.shape[0]
+    out = path.copy()
     p = 0
-    for t in path:
-        if tag_kind[t] == 1:
-            p = succ[p, tag_frame[t]]
-            if p < 0:
-                return False
-    return True
+    i = 0
+    while i < n:
+        if tag_kind[out[i]] != 1:
+            i += 1
+            continue
+        end = i + 1
+        while end < n and tag_kind[path[end]] == 2 and tag_frame[path[end]] == tag_frame[path[i]]:
+            end += 1
+        after = path[end] if end < n else -1
+        best_x, best_s = -1, -np.inf
+        for x in range(-1, succ.shape[1]):
+            if x >= 0 and succ[p, x] < 0:
+                continue
+            first = 0 if x < 0 else 1 + 2 * x
+            inner = 0 if x < 0 else 2 + 2 * x
+            sc = emit[i, first] + (trans[out[i - 1], first] if i > 0 else 0.0)
+            for j in range(i + 1, end):
+                sc += emit[j, inner] + trans[first if j == i + 1 else inner, inner]
+            if after >= 0:
+                sc += trans[first if end == i + 1 else inner, after]
+            if x == tag_frame[path[i]] and sc > -np.inf:
+                best_x, best_s = x, sc  # its own frame, feasible: keep it
+                break
+            if sc > best_s:
+                best_x, best_s = x, sc
+        first = 0 if best_x < 0 else 1 + 2 * best_x
+        inner = 0 if best_x < 0 else 2 + 2 * best_x
+        out[i] = first
+        for j in range(i + 1, end):
+            out[j] = inner
+        if best_x >= 0:
+            p = succ[p, best_x]
+        i = end
+    return out
+
+
+@njit(cache=True)
+def _score(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, path: np.ndarray) -> float:
+    s = start[path[0]] + emit[0, path[0]]
+    for i in range(1, path.shape[0]):
+        s += trans[path[i - 1], path[i]] + emit[i, path[i]]
+    return s
 
 
 def _check_k(k: int) -> int:
@@ -359,10 +401,15 @@ def decode_backend(
     emit = np.ascontiguousarray(emit, np.float64)
     trans = np.ascontiguousarray(trans + BIO_TRANS_MASK, np.float64)
     start = np.ascontiguousarray(start + BIO_START_MASK, np.float64)
-    # A floor for exact pruning: the k-th best feasible sequence among the plain k + 2 best.
+    # A floor for exact pruning: the k-th best of some distinct feasible sequences, namely the
+    # plain k + 2 best repaired (infeasible segments relabelled with a feasible frame, or O).
     plain_best, plain_paths = _viterbi(emit, trans, start, k + 2)
-    feasible = sorted((s for s, path in zip(plain_best, plain_paths)
-                       if s > -np.inf and _feasible(path, TAG_KIND, TAG_FRAME, succ)), reverse=True)
+    known: dict[tuple[int, ...], float] = {}
+    for s, path in zip(plain_best, plain_paths):
+        if s > -np.inf:
+            fixed = _repaired(path, emit, trans, TAG_KIND, TAG_FRAME, succ)
+            known[tuple(fixed)] = _score(emit, trans, start, fixed)
+    feasible = sorted((v for v in known.values() if v > -np.inf), reverse=True)
     floor = feasible[k - 1] if len(feasible) >= k else -np.inf
     floor -= 1e-9 * (1.0 + abs(floor)) if np.isfinite(floor) else 0.0  # rounding must not prune a tie
     best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k,
