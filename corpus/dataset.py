@@ -27,10 +27,10 @@ import numpy as np
 import pyarrow as pa
 
 from corpus.tokenizer import Token, tokenize
-from schema.errors import Problem, ValidationError, WayframeError
+from schema.errors import ValidationError, WayframeError
 from schema.frames import Frame
 from schema.pose import Pose
-from schema.segments import Segment
+from schema.segments import Segment, frames_of
 from schema.tables import ANNOTATIONS, INSTRUCTIONS, SEGMENT, schema_for
 
 __all__ = [
@@ -121,7 +121,8 @@ class Annotation:
 
     @property
     def frames(self) -> tuple[Frame, ...]:
-        return tuple(s.frame for s in self.segments)
+        """The frames in text order: what the back end follows."""
+        return frames_of(self.segments)
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,7 +138,8 @@ class Example:
 
     @property
     def frames(self) -> tuple[Frame, ...]:
-        return tuple(s.frame for s in self.segments)
+        """The frames in text order: what the back end follows."""
+        return frames_of(self.segments)
 
 
 @dataclass(frozen=True, eq=False)

@@ -102,3 +102,15 @@ def test_a_failed_save_leaves_the_old_dataset_whole(tmp_path, monkeypatch: pytes
     after = {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
     assert after == before  # nothing replaced, no temporary file left behind
     assert load_dataset(folder).content_hash() == bundled.content_hash()
+
+
+def test_annotation_frames_are_in_text_order_however_segments_were_given() -> None:
+    from datetime import datetime, timezone
+
+    from corpus.dataset import Annotation
+    from schema.frames import Frame
+    from schema.segments import Segment
+
+    later, first = Segment(3, 5, Frame.parse("EDL2")), Segment(0, 2, Frame.parse("GHR1"))
+    ann = Annotation("i1", "alice", (later, first), datetime(2026, 1, 1, tzinfo=timezone.utc), gold=False)
+    assert [str(f) for f in ann.frames] == ["GHR1", "EDL2"]
