@@ -2,8 +2,10 @@
 
 On a fresh workspace made from the bundled corpus, with the bundled `fs-backend` model (trained
 once and cached by `model.default_model`), driven headless with Textual's Pilot at 120x36:
-- move: press `n` (next instruction) and time until that instruction's k=5 suggestions are on
-  screen (cold: nothing cached for it);
+- move: `n` (next instruction) until that instruction's k=5 suggestions are on screen; the app
+  prefetches the next three in the queue, so this is the path an annotator walks;
+- jump: open an instruction far down the queue (the `g` key), where nothing was prefetched: the
+  cold path, suggestion computed after the move;
 - accept: press enter on the pre-applied suggestion and time until the next instruction's
   suggestions are on screen, while the online `learn` step runs in its own worker;
 - model: `Suggester.suggest` alone (k=5 decode plus following each analysis on the map);
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import asyncio
 import os
+import random
 import statistics
 import sys
 import tempfile
@@ -33,7 +36,7 @@ def show(name: str, ms: list[float], ref: float) -> None:
           f"   p95/ref {p95 / ref:5.1f}x")
 
 
-async def in_app(folder: Path, n: int) -> tuple[list[float], list[float], list[float]]:
+async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
     """Latency from the key's action to the first screen paint that shows the new suggestions.
 
     The action is called as the binding would call it; painting is timed by wrapping the screen's
@@ -48,6 +51,7 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], list[float], list[f
     moves: list[float] = []
     accepts: list[float] = []
     cursor: list[float] = []
+    jumps: list[float] = []
     painted = [0.0]
 
     async def idle() -> None:
@@ -81,6 +85,11 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], list[float], list[f
             cursor.append(await timed(lambda: app.action_move(1), suggestions=False))
         for _ in range(n):
             moves.append(await timed(app.action_next))
+        far = [i.id for i in ws.instructions][len(ws.instructions) // 2 :]
+        random.Random(0).shuffle(far)
+        for iid in far[: n // 2]:  # `g` jump: nothing prefetched for it
+            await idle()
+            jumps.append(await timed(lambda: app.load(iid)))
         for _ in range(n):
             def accept() -> None:
                 app.action_accept()
@@ -91,7 +100,7 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], list[float], list[f
             accepts.append(await timed(accept))
         await idle()
     ws.close(compact_now=False)
-    return moves, accepts, cursor
+    return moves, accepts, cursor, jumps
 
 
 def main() -> None:
@@ -123,7 +132,7 @@ def main() -> None:
         alone.append((time.perf_counter() - t) * 1000)
     with tempfile.TemporaryDirectory() as tmp:
         folder = create_workspace(Path(tmp) / "workspace")
-        moves, accepts, cursor = asyncio.run(in_app(folder, n))
+        moves, accepts, cursor, jumps = asyncio.run(in_app(folder, n))
     r = statistics.median(ref)
     c = pct(cursor, 0.95)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
@@ -132,6 +141,7 @@ def main() -> None:
     show("cursor", cursor, r)
     show("move", moves, r)
     show("accept", accepts, r)
+    show("jump", jumps, r)
     print(f"move p95 / cursor-move p95 {pct(moves, 0.95) / c:.1f}x  (a cursor move repaints the screen, no model)")
     print(f"target: p95 of move <= 100 ms: {'met' if pct(moves, 0.95) <= 100 else 'NOT met'}")
 
