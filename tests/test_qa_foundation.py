@@ -114,3 +114,18 @@ def test_annotation_frames_are_in_text_order_however_segments_were_given() -> No
     later, first = Segment(3, 5, Frame.parse("EDL2")), Segment(0, 2, Frame.parse("GHR1"))
     ann = Annotation("i1", "alice", (later, first), datetime(2026, 1, 1, tzinfo=timezone.utc), gold=False)
     assert [str(f) for f in ann.frames] == ["GHR1", "EDL2"]
+
+
+def test_tokenizer_keeps_a_combining_accent_with_its_letter() -> None:
+    from corpus.tokenizer import tokenize
+
+    text = "cafe\u0301 then na\u0308i\u0308ve"  # decomposed Unicode, as macOS writes it
+    assert [t.text for t in tokenize(text)] == ["cafe\u0301", "then", "na\u0308i\u0308ve"]
+
+
+def test_bundled_corpus_tokens_are_what_the_tokenizer_gives() -> None:
+    from corpus.dataset import load_dataset
+    from corpus.tokenizer import tokenize
+
+    ds = load_dataset(verify=False)
+    assert [i.id for i in ds.instructions if tokenize(i.text) != i.tokens] == []
