@@ -100,7 +100,7 @@ def validate_map(graph: nx.Graph, where: str = "") -> list[Problem]:
     """Every problem of `graph` against SPEC §2 and the graph convention, in a stable order.
 
     Checks: node kind known, coordinates present and finite numbers, positions unique, rooms
-    labelled, every node in an area, edge kinds known and consistent with their endpoints (hall
+    labelled (each label on one room only), `start_nodes` (if given) on hallways, every node in an area, edge kinds known and consistent with their endpoints (hall
     edges join hallway points, doorway edges join a door to a room), every door on a hallway with
     exactly one doorway edge, every room hanging off a door, the whole map connected.
     """
@@ -149,6 +149,24 @@ def validate_map(graph: nx.Graph, where: str = "") -> list[Problem]:
     for (x, y), nodes in at.items():
         if len(nodes) > 1:
             add(f"nodes {_list(nodes)}", f"share the position ({x:g}, {y:g})")
+    labelled: dict[str, list[str]] = defaultdict(list)
+    for node, data in graph.nodes(data=True):
+        label = data.get("label")
+        if data.get("kind") == "room" and isinstance(label, str) and label.strip():
+            labelled[label.strip()].append(node)
+    for label, rooms in labelled.items():
+        if len(rooms) > 1:
+            add(f"nodes {_list(rooms)}", f"rooms share the label {label!r} (a goal named by its room number would be ambiguous)")
+    starts = graph.graph.get("start_nodes")
+    if starts is not None:
+        if not isinstance(starts, list | tuple):
+            add("graph", f"start_nodes must be a list of hallway nodes, not {type(starts).__name__}")
+        else:
+            for node in starts:
+                if not isinstance(node, str) or node not in graph:
+                    add("graph, start_nodes", f"{node!r} is not a node of this map")
+                elif graph.nodes[node].get("kind") not in HALL_KINDS:
+                    add("graph, start_nodes", f"{node!r} is a {graph.nodes[node].get('kind')} node; a start pose stands on a hallway")
 
     doorways: dict[str, int] = defaultdict(int)
     halls: dict[str, int] = defaultdict(int)

@@ -129,3 +129,32 @@ def test_bundled_corpus_tokens_are_what_the_tokenizer_gives() -> None:
 
     ds = load_dataset(verify=False)
     assert [i.id for i in ds.instructions if tokenize(i.text) != i.tokens] == []
+
+
+def _floor_copy():
+    import networkx as nx
+
+    from corpus.floor import default_map
+
+    return nx.Graph(default_map())
+
+
+def test_two_rooms_with_one_label_are_a_map_problem() -> None:
+    from corpus.floor import validate_map
+
+    g = _floor_copy()
+    g.nodes["R102"]["label"] = g.nodes["R101"]["label"]
+    problems = [str(p) for p in validate_map(g, "m.json")]
+    assert problems == ["m.json: nodes R101, R102: rooms share the label '101' (a goal named by its room number would be ambiguous)"]
+
+
+@pytest.mark.parametrize("node, message", [
+    ("R101", "'R101' is a room node; a start pose stands on a hallway"),
+    ("NOPE", "'NOPE' is not a node of this map"),
+])
+def test_start_nodes_must_be_hallway_nodes_of_the_map(node: str, message: str) -> None:
+    from corpus.floor import validate_map
+
+    g = _floor_copy()
+    g.graph["start_nodes"] = [*g.graph["start_nodes"], node]
+    assert [str(p) for p in validate_map(g, "m.json")] == [f"m.json: graph, start_nodes: {message}"]
