@@ -153,7 +153,8 @@ def format_stats(stats: CorpusStats, title: str = "") -> str:
     figures = [
         ("instructions", f"{stats.instructions}", f"{p['instructions']}"),
         ("with a gold annotation", f"{stats.annotated}", f"{p['instructions']}"),
-        ("actions per instruction", f"{stats.actions_per_instruction:.2f}", f"{p['actions_per_instruction']:.2f}"),
+        ("actions per instruction", f"{stats.actions_per_instruction:.2f}" if stats.annotated else "-",
+         f"{p['actions_per_instruction']:.2f}"),
         ("segments with a period inside", pct, paper_pct),
         ("routes (start pose, goal)", f"{stats.routes}", f"{p['routes']}"),
         ("instructions per route", f"{stats.instructions_per_route:.1f}", f"{p['instructions_per_route']:.1f}"),

@@ -158,3 +158,13 @@ def test_start_nodes_must_be_hallway_nodes_of_the_map(node: str, message: str) -
     g = _floor_copy()
     g.graph["start_nodes"] = [*g.graph["start_nodes"], node]
     assert [str(p) for p in validate_map(g, "m.json")] == [f"m.json: graph, start_nodes: {message}"]
+
+
+def test_stats_without_gold_show_no_actions_per_instruction() -> None:
+    from corpus.dataset import Dataset, load_dataset
+    from corpus.stats import corpus_stats, format_stats
+
+    bundled = load_dataset(verify=False)
+    text = format_stats(corpus_stats(Dataset(bundled.instructions[:5], (), bundled.maps)))
+    line = next(x for x in text.splitlines() if x.startswith("actions per instruction"))
+    assert line.split()[-2:] == ["-", "1.96"]  # not "0.00": nothing is annotated
