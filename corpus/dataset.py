@@ -525,8 +525,14 @@ def save_dataset(dataset: Dataset, folder: str | os.PathLike[str], *, verify: bo
     )
     from corpus.store import atomic_write_files
 
-    (target / MAPS_FOLDER).mkdir(parents=True, exist_ok=True)
-    atomic_write_files(payloads)  # all staged first: a failed write leaves the old dataset whole
+    try:
+        (target / MAPS_FOLDER).mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise WayframeError(f"{target}: cannot create the dataset folder: {err.strerror or err}") from None
+    try:
+        atomic_write_files(payloads)  # all staged first: a failed write leaves the old dataset whole
+    except OSError as err:  # a full disk, no permission: one line naming the folder
+        raise WayframeError(f"{target}: dataset not saved (the old files are untouched): {err.strerror or err}") from err
     for stale in (target / MAPS_FOLDER).glob("*.json"):
         if stale.stem not in dataset.maps:  # the folder holds exactly this dataset
             stale.unlink()

@@ -83,8 +83,8 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 def atomic_write_files(files: Mapping[str | os.PathLike[str], bytes]) -> None:
     """Replace several files together: every one is written and fsynced to a temporary file first,
     and only then are they all renamed into place. A failure while writing (a full disk, a bad
-    folder) leaves every old file untouched; only a crash during the final renames, a window of a
-    few system calls, can leave some files new and others old."""
+    folder) leaves every old file untouched (and re-raises); only a crash during the final renames,
+    a window of a few system calls, can leave some files new and others old."""
     staged: list[tuple[Path, Path]] = []
     try:
         for path, data in files.items():

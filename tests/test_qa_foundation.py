@@ -96,7 +96,7 @@ def test_a_failed_save_leaves_the_old_dataset_whole(tmp_path, monkeypatch: pytes
         real_fsync(fd)
 
     monkeypatch.setattr(os, "fsync", failing_fsync)
-    with pytest.raises(OSError, match="No space left"):
+    with pytest.raises(WayframeError, match=r"dataset not saved \(the old files are untouched\): No space left on device"):
         save_dataset(smaller, folder)
     monkeypatch.setattr(os, "fsync", real_fsync)
     after = {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
@@ -168,3 +168,12 @@ def test_stats_without_gold_show_no_actions_per_instruction() -> None:
     text = format_stats(corpus_stats(Dataset(bundled.instructions[:5], (), bundled.maps)))
     line = next(x for x in text.splitlines() if x.startswith("actions per instruction"))
     assert line.split()[-2:] == ["-", "1.96"]  # not "0.00": nothing is annotated
+
+
+def test_synthesize_into_a_folder_that_cannot_be_created_is_one_line(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    assert main(["corpus", "synthesize", "--out", str(blocker / "sub"), "--instructions", "3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"wayframe: error: {blocker / 'sub'}: cannot create the dataset folder: Not a directory"]
+    assert blocker.read_text() == "not a folder"
