@@ -241,6 +241,11 @@ def _safe_map_id(map_id: str) -> bool:
     return bool(map_id) and not map_id.startswith(".") and all(c.isalnum() or c in "_-." for c in map_id)
 
 
+_EXPECTED_TABLE = {INSTRUCTIONS_FILE: "instructions", ANNOTATIONS_FILE: "annotations",
+                   "nodes.parquet": "map_nodes", "edges.parquet": "map_edges"}
+"""The table a file of a dataset or map folder must hold, by its name (other names: any table)."""
+
+
 def validate_path(path: str | os.PathLike[str]) -> list[Problem]:
     """Every problem of what `path` names: a dataset folder (with gold follow-ability), a single
     Wayframe Parquet table, a map JSON file or a map folder (nodes.parquet + edges.parquet)."""
@@ -258,7 +263,7 @@ def validate_path(path: str | os.PathLike[str]) -> list[Problem]:
     if suffix == ".json":
         return _load_map_file(p)[1]
     if suffix == ".parquet":
-        table, problems = open_table(p, None)
+        table, problems = open_table(p, _EXPECTED_TABLE.get(p.name))
         if table is None:
             return problems
         from schema.tables import table_name_of

@@ -177,3 +177,17 @@ def test_synthesize_into_a_folder_that_cannot_be_created_is_one_line(tmp_path, c
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"wayframe: error: {blocker / 'sub'}: cannot create the dataset folder: Not a directory"]
     assert blocker.read_text() == "not a folder"
+
+
+def test_validate_a_misnamed_table_file(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    """An instructions table saved as edges.parquet was reported valid."""
+    import shutil
+
+    from corpus.dataset import DEFAULT_FOLDER
+
+    shutil.copy(DEFAULT_FOLDER / "instructions.parquet", tmp_path / "edges.parquet")
+    shutil.copy(DEFAULT_FOLDER / "instructions.parquet", tmp_path / "my-copy.parquet")
+    assert main(["corpus", "validate", str(tmp_path / "edges.parquet")]) == 1
+    assert capsys.readouterr().out.splitlines()[0] == (
+        f"{tmp_path / 'edges.parquet'}: holds a 'instructions' table, expected 'map_edges'")
+    assert main(["corpus", "validate", str(tmp_path / "my-copy.parquet")]) == 0  # any other name: any table
