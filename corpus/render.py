@@ -46,6 +46,8 @@ STYLES: Mapping[str, str] = MappingProxyType(
 """Style-class character -> style name (the UI maps names to colours)."""
 
 MIN_WIDTH, MIN_HEIGHT = 20, 8
+MAX_WIDTH, MAX_HEIGHT = 1000, 1000
+"""No terminal is larger; a typo such as `--width 1000000` is refused instead of filling memory."""
 CELL_ASPECT = 2.0
 """A terminal cell is about twice as tall as it is wide; used to pick arrows and line characters."""
 GOAL_MARK = "◆"
@@ -135,6 +137,8 @@ def render_map(
     walked, in order), the goal marker and highlighted nodes on top. Unknown node ids are an error."""
     if width < MIN_WIDTH or height < MIN_HEIGHT:
         raise WayframeError(f"map rendering needs at least {MIN_WIDTH}x{MIN_HEIGHT} characters, got {width}x{height}")
+    if width > MAX_WIDTH or height > MAX_HEIGHT:
+        raise WayframeError(f"map rendering takes at most {MAX_WIDTH}x{MAX_HEIGHT} characters, got {width}x{height}")
     layer = _static_layer(graph, width, height)
     for node in (*route, *highlight, *((pose.node,) if pose else ()), *((goal,) if goal else ())):
         if node not in layer.cells:

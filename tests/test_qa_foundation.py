@@ -191,3 +191,9 @@ def test_validate_a_misnamed_table_file(tmp_path, capsys: pytest.CaptureFixture[
     assert capsys.readouterr().out.splitlines()[0] == (
         f"{tmp_path / 'edges.parquet'}: holds a 'instructions' table, expected 'map_edges'")
     assert main(["corpus", "validate", str(tmp_path / "my-copy.parquet")]) == 0  # any other name: any table
+
+
+def test_map_show_refuses_a_huge_size_instead_of_filling_memory(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["map", "show", "--width", "1000000"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "wayframe: error: map rendering takes at most 1000x1000 characters, got 1000000x40")
