@@ -16,6 +16,8 @@ Choices where SPEC §3 leaves room:
   direction (sweeping outward from straight ahead), then by neighbour id for exact geometric ties.
 - A hall edge or doorway pointing straight back (180 degrees) is on neither side.
 - A door node may also be a junction: its side halls and its door both count at that node.
+- From a room pose every frame is infeasible, even when the room has a second doorway: SPEC §3
+  allows leaving by another doorway but does not say how (the default floor has no such room).
 """
 from __future__ import annotations
 
