@@ -30,11 +30,10 @@ import networkx as nx
 
 from corpus.store import atomic_folder, atomic_write_bytes, atomic_write_text
 from schema.errors import Problem, ValidationError, WayframeError
+from schema.tables import EDGE_KINDS, NODE_KINDS
 
-NODE_KINDS: tuple[str, ...] = ("junction", "end", "door", "room")
 HALL_KINDS: frozenset[str] = frozenset({"junction", "end", "door"})
 """Node kinds that lie on a hallway (a pose may stand on them)."""
-EDGE_KINDS: tuple[str, ...] = ("hall", "doorway")
 NODE_FIELDS: tuple[str, ...] = ("kind", "x", "y", "label", "area")
 GRAPH_META_KEY = b"wayframe.graph"
 POSITION_DECIMALS = 3

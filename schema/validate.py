@@ -15,10 +15,8 @@ import pyarrow.compute as pc
 
 from schema.errors import Problem
 from schema.frames import VALID_FRAMES
-from schema.tables import KNOWN_VERSIONS, STATUSES, TABLES, table_name_of, version_of
+from schema.tables import EDGE_KINDS, KNOWN_VERSIONS, NODE_KINDS, STATUSES, TABLES, table_name_of, version_of
 
-NODE_KINDS: frozenset[str] = frozenset({"junction", "end", "door", "room"})
-EDGE_KINDS: frozenset[str] = frozenset({"hall", "doorway"})
 _FRAME_STRINGS: frozenset[str] = frozenset(str(f) for f in VALID_FRAMES)
 
 
