@@ -197,3 +197,12 @@ def test_map_show_refuses_a_huge_size_instead_of_filling_memory(capsys: pytest.C
     assert main(["map", "show", "--width", "1000000"]) == 2
     assert capsys.readouterr().err.strip() == (
         "wayframe: error: map rendering takes at most 1000x1000 characters, got 1000000x40")
+
+
+def test_synthesize_will_not_overwrite_the_bundled_corpus_with_another_config(capsys: pytest.CaptureFixture[str]) -> None:
+    from corpus.dataset import DEFAULT_FOLDER
+
+    before = (DEFAULT_FOLDER / "instructions.parquet").read_bytes()
+    assert main(["corpus", "synthesize", "--seed", "5", "--instructions", "3", "--out", str(DEFAULT_FOLDER)]) == 2
+    assert "non-default configuration needs --out DIR other than the bundled corpus" in capsys.readouterr().err
+    assert (DEFAULT_FOLDER / "instructions.parquet").read_bytes() == before

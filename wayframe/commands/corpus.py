@@ -71,12 +71,10 @@ def run_synthesize(args: argparse.Namespace) -> int:
 
     names = ("seed", "instructions", "givers", "start_poses", "routes_per_start", *_KNOB_HELP)
     config = replace(SynthesisConfig(), **{k: getattr(args, k) for k in names if getattr(args, k) is not None})
-    out = args.out
-    if out is None:
-        if config != SynthesisConfig():
-            raise WayframeError("corpus synthesize: a non-default configuration needs --out DIR "
-                                "(the bundled corpus is written only from the default one)")
-        out = DEFAULT_FOLDER
+    out = DEFAULT_FOLDER if args.out is None else Path(args.out)
+    if config != SynthesisConfig() and out.resolve() == DEFAULT_FOLDER.resolve():
+        raise WayframeError("corpus synthesize: a non-default configuration needs --out DIR other than the "
+                            "bundled corpus (it is written only from the default one)")
     if Path(out).exists() and not Path(out).is_dir():
         raise WayframeError(f"corpus synthesize: --out {out}: is a file, not a dataset folder")
     t0 = time.perf_counter()
