@@ -1,9 +1,15 @@
 """The model `wayframe follow` (and the annotation UI's warm start) uses without `--model`.
 
-Trained on the bundled corpus the first time it is asked for, then cached as a model file under
-`$WAYFRAME_CACHE` (default `~/.cache/wayframe/models/`), keyed by system, the dataset's content
-hash and the wayframe version: a changed corpus or a new release trains afresh, anything else
-loads in well under a second. A cached file that fails to load is retrained and replaced.
+The default system (`fs-backend`) is shipped trained (seed 0, default epochs) on the bundled
+corpus as `model/data/fs-backend.npz`, so a fresh install needs no training. The shipped file is
+used only while its recorded training-data hash equals the bundled corpus's content hash and its
+wayframe and format versions are this installation's; otherwise (and for the other systems) the
+model is trained on the bundled corpus the first time it is asked for, then cached as a model
+file under `$WAYFRAME_CACHE` (default `~/.cache/wayframe/models/`), keyed by system, the dataset's
+content hash and the wayframe version. A cached file that fails to load is retrained and replaced.
+
+Regenerate the shipped file after changing the corpus, the features or a model:
+`python -m model.default_model --write` (`--check` says whether it is current).
 """
 from __future__ import annotations
 
@@ -13,12 +19,46 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from model.modelfile import TrainingInfo, load_model, save_model, wayframe_version
+from model.modelfile import FORMAT_VERSION, TrainingInfo, load_model, read_model, save_model, wayframe_version
 from model.systems import system_spec
 from schema.errors import WayframeError
 
 DEFAULT_SYSTEM = "fs-backend"
+SHIPPED_DIR = Path(__file__).resolve().parent / "data"
+SHIPPED_SYSTEMS = (DEFAULT_SYSTEM,)
 _LOCK = threading.Lock()
+
+
+def shipped_path(system: str = DEFAULT_SYSTEM) -> Path:
+    """Where the model trained on the bundled corpus is shipped (only `SHIPPED_SYSTEMS` are)."""
+    return SHIPPED_DIR / f"{system}.npz"
+
+
+def shipped_problem(meta: Any, system: str, dataset_hash: str) -> str:
+    """Why a shipped file's metadata do not fit this installation and corpus ("" when they do)."""
+    training = meta.get("training") or {}
+    if meta.get("system") != system:
+        return f"it holds a {meta.get('system')} model, not {system}"
+    if training.get("dataset_hash") != dataset_hash:
+        return (f"it was trained on data with hash {str(training.get('dataset_hash'))[:16]}, the bundled "
+                f"corpus hashes to {dataset_hash[:16]}")
+    if meta.get("wayframe_version") != wayframe_version():
+        return f"it was written by wayframe {meta.get('wayframe_version')}, this is {wayframe_version()}"
+    if meta.get("format_version") != FORMAT_VERSION:
+        return f"model file format {meta.get('format_version')}, this wayframe writes {FORMAT_VERSION}"
+    return ""
+
+
+def shipped_model(system: str, dataset_hash: str) -> Any | None:
+    """The shipped model of `system` when it is current for the bundled corpus, else None."""
+    path = shipped_path(system)
+    if system not in SHIPPED_SYSTEMS or not path.is_file():
+        return None
+    try:
+        loaded = read_model(path)
+    except WayframeError:
+        return None
+    return None if shipped_problem(loaded.meta, system, dataset_hash) else loaded.model
 
 
 def cache_dir() -> Path:
@@ -41,6 +81,9 @@ def default_model(system: str = DEFAULT_SYSTEM, *, on_train: Callable[[str], Non
     dataset = load_dataset(None, verify=False)
     digest = dataset.content_hash()
     with _LOCK:  # one training per process even when the UI and a worker ask at once
+        shipped = shipped_model(system, digest)
+        if shipped is not None:
+            return shipped
         path = cache_path(system, digest)
         if path.exists():
             try:
@@ -64,3 +107,51 @@ def _train_and_cache(system: str, dataset: Any, digest: str, path: Path,
     except (OSError, WayframeError):
         pass  # a read-only cache only costs the training time next run
     return model
+
+
+def train_default(system: str = DEFAULT_SYSTEM) -> tuple[Any, TrainingInfo]:
+    """Train `system` exactly as the shipped file is made: bundled corpus, seed 0, default epochs."""
+    from corpus.dataset import load_dataset
+    from model.systems import train_system
+
+    dataset = load_dataset(None, verify=False)
+    examples = dataset.examples()
+    model = train_system(system, examples, dataset.maps, seed=0)
+    return model, TrainingInfo.of(examples, "bundled corpus", dataset.content_hash())
+
+
+def write_shipped(system: str = DEFAULT_SYSTEM) -> Path:
+    """Retrain `system` on the bundled corpus and write it as the shipped file (atomically)."""
+    model, training = train_default(system)
+    SHIPPED_DIR.mkdir(exist_ok=True)
+    return save_model(model, shipped_path(system), training)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m model.default_model --write | --check`."""
+    import argparse
+
+    from corpus.dataset import load_dataset
+
+    parser = argparse.ArgumentParser(prog="python -m model.default_model",
+                                     description="Regenerate or check the shipped default model.")
+    group = parser.add_mutually_exclusive_group(required=True)
+    group.add_argument("--write", action="store_true", help=f"retrain and write {shipped_path()}")
+    group.add_argument("--check", action="store_true", help="say whether the shipped file is current")
+    args = parser.parse_args(argv)
+    path = shipped_path()
+    if args.write:
+        write_shipped()
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+        return 0
+    digest = load_dataset(None, verify=False).content_hash()
+    try:
+        problem = shipped_problem(read_model(path).meta, DEFAULT_SYSTEM, digest)
+    except WayframeError as err:
+        problem = str(err)
+    print(f"{path}: " + (f"stale: {problem}" if problem else "current for the bundled corpus"))
+    return 1 if problem else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
