@@ -135,6 +135,7 @@ def read_model(path: str | os.PathLike[str]) -> LoadedModel:
     if p.is_dir():
         raise WayframeError(f"{p}: is a folder, not a model file")
     where = str(p)
+    _check_archive(p, where)
     try:
         with np.load(p, allow_pickle=False) as npz:
             names = set(npz.files)
@@ -144,7 +145,13 @@ def read_model(path: str | os.PathLike[str]) -> LoadedModel:
             arrays = _read_arrays(npz, names, meta, where)
     except WayframeError:
         raise
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as err:
+    except ValueError as err:
+        if "pickle" in str(err):  # numpy's message suggests loading it unsafely: never
+            raise WayframeError(f"{where}: holds pickled (object) data, which a Wayframe model file never "
+                                f"does; it is not loaded") from None
+        raise WayframeError(f"{where}: not a readable Wayframe model file (corrupt or truncated: "
+                            f"{type(err).__name__}: {_one_line(err)})") from None
+    except (zipfile.BadZipFile, EOFError, OSError, KeyError) as err:
         raise WayframeError(f"{where}: not a readable Wayframe model file (corrupt or truncated: "
                             f"{type(err).__name__}: {_one_line(err)})") from None
     system = meta["system"]
@@ -155,6 +162,20 @@ def read_model(path: str | os.PathLike[str]) -> LoadedModel:
     except (ValueError, KeyError, TypeError, IndexError) as err:
         raise WayframeError(f"{where}: the data do not make a {system} model ({_one_line(err)})") from None
     return LoadedModel(model, meta)
+
+
+def _check_archive(p: Path, where: str) -> None:
+    """Refuse an empty file or one that is not a zip (.npz) archive before numpy guesses at it
+    (numpy would try to unpickle it and answer with advice to load it unsafely)."""
+    try:
+        with p.open("rb") as handle:
+            head = handle.read(4)
+    except OSError as err:
+        raise WayframeError(f"{where}: cannot read the model file ({_one_line(err)})") from None
+    if not head:
+        raise WayframeError(f"{where}: empty file, not a Wayframe model file")
+    if head != b"PK\x03\x04":
+        raise WayframeError(f"{where}: not a Wayframe model file (not an .npz archive)")
 
 
 def _parse_meta(raw: np.ndarray, where: str) -> dict[str, Any]:

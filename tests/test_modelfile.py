@@ -93,7 +93,7 @@ def test_refuses_missing_truncated_and_non_model_files(tmp_path, perceptron_file
     (tmp_path / "cut.npz").write_bytes(data[: len(data) // 2])
     _expect_refused(tmp_path / "cut.npz", "corrupt or truncated")
     (tmp_path / "text.npz").write_text("hello")
-    _expect_refused(tmp_path / "text.npz", "not a readable Wayframe model file")
+    _expect_refused(tmp_path / "text.npz", "not a Wayframe model file (not an .npz archive)")
     buf = io.BytesIO()
     np.savez(buf, weights=np.zeros(3))
     (tmp_path / "foreign.npz").write_bytes(buf.getvalue())
