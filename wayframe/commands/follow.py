@@ -13,8 +13,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="segment an instruction into action frames and follow it on the map",
         description="Print the segments the model finds with their frames, the route on the map and "
                     "the destination room, or at which frame following fails and why (exit status 1). "
-                    "Without --model the default model (fs-backend trained on the bundled corpus, cached "
-                    "under $WAYFRAME_CACHE or ~/.cache/wayframe) is used.",
+                    "Without --model the default model is used: fs-backend trained on the bundled corpus "
+                    "(shipped with wayframe; other systems are trained once and cached under "
+                    "$WAYFRAME_CACHE or ~/.cache/wayframe).",
     )
     p.add_argument("text", help='the instruction, e.g. "take the second door on the left"')
     p.add_argument("--pose", metavar="NODE@HEADING", default=None,
@@ -45,6 +46,13 @@ def run(args: argparse.Namespace) -> int:
 
     if not 1 <= args.k <= 5:
         raise WayframeError(f"-k {args.k}: must be between 1 and 5")
+    if not args.no_map:
+        from corpus.render import MAX_HEIGHT, MAX_WIDTH, MIN_HEIGHT, MIN_WIDTH
+
+        if not (MIN_WIDTH <= args.width <= MAX_WIDTH and MIN_HEIGHT <= args.height <= MAX_HEIGHT):
+            # checked before any work, so that no partial answer is printed above the error
+            raise WayframeError(f"--width {args.width} --height {args.height}: map rendering needs at least "
+                                f"{MIN_WIDTH}x{MIN_HEIGHT} and at most {MAX_WIDTH}x{MAX_HEIGHT} characters")
     tokens = list(token_texts(args.text))
     if not tokens:
         raise WayframeError("the instruction is empty: nothing to follow")
