@@ -94,14 +94,17 @@ def run_synthesize(args: argparse.Namespace) -> int:
 
 
 def run_stats(args: argparse.Namespace) -> int:
-    from corpus.dataset import load_dataset, resolve_spec
-    from corpus.stats import corpus_stats, format_stats
+    from corpus.dataset import resolve_spec
+    from corpus.stats import format_stats, table_stats
+    from corpus.versions import read_checked
 
     folder = resolve_spec(args.dataset)
-    ds = load_dataset(args.dataset)
-    title = (f"dataset {folder}: {len(ds.instructions)} instructions\n"
+    # The two tables, checked column-wise (layout, references, gold follow-able): building the
+    # Python objects of load_dataset took 20-40 s at 100,000 instructions.
+    instructions, annotations, _ = read_checked(folder)
+    title = (f"dataset {folder}: {instructions.num_rows} instructions\n"
              "paper = Shimizu & Haas (2009), Table 1 and section 3, on their own corpus\n")
-    print(format_stats(corpus_stats(ds), title=title))
+    print(format_stats(table_stats(instructions, annotations), title=title))
     return 0
 
 

@@ -1,0 +1,67 @@
+"""Acceptance review of issue 6 (dataset management): one test per defect found, each failing
+before its fix."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import corpus.dataset
+from corpus.dataset import DEFAULT_FOLDER, load_dataset
+from corpus.stats import corpus_stats, format_stats
+from corpus.versions import export_version
+from tests.test_versions_helpers import make_dataset, write_dataset
+from wayframe.cli import main
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _old_stats_output(folder: Path) -> str:
+    """What `corpus stats` printed when it went through load_dataset (the reference output)."""
+    ds = load_dataset(folder)
+    title = (f"dataset {folder}: {len(ds.instructions)} instructions\n"
+             "paper = Shimizu & Haas (2009), Table 1 and section 3, on their own corpus\n")
+    return format_stats(corpus_stats(ds), title=title) + "\n"
+
+
+def test_corpus_stats_reads_the_tables_not_the_python_objects(capsys, tmp_path, monkeypatch) -> None:
+    ws = write_dataset(tmp_path / "ws", make_dataset(12, ("alice", "bob"), disagree=0.5))
+    root = tmp_path / "exports"
+    spec = export_version(ws, name="corpus", root=root).spec
+    expected = {"bundled": _old_stats_output(DEFAULT_FOLDER), "version": _old_stats_output(root / "corpus" / "v1")}
+
+    def slow_path(*args: object, **kwargs: object) -> None:
+        raise AssertionError("corpus stats must not build the dataset's Python objects")
+
+    monkeypatch.setattr(corpus.dataset, "load_dataset", slow_path)
+    monkeypatch.setenv("WAYFRAME_EXPORTS", str(root))
+    code, out, err = run(capsys, "corpus", "stats", str(DEFAULT_FOLDER))
+    assert (code, err) == (0, "") and out == expected["bundled"]
+    code, out, err = run(capsys, "corpus", "stats", spec)
+    assert (code, err) == (0, "") and out == expected["version"]
+
+
+def test_corpus_stats_refuses_a_bad_table_layout_naming_the_file(capsys, tmp_path) -> None:
+    import pyarrow as pa
+
+    from corpus.store import read_table, write_table
+
+    ws = write_dataset(tmp_path / "ws", make_dataset(6, ("alice",)))
+    inst = read_table(ws / "instructions.parquet", "instructions")
+    # an annotations table where the instructions table belongs
+    write_table(read_table(ws / "annotations.parquet", "annotations"), ws / "instructions.parquet", "annotations")
+    code, out, err = run(capsys, "corpus", "stats", str(ws))
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "instructions.parquet" in err
+    # a gold segment beyond the instruction's tokens: refused, not an IndexError
+    write_table(inst, ws / "instructions.parquet", "instructions")
+    ann = read_table(ws / "annotations.parquet", "annotations").to_pylist()
+    ann[0]["segments"][0]["end"] = 999
+    write_table(pa.Table.from_pylist(ann, schema=read_table(ws / "annotations.parquet", "annotations").schema),
+                ws / "annotations.parquet", "annotations")
+    code, out, err = run(capsys, "corpus", "stats", str(ws))
+    assert code == 2 and out == "" and "annotations.parquet row 0" in err and "Traceback" not in err
