@@ -120,10 +120,16 @@ def main() -> None:
         timed("corpus stats (table_stats)", lambda: table_stats(read_table(r2.path / "instructions.parquet", "instructions"),
                                                                read_table(r2.path / "annotations.parquet", "annotations")), ref)
         env = {**os.environ, "WAYFRAME_EXPORTS": str(root)}
-        cli = [sys.executable, "-m", "wayframe.cli", "corpus", "stats", r2.spec]
-        t = time.perf_counter()
-        subprocess.run(cli, check=True, env=env, stdout=subprocess.DEVNULL)
-        print(f"  {'wayframe corpus stats ' + r2.spec:<34} wall {time.perf_counter() - t:7.2f} s   (whole command, new process)")
+        for spec in (r2.spec, str(ws)):
+            # the CLI path (`run_stats`: resolve the spec, read and check both tables, table_stats, print)
+            cli = [sys.executable, "-m", "wayframe.cli", "corpus", "stats", spec]
+            wall, before = time.perf_counter(), os.times()
+            subprocess.run(cli, check=True, env=env, stdout=subprocess.DEVNULL)
+            after = os.times()
+            cpu = (after.children_user - before.children_user) + (after.children_system - before.children_system)
+            label = "wayframe corpus stats " + ("NAME@v2" if spec == r2.spec else "WORKSPACE")
+            print(f"  {label:<34} wall {time.perf_counter() - wall:7.2f} s   cpu {cpu:7.2f} s"
+                  f"   cpu x{cpu / ref:6.1f} reference   (whole command, new process)")
 
 
 if __name__ == "__main__":
