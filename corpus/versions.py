@@ -234,18 +234,28 @@ def read_checked(folder: str | os.PathLike[str], refusal: str = "invalid dataset
     """A dataset folder's instructions and annotations tables and its maps, checked column-wise
     (`check_tables`); ValidationError listing every problem, prefixed `<folder>: <refusal>`."""
     from corpus.agreement import folder_maps
-    from corpus.dataset import annotations_to_table
     from corpus.store import read_table
 
     source = Path(folder)
     instructions = read_table(source / "instructions.parquet", "instructions")
-    ann_path = source / "annotations.parquet"
-    annotations = read_table(ann_path, "annotations") if ann_path.exists() else annotations_to_table([])
+    annotations = read_annotations(source)
     maps = folder_maps(source)
     problems = check_tables(instructions, annotations, maps, str(source))
     if problems:
         raise ValidationError(problems, f"{source}: {refusal}")
     return instructions, annotations, maps
+
+
+def read_annotations(folder: Path) -> Any:
+    """A folder's annotations table. A workspace may have none yet (an empty table); a version
+    always has one, so there a missing file is an error naming it, not an empty table."""
+    from corpus.dataset import annotations_to_table
+    from corpus.store import read_table
+
+    path = folder / "annotations.parquet"
+    if path.exists() or (folder / MANIFEST).exists():
+        return read_table(path, "annotations")
+    return annotations_to_table([])
 
 
 def _manifest(instructions: Any, annotations: Any, maps: dict[str, Any], *, name: str, number: int,
@@ -601,10 +611,7 @@ def diff_datasets(a: str | os.PathLike[str], b: str | os.PathLike[str],
     edited.sort()
 
     def table(folder: Path, inst: Any) -> pd.DataFrame:
-        path = folder / "annotations.parquet"
-        if not path.exists():
-            return pd.DataFrame(columns=["instruction_id", "annotator", "key", "gold", "status"])
-        rows, _ = annotation_rows(inst, read_table(path, "annotations"), statuses=None)
+        rows, _ = annotation_rows(inst, read_annotations(folder), statuses=None)
         return rows[["instruction_id", "annotator", "key", "gold", "status"]]
 
     ra, rb = table(fa, ia), table(fb, ib)

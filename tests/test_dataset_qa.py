@@ -65,3 +65,25 @@ def test_corpus_stats_refuses_a_bad_table_layout_naming_the_file(capsys, tmp_pat
                 ws / "annotations.parquet", "annotations")
     code, out, err = run(capsys, "corpus", "stats", str(ws))
     assert code == 2 and out == "" and "annotations.parquet row 0" in err and "Traceback" not in err
+
+
+def test_diff_of_a_version_missing_its_annotations_is_an_error_not_an_empty_table(capsys, tmp_path) -> None:
+    import os
+    import shutil
+
+    ws = write_dataset(tmp_path / "ws", make_dataset(8, ("alice", "bob")))
+    root = tmp_path / "exports"
+    v1 = export_version(ws, name="corpus", root=root)
+    damaged = v1.path / "annotations.parquet"
+    os.chmod(v1.path, 0o755)
+    damaged.unlink()
+    code, out, err = run(capsys, "dataset", "diff", "corpus@v1", str(ws), "--exports", str(root))
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert str(damaged) in err and "no such file" in err
+    # a workspace with nothing annotated yet still diffs (no annotations.parquet there is normal)
+    fresh = tmp_path / "fresh"
+    fresh.mkdir()
+    shutil.copy(ws / "instructions.parquet", fresh / "instructions.parquet")
+    shutil.copytree(ws / "maps", fresh / "maps")
+    code, out, err = run(capsys, "dataset", "diff", str(fresh), str(fresh))
+    assert code == 0 and err == "" and "0 annotation change(s)" in out
