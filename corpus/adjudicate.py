@@ -184,7 +184,7 @@ def adjudicate_workspace(workspace: str | os.PathLike[str], *, rule: str = "unan
     """Compact the workspace's journals, adjudicate, write the gold flags and the queue (atomically,
     under the compaction lock). `dry_run` writes nothing."""
     from corpus.agreement import folder_maps
-    from corpus.store import atomic_write_text, read_table, write_table
+    from corpus.store import atomic_write_files, read_table, table_to_bytes
     from corpus.workspace import _compact_lock, compact
 
     ws = Path(workspace)
@@ -202,19 +202,28 @@ def adjudicate_workspace(workspace: str | os.PathLike[str], *, rule: str = "unan
         annotations = read_table(ann_path, "annotations")
         result = adjudicate(instructions, annotations, maps, rule=rule, adjudicator=adjudicator)
         if not dry_run:
+            if queue is None:
+                queue_path.parent.mkdir(exist_ok=True)  # WORKSPACE/queues; a --queue folder must exist
+            lines = "".join(json.dumps(d.queue_line, ensure_ascii=False) + "\n" for d in result.disagreements)
+            files = {queue_path: lines.encode("utf-8")}
             if result.changed:
-                write_table(result.annotations, ann_path, "annotations")
-            queue_path.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write_text(queue_path, "".join(json.dumps(d.queue_line, ensure_ascii=False) + "\n"
-                                                  for d in result.disagreements))
+                files[ann_path] = table_to_bytes(result.annotations, "annotations", str(ann_path))
+            # Both staged before either is replaced: a bad queue path leaves the gold flags untouched.
+            atomic_write_files(files)
     return result, queue_path
 
 
 def read_queue(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """The queue's entries (for the UI): each has at least `id`, `reason` and `candidates`."""
     p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise WayframeError(f"{p}: no such adjudication queue (write it with `wayframe dataset adjudicate`)") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise WayframeError(f"{p}: cannot read the adjudication queue ({err})") from None
     out = []
-    for number, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1):
+    for number, line in enumerate(text.splitlines(), 1):
         if not line.strip():
             continue
         try:

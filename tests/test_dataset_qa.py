@@ -87,3 +87,25 @@ def test_diff_of_a_version_missing_its_annotations_is_an_error_not_an_empty_tabl
     shutil.copytree(ws / "maps", fresh / "maps")
     code, out, err = run(capsys, "dataset", "diff", str(fresh), str(fresh))
     assert code == 0 and err == "" and "0 annotation change(s)" in out
+
+
+def test_adjudicate_with_a_queue_in_a_missing_folder_writes_nothing(capsys, tmp_path) -> None:
+    ws = write_dataset(tmp_path / "ws", make_dataset(12, ("alice", "bob"), disagree=0.5))
+    before = (ws / "annotations.parquet").read_bytes()
+    queue = tmp_path / "no" / "such" / "q.jsonl"
+    code, out, err = run(capsys, "dataset", "adjudicate", str(ws), "--rule", "majority", "--queue", str(queue))
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert str(queue.parent) in err and "does not exist" in err
+    assert not (tmp_path / "no").exists()  # no folder made up from a typo
+    assert (ws / "annotations.parquet").read_bytes() == before  # gold flags not written without the queue
+    code, out, _ = run(capsys, "dataset", "adjudicate", str(ws), "--rule", "majority")
+    assert code == 0 and (ws / "queues" / "adjudication.jsonl").is_file()
+    assert (ws / "annotations.parquet").read_bytes() != before  # this workspace did need gold flags changed
+
+
+def test_read_queue_of_a_missing_file_is_one_line_error(tmp_path) -> None:
+    from corpus.adjudicate import read_queue
+    from schema.errors import WayframeError
+
+    with pytest.raises(WayframeError, match="no such adjudication queue"):
+        read_queue(tmp_path / "adjudication.jsonl")
