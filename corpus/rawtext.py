@@ -69,7 +69,11 @@ def read_raw_csv(handle: TextIO, name: str, *, now: datetime | None = None) -> I
         for key in ("goal", "map", "area"):
             if key in fields and not str(fields[key]).strip():
                 del fields[key]
-        yield build_record(fields, line=first, raw=raw, where=where, now=now)
+        record = build_record(fields, line=first, raw=raw, where=where, now=now)
+        if not cells["text"].strip():  # an empty cell is a data error: there is nothing to annotate
+            empty = Problem(f"{where}, field text", "is empty (nothing to annotate)")
+            record = Rejected(first, raw, (empty, *(record.problems if isinstance(record, Rejected) else ())))
+        yield record
 
 
 def _csv_line(row: list[str]) -> str:

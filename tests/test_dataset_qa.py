@@ -109,3 +109,13 @@ def test_read_queue_of_a_missing_file_is_one_line_error(tmp_path) -> None:
 
     with pytest.raises(WayframeError, match="no such adjudication queue"):
         read_queue(tmp_path / "adjudication.jsonl")
+
+
+def test_raw_csv_row_with_empty_text_is_a_bad_record(capsys, tmp_path) -> None:
+    src = tmp_path / "raw.csv"
+    src.write_text('id,text,start\nr1,"turn left then enter the second door on the right",J5@0\nr2,"  ",J5@0\nr3,,BAD\n')
+    ws = tmp_path / "ws"
+    code, out, err = run(capsys, "corpus", "import", str(src), "--into", str(ws))
+    assert code == 2 and not ws.exists()
+    assert f"{src.name} line 3, field text: is empty" in err
+    assert f"{src.name} line 4, field text: is empty" in err and f"{src.name} line 4, field start" in err
