@@ -11,7 +11,7 @@ Each token gets a list of feature strings, grouped in families (prefix before `=
 | `lw[-2..+2]` | `lw[-1]=the` | neighbouring words (window of 2), `<s>`/`</s>` past the ends |
 | `bi` | `bi[-1]=the|left` | the bigram with the previous word |
 | `kw` | `kw=dir:left`, `kw[+1]=ord:2` | keyword classes: direction, ordinal, entity (door/hall), end, action verb, clause joiner |
-| `kwin` | `kwin[-3..+3]=ent:door` | keyword classes within 3 tokens (bag of classes) |
+| `kwin` | `kwin=ent:door` | keyword classes of the other tokens within 3 either side (a bag of classes) |
 | `sent` | `BOS`, `EOS`, `after_period`, `before_period` | instruction and sentence boundaries |
 
 Keyword classes are the same lists the heuristic uses (`KEYWORDS`). The vocabulary is a plain
