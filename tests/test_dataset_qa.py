@@ -119,3 +119,11 @@ def test_raw_csv_row_with_empty_text_is_a_bad_record(capsys, tmp_path) -> None:
     assert code == 2 and not ws.exists()
     assert f"{src.name} line 3, field text: is empty" in err
     assert f"{src.name} line 4, field text: is empty" in err and f"{src.name} line 4, field start" in err
+
+
+def test_diff_refuses_a_negative_limit(capsys, tmp_path) -> None:
+    ws = write_dataset(tmp_path / "ws", make_dataset(4, ("alice",)))
+    with pytest.raises(SystemExit) as exit_:
+        main(["dataset", "diff", str(ws), str(ws), "--limit", "-3"])
+    _, err = capsys.readouterr()
+    assert exit_.value.code == 2 and "--limit" in err and "'-3'" in err

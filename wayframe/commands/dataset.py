@@ -42,7 +42,7 @@ def register(subparsers: Any) -> None:
     p = sub.add_parser("diff", parents=[roots], help="instructions added, removed, re-annotated between two datasets")
     p.add_argument("a", metavar="OLD", help="NAME@vN or a dataset folder")
     p.add_argument("b", metavar="NEW", help="NAME@vN or a dataset folder")
-    p.add_argument("--limit", type=int, default=50, metavar="N", help="list at most N items per section (default 50; 0: all)")
+    p.add_argument("--limit", type=_count, default=50, metavar="N", help="list at most N items per section (default 50; 0: all)")
     p.add_argument("--json", action="store_true", help="the whole difference as JSON")
     p.set_defaults(run=run_diff)
 
@@ -84,6 +84,17 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", required=True, metavar="PATH")
     p.add_argument("--format", choices=("conll", "jsonl", "raw"), help="format of a SOURCE file (default: from its suffix)")
     p.set_defaults(run=run_convert)
+
+
+def _count(text: str) -> int:
+    """An argparse type: a whole number >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 0")
+    return value
 
 
 def _pct(x: float) -> str:
