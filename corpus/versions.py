@@ -37,6 +37,10 @@ MANIFEST_FORMAT = "wayframe-dataset-version/1"
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][\w.-]*$")
 SPEC_PATTERN = re.compile(r"^(?P<name>[A-Za-z0-9][\w.-]*)@(?:v(?P<n>\d+)|(?P<latest>latest))$")
 _VERSION_DIR = re.compile(r"^v(\d+)$")
+CONTENT_HASH_METHOD = ("corpus.versions.table_hash (wayframe-tables/1): SHA-256 of the tables' column values, "
+                       "rows sorted, and the maps' JSON; not Dataset.content_hash()")
+"""Says in every manifest which hash `content_hash` is: model files and evaluation reports record
+`Dataset.content_hash()` (a row-by-row serialization), a different number for the same content."""
 
 
 # ----------------------------------------------------------------------------- names and places
@@ -288,6 +292,7 @@ def _manifest(instructions: Any, annotations: Any, maps: dict[str, Any], *, name
         "files": files,
         "files_hash": files_hash(files),
         "content_hash": content,
+        "content_hash_method": CONTENT_HASH_METHOD,
     }
 
 

@@ -127,3 +127,19 @@ def test_diff_refuses_a_negative_limit(capsys, tmp_path) -> None:
         main(["dataset", "diff", str(ws), str(ws), "--limit", "-3"])
     _, err = capsys.readouterr()
     assert exit_.value.code == 2 and "--limit" in err and "'-3'" in err
+
+
+def test_manifest_says_which_hash_content_hash_is(capsys, tmp_path) -> None:
+    import json
+
+    from corpus import versions
+
+    ds = make_dataset(6, ("alice", "bob"))
+    ws = write_dataset(tmp_path / "ws", ds)
+    r = export_version(ws, name="corpus", root=tmp_path / "exports")
+    m = json.loads((r.path / "manifest.json").read_text())
+    assert m["content_hash"] == versions.table_hash(ds.instructions_table(), ds.annotations_table(), ds.maps)
+    assert m["content_hash"] != ds.content_hash()  # the two hashes differ: the manifest must say which it is
+    assert m["content_hash_method"].startswith("corpus.versions.table_hash") and "Dataset.content_hash" in m["content_hash_method"]
+    code, out, _ = run(capsys, "dataset", "show", "corpus@v1", "--exports", str(tmp_path / "exports"))
+    assert code == 0 and f"content   {m['content_hash']}  (versions.table_hash, not Dataset.content_hash)" in out

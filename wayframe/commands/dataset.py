@@ -149,7 +149,7 @@ def run_show(args: argparse.Namespace) -> int:
     print(f"  rows      {rows['instructions']} instructions, {rows['annotations']} annotations, "
           f"{rows['gold']} gold ({rows['gold_segments']} segments), {rows['maps']} map(s)")
     print("  annotators " + ", ".join(f"{k} {v}" for k, v in m["annotators"].items()))
-    print(f"  content   {m['content_hash']}")
+    print(f"  content   {m['content_hash']}  (versions.table_hash, not Dataset.content_hash)")
     print("  files     " + "\n            ".join(f"{rel}  {e['bytes']:>10} B  {e['sha256'][:16]}"
                                               for rel, e in m["files"].items()))
     print()
