@@ -42,6 +42,7 @@ def check_layout(schema: pa.Schema, name: str, where: str) -> list[Problem]:
         problems.append(Problem(where, f"schema version {version!r} is unknown (this Wayframe reads {known})"))
     if stored_name is not None and stored_name != name:
         problems.append(Problem(where, f"holds a {stored_name!r} table, expected {name!r}"))
+        return problems  # its columns are another table's: listing each as missing says nothing more
     expected = TABLES[name]
     for field in expected:
         index = schema.get_field_index(field.name)

@@ -188,8 +188,8 @@ def test_validate_a_misnamed_table_file(tmp_path, capsys: pytest.CaptureFixture[
     shutil.copy(DEFAULT_FOLDER / "instructions.parquet", tmp_path / "edges.parquet")
     shutil.copy(DEFAULT_FOLDER / "instructions.parquet", tmp_path / "my-copy.parquet")
     assert main(["corpus", "validate", str(tmp_path / "edges.parquet")]) == 1
-    assert capsys.readouterr().out.splitlines()[0] == (
-        f"{tmp_path / 'edges.parquet'}: holds a 'instructions' table, expected 'map_edges'")
+    assert capsys.readouterr().out.splitlines() == [  # one line, not also every map_edges column as missing
+        f"{tmp_path / 'edges.parquet'}: holds a 'instructions' table, expected 'map_edges'"]
     assert main(["corpus", "validate", str(tmp_path / "my-copy.parquet")]) == 0  # any other name: any table
 
 
