@@ -215,7 +215,11 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
         if previous.get("content_hash") == content:
             return ExportResult(previous["spec"], latest, False, previous)
     number = numbers[-1] + 1 if numbers else 1
-    (base / name).mkdir(parents=True, exist_ok=True)
+    try:
+        (base / name).mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise WayframeError(f"{base / name}: cannot create the version's folder ({err.strerror}; "
+                            f"exports root {base})") from None
     target = base / name / f"v{number}"
     with atomic_folder(target) as build:
         write_table(instructions, build / "instructions.parquet", "instructions")

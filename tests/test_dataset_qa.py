@@ -143,3 +143,12 @@ def test_manifest_says_which_hash_content_hash_is(capsys, tmp_path) -> None:
     assert m["content_hash_method"].startswith("corpus.versions.table_hash") and "Dataset.content_hash" in m["content_hash_method"]
     code, out, _ = run(capsys, "dataset", "show", "corpus@v1", "--exports", str(tmp_path / "exports"))
     assert code == 0 and f"content   {m['content_hash']}  (versions.table_hash, not Dataset.content_hash)" in out
+
+
+def test_export_into_an_exports_root_that_is_a_file_is_one_line_error(capsys, tmp_path) -> None:
+    ws = write_dataset(tmp_path / "ws", make_dataset(4, ("alice",)))
+    not_a_folder = tmp_path / "exports"
+    not_a_folder.write_text("")
+    code, out, err = run(capsys, "dataset", "export", str(ws), "--exports", str(not_a_folder))
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert err.startswith("wayframe: error:") and str(not_a_folder) in err and "Not a directory" in err
