@@ -232,12 +232,10 @@ class AnnotateApp(App[None]):
         total = len(ids) if ids is not None else len(self.ws.instructions)
         done = self.ws.done_count(ids)
         mean = self.ws.mean_seconds()
-        t = Text()
+        t = Text(no_wrap=True, overflow="ellipsis")  # three lines in a narrow panel: never wrap
         t.append(f"{done} / {total} done\n", Style(bold=True, color="#00d787"))
         t.append(f"today {self.ws.done_on(self._today())} · {'–' if mean is None else f'{mean:.1f}'} s/instr\n")
-        t.append(f"order: {self.order}", Style(color="#87afd7"))
-        if self.queue.query:
-            t.append(f" · filter: {self.queue.query}", Style(color="#ffd75f"))
+        t.append(f"order: {self.order}", Style(color="#87afd7"))  # the filter shows in its own input below
         self.queue.set_progress(t)
         self._refresh_title()
 
@@ -385,6 +383,10 @@ class AnnotateApp(App[None]):
 
     def _model_ready(self, model: Any, name: str) -> None:
         self.model_name = name
+        if self.editor is not None and self.editor.generation == 0:
+            # nothing done yet on the open instruction: its seconds count from now, not from
+            # startup (loading, or on a first run training, the model is not annotation time)
+            self.loaded_at = self._monotonic()
         if model is not None:
             self.suggester = Suggester(model, self.ws.simulator, k=self.k, name=name)
             self.suggestions_view.status = ""
@@ -554,8 +556,11 @@ class AnnotateApp(App[None]):
         self._edit(lambda ed: ed.clear_selection())
 
     def action_make(self) -> None:
-        self._edit(lambda ed: ed.make_segment())
-        self.action_set_frame()
+        ed = self.editor
+        before = None if ed is None else ed.generation
+        self._edit(lambda e: e.make_segment())
+        if ed is not None and ed.generation != before:  # a refused make keeps its message, no dialog
+            self.action_set_frame()
 
     def action_set_frame(self) -> None:
         ed = self.editor
@@ -573,7 +578,8 @@ class AnnotateApp(App[None]):
             if frame is not None:
                 self._edit(lambda e: e.set_frame(frame))
 
-        self.push_screen(FrameScreen("", f"Frame for segment {'' if i is None else i + 1} (now {current or 'none'})"), done)
+        title = "Frame for the selection" if i is None or ed.anchor is not None else f"Frame for segment {i + 1} (now {current or 'none'})"
+        self.push_screen(FrameScreen("", title), done)
 
     def action_cycle_slot(self, slot: int) -> None:
         self._edit(lambda ed: ed.cycle_slot(slot))

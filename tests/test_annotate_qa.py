@@ -1,0 +1,137 @@
+"""Acceptance-review regressions of the annotation UI (issue 5), each found by using the app in a
+terminal: the goal dialog must leave the map it previews on visible, the first instruction's
+seconds must not include the model's loading time, the progress lines must not wrap away, and a
+refused `m` keeps its reason instead of opening the frame dialog."""
+from __future__ import annotations
+
+import asyncio
+import functools
+from datetime import date
+from pathlib import Path
+
+from annotate.app import AnnotateApp
+from annotate.screens import FrameScreen, GoalScreen
+from corpus.workspace import Workspace
+from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
+
+
+def run_async(fn):
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        return asyncio.run(fn(*args, **kwargs))
+
+    return wrapper
+
+
+def overlaps(a, b) -> bool:
+    return a.x < b.right and b.x < a.right and a.y < b.bottom and b.y < a.bottom
+
+
+@run_async
+async def test_goal_dialog_leaves_the_map_visible_and_previews_on_it(tmp_path: Path) -> None:
+    for size in ((120, 36), (100, 30)):
+        ws = Workspace.open(make_tiny_workspace(tmp_path / f"ws{size[0]}"), "ana")
+        app = AnnotateApp(ws, model_loader=None, monotonic=lambda: 100.0, today=lambda: date(2026, 1, 5))
+        async with app.run_test(size=size) as pilot:
+            await settle(pilot)
+            await pilot.press("g", "t", "3", "enter")  # t3 has no goal
+            await pilot.press("G")
+            await pilot.pause()
+            assert isinstance(app.screen, GoalScreen)
+            dialog = app.screen.query_one("#goal-dialog").region
+            assert not overlaps(dialog, app.map_view.region), (size, dialog, app.map_view.region)
+            await pilot.press("down")  # the second room is highlighted, the map shows it
+            await pilot.pause()
+            assert app.map_view.highlight == "R102"
+            await pilot.press("enter")
+            await settle(pilot)
+            assert ws.goal_of(app.current) == "R102" and app.map_view.highlight is None
+        ws.close(compact_now=False)
+
+
+@run_async
+async def test_seconds_count_from_when_the_model_is_ready_not_from_startup(tmp_path: Path) -> None:
+    clock = [0.0]
+    ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "ana")
+
+    def slow_loader(say):
+        clock[0] += 120.0  # loading (or, on a first run, training) the model takes two minutes
+        return StandInModel(), "stand-in"
+
+    app = AnnotateApp(ws, model_loader=slow_loader, monotonic=lambda: clock[0], today=lambda: date(2026, 1, 5))
+    async with app.run_test(size=(120, 36)) as pilot:
+        await settle(pilot)
+        assert app.current.id == "t1" and app.editor.suggested
+        clock[0] += 7.0
+        await pilot.press("enter")
+        await settle(pilot)
+        assert ws.record("t1").seconds == 7.0
+        clock[0] += 4.0  # the next instruction counts from when it opened
+        await pilot.press("S")
+        assert ws.record("t2").seconds == 4.0
+    ws.close(compact_now=False)
+
+
+@run_async
+async def test_seconds_keep_counting_when_the_annotator_worked_before_the_model_came(tmp_path: Path) -> None:
+    clock = [0.0]
+    ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "ana")
+    app = AnnotateApp(ws, model_loader=None, monotonic=lambda: clock[0], today=lambda: date(2026, 1, 5))
+    async with app.run_test(size=(120, 36)) as pilot:
+        await settle(pilot)
+        clock[0] += 30.0
+        await pilot.press("m", "e", "l", "1", "enter")  # an edit before any model answered
+        await pilot.pause()
+        app._model_ready(StandInModel(), "stand-in")  # the model arrives late
+        await settle(pilot)
+        clock[0] += 5.0
+        await pilot.press("S")
+        assert ws.record("t1").seconds == 35.0
+    ws.close(compact_now=False)
+
+
+def progress_lines(app: AnnotateApp) -> list[str]:
+    progress = app.queue.query_one("#progress")
+    strips = progress.render_lines(progress.region.reset_offset)
+    return ["".join(seg.text for seg in strip).rstrip() for strip in strips]
+
+
+@run_async
+async def test_progress_keeps_three_whole_lines_with_a_filter_in_a_narrow_queue(tmp_path: Path) -> None:
+    ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "ana")
+    app = AnnotateApp(ws, model_loader=None, monotonic=lambda: 100.0, today=lambda: date(2026, 1, 5))
+    async with app.run_test(size=(100, 30)) as pilot:
+        await settle(pilot)
+        await pilot.press("slash", *"todo", "enter")
+        await settle(pilot)
+        lines = progress_lines(app)
+        assert lines[0].startswith("0 / 3 done") and lines[1].startswith("today 0")
+        assert lines[2] == "order: corpus", lines
+        assert app.queue.query_one("#filter").value == "todo"  # the filter shows where it is typed
+        progress = app.queue.query_one("#progress")
+        width = progress.content_size.width
+        assert width < len("order: corpus · filter: todo")  # the case that wrapped
+        # wrapped, the text took four lines in the three-line panel and its end was cut off unseen
+        assert progress.get_content_height(progress.content_size, app.size, width) == 3
+    ws.close(compact_now=False)
+
+
+@run_async
+async def test_refused_make_keeps_its_reason_and_opens_no_dialog(tmp_path: Path) -> None:
+    folder = make_tiny_workspace(tmp_path / "ws", {"e1": ("", "R101"), "t1": ("enter the second door on the left", "R102")})
+    ws = Workspace.open(folder, "ana")
+    app = AnnotateApp(ws, model_loader=None, monotonic=lambda: 100.0, today=lambda: date(2026, 1, 5))
+    async with app.run_test(size=(120, 36)) as pilot:
+        await settle(pilot)
+        assert app.current.id == "e1"
+        await pilot.press("m")
+        await pilot.pause()
+        assert not isinstance(app.screen, FrameScreen)
+        assert "no tokens" in app.message
+        await pilot.press("n", "v", "right", "f")  # a selection, then f: the dialog names the selection
+        await pilot.pause()
+        assert isinstance(app.screen, FrameScreen) and app.screen.title_text == "Frame for the selection"
+        await pilot.press("e", "l", "2", "enter")
+        await pilot.pause()
+        assert [(s.start, s.end, str(s.frame)) for s in app.editor.spans] == [(0, 2, "EDL2")]
+    ws.close(compact_now=False)
