@@ -28,6 +28,7 @@ error naming its line.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Iterable, Iterator
 from datetime import datetime
 from typing import Any, TextIO
@@ -41,6 +42,8 @@ from schema.segments import bio_to_segments, segments_to_bio
 HEADER_KEYS = ("id", "text", "giver", "route", "map", "start", "goal", "area")
 SHORTHAND_KEYS = ("annotator", "created", "gold", "status", "note")
 _ALIASES = {"map_id": "map", "start pose": "start", "start_pose": "start"}
+_HEADER_LINE = re.compile(r"^#\s*(?:" + "|".join(re.escape(k) for k in (*HEADER_KEYS, *SHORTHAND_KEYS, "annotation", *_ALIASES))
+                          + r")(?:\.json)?\s*=", re.IGNORECASE)
 
 
 def read_conll(handle: TextIO, name: str, *, now: datetime | None = None) -> Iterator[Record | Rejected]:
@@ -111,14 +114,19 @@ def _parse_block(block: list[tuple[int, str]], name: str, now: datetime | None) 
             else:
                 at(number, f"unknown header {key!r} (known: {', '.join(HEADER_KEYS + SHORTHAND_KEYS)}, annotation)")
             continue
+        if tokens and line.startswith("#") and "\t" not in line and _HEADER_LINE.match(line):
+            at(number, "a header line after the tokens (is the blank line before this instruction missing?)")
+            continue
         fields = line.split("\t") if "\t" in line else line.split()
         while len(fields) > 1 and fields[-1] == "":
             fields.pop()
         tags = [t.strip() for t in fields[1:]]
-        if columns and len(tags) != len(columns):
+        # The first token line fixes the number of tag columns (none: raw text), so that a tag
+        # can never land on another token.
+        if token_lines and len(tags) != len(columns):
             at(number, f"{len(tags)} tag column(s), but line {token_lines[0]} has {len(columns)}")
             continue
-        if not columns:
+        if not token_lines:
             columns = [[] for _ in tags]
         tokens.append(fields[0])
         token_lines.append(number)

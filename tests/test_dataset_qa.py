@@ -152,3 +152,31 @@ def test_export_into_an_exports_root_that_is_a_file_is_one_line_error(capsys, tm
     code, out, err = run(capsys, "dataset", "export", str(ws), "--exports", str(not_a_folder))
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
     assert err.startswith("wayframe: error:") and str(not_a_folder) in err and "Not a directory" in err
+
+
+def _read_conll_text(text: str) -> list[object]:
+    import io
+
+    from corpus.conll import read_conll
+
+    return list(read_conll(io.StringIO(text), "x.conll"))
+
+
+def test_conll_tags_never_land_on_another_token() -> None:
+    from corpus.jsonl import Rejected
+
+    # the first token line has no tag, the second has one: the tag belonged to 'left', not to 'turn'
+    (item,) = _read_conll_text("# id = q1\n# start = J5@0\nturn\nleft\tB-GHL1\n")
+    assert isinstance(item, Rejected)
+    assert [str(p) for p in item.problems] == ["x.conll line 4: 1 tag column(s), but line 3 has 0"]
+
+
+def test_conll_header_after_tokens_says_the_blank_line_is_missing() -> None:
+    from corpus.jsonl import Rejected
+
+    items = _read_conll_text("# id = a\n# start = J5@0\nturn\nleft\n# id = b\n# start = J5@0\ngo\n")
+    assert len(items) == 1 and isinstance(items[0], Rejected)
+    messages = [str(p) for p in items[0].problems]
+    assert messages[0] == ("x.conll line 5: a header line after the tokens "
+                           "(is the blank line before this instruction missing?)")
+    assert not any("tag column" in m for m in messages)
