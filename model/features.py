@@ -23,6 +23,7 @@ from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
+from itertools import chain, repeat
 
 import numpy as np
 
@@ -163,9 +164,10 @@ class Vocabulary:
 
     def encode(self, feature_lists: Sequence[Sequence[str]]) -> tuple[np.ndarray, np.ndarray]:
         """Token feature lists -> CSR `(indptr, indices)` (int64); unknown features dropped."""
-        get = self.index.get
-        ids = np.fromiter((get(name, -1) for token in feature_lists for name in token), dtype=np.int64)
-        lengths = np.fromiter((len(token) for token in feature_lists), dtype=np.int64, count=len(feature_lists))
+        flat = list(chain.from_iterable(feature_lists))
+        # map() over the dict's get runs in C: a generator here cost a quarter of fs-backend's predict
+        ids = np.fromiter(map(self.index.get, flat, repeat(-1, len(flat))), dtype=np.int64, count=len(flat))
+        lengths = np.fromiter(map(len, feature_lists), dtype=np.int64, count=len(feature_lists))
         known = ids >= 0
         token_of = np.repeat(np.arange(len(feature_lists)), lengths)
         indptr = np.zeros(len(feature_lists) + 1, dtype=np.int64)
