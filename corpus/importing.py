@@ -126,6 +126,10 @@ def import_file(file: str | os.PathLike[str], workspace: str | os.PathLike[str] 
     if exists and not (ws / "instructions.parquet").is_file():
         raise WayframeError(f"{ws}: exists but is not a workspace (no instructions.parquet)")
     rejects_path = Path(rejects) if rejects else source.with_name(f"{source.stem}.rejects{source.suffix}")
+    if skip_bad and (rejects_path.is_dir() or not rejects_path.parent.is_dir()):
+        # checked first: the rejects file is renamed into place last, after the good records went in
+        problem = "is a folder" if rejects_path.is_dir() else f"folder {rejects_path.parent} does not exist"
+        raise WayframeError(f"{rejects_path}: cannot write the rejects file, {problem}")
     now = now or datetime.now(timezone.utc)
     checker = _WorkspaceChecks(ws if exists else None, source.name)
 

@@ -180,3 +180,23 @@ def test_conll_header_after_tokens_says_the_blank_line_is_missing() -> None:
     assert messages[0] == ("x.conll line 5: a header line after the tokens "
                            "(is the blank line before this instruction missing?)")
     assert not any("tag column" in m for m in messages)
+
+
+def test_skip_bad_with_a_rejects_path_that_is_a_folder_imports_nothing(capsys, tmp_path) -> None:
+    import pyarrow.parquet as pq
+
+    ws = write_dataset(tmp_path / "ws", make_dataset(3, ("alice",)))
+    before = pq.read_metadata(ws / "instructions.parquet").num_rows
+    src = tmp_path / "in.conll"
+    src.write_text("# id = good1\n# start = J5@0\nturn\nleft\n\n# id = bad1\n# start = NOWHERE@0\ngo\n")
+    rejects = tmp_path / "rejects"
+    rejects.mkdir()
+    code, out, err = run(capsys, "corpus", "import", str(src), "--into", str(ws), "--skip-bad",
+                         "--rejects", str(rejects))
+    assert code == 2 and out == "" and "Traceback" not in err
+    assert err.strip().splitlines()[-1] == f"wayframe: error: {rejects}: cannot write the rejects file, is a folder"
+    assert pq.read_metadata(ws / "instructions.parquet").num_rows == before  # good1 not imported either
+    code, out, err = run(capsys, "corpus", "import", str(src), "--into", str(ws), "--skip-bad",
+                         "--rejects", str(rejects / "r.conll"))
+    assert code == 0 and pq.read_metadata(ws / "instructions.parquet").num_rows == before + 1
+    assert "bad1" in (rejects / "r.conll").read_text()
