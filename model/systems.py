@@ -97,6 +97,8 @@ def train_system(
     default. `progress(epoch, mistakes)` is called after each perceptron epoch.
     """
     spec = system_spec(name)
+    if seed < 0:  # numpy's generators refuse it with a traceback deep in training
+        raise WayframeError(f"{name}: seed {seed} must be a non-negative integer")
     if name != "heuristic" and not examples:
         raise WayframeError(f"{name}: no training examples (no gold annotations in the data)")
     if spec.backend:

@@ -48,3 +48,11 @@ def test_follow_checks_the_map_size_before_any_work(argv, words, capsys) -> None
     out = capsys.readouterr()
     assert out.out == "", "nothing is printed before the error"
     assert out.err.startswith("wayframe: error:") and words in out.err and out.err.count("\n") == 1
+
+
+def test_train_system_refuses_a_negative_seed() -> None:
+    from model.systems import train_system
+    from tests.test_systems_toydata import toy_examples, toy_map
+
+    with pytest.raises(WayframeError, match="seed -1 must be a non-negative integer"):
+        train_system("perceptron", toy_examples(5, seed=0), {"toy": toy_map()}, seed=-1, epochs=1)

@@ -58,6 +58,7 @@ def test_same_seed_same_file_content(dataset, tmp_path, capsys) -> None:
     (["--system", "crf", "--epochs", "0"], "--epochs 0"),
     (["--system", "crf", "--out", "/nonexistent/dir/m.npz"], "does not exist"),
     (["--system", "crf", "--dataset", "/nonexistent/ds"], "no such dataset folder"),
+    (["--system", "perceptron", "--seed", "-1"], "--seed -1"),
 ])
 def test_user_errors_are_one_line_and_write_nothing(argv, words, dataset, tmp_path, capsys) -> None:
     full = ["train", "--dataset", str(dataset), "--out", str(tmp_path / "m.npz")]

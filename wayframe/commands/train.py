@@ -40,6 +40,8 @@ def run(args: argparse.Namespace) -> int:
         raise WayframeError(f"--out {out}: folder {out.parent} does not exist")
     if args.epochs is not None and args.epochs < 1:
         raise WayframeError(f"--epochs {args.epochs}: must be at least 1")
+    if args.seed < 0:
+        raise WayframeError(f"--seed {args.seed}: must be a non-negative integer")
     dataset = load_dataset(args.dataset)
     examples = dataset.examples()
     name = args.dataset or "bundled corpus"
