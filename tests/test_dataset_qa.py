@@ -200,3 +200,14 @@ def test_skip_bad_with_a_rejects_path_that_is_a_folder_imports_nothing(capsys, t
                          "--rejects", str(rejects / "r.conll"))
     assert code == 0 and pq.read_metadata(ws / "instructions.parquet").num_rows == before + 1
     assert "bad1" in (rejects / "r.conll").read_text()
+
+
+def test_versions_of_an_unknown_name_names_what_was_exported(capsys, tmp_path) -> None:
+    ws = write_dataset(tmp_path / "ws", make_dataset(3, ("alice",)))
+    root = tmp_path / "exports"
+    export_version(ws, name="corpus", root=root)
+    code, out, err = run(capsys, "dataset", "versions", "corpsu", "--exports", str(root))
+    assert code == 2 and out == ""
+    assert "no dataset named 'corpsu'" in err and "exported datasets: corpus" in err
+    code, out, _ = run(capsys, "dataset", "versions", "corpus", "--exports", str(root))
+    assert code == 0 and "corpus@v1" in out

@@ -117,9 +117,11 @@ def run_export(args: argparse.Namespace) -> int:
 
 
 def run_versions(args: argparse.Namespace) -> int:
-    from corpus.versions import exports_root, list_versions
+    from corpus.versions import check_name, exports_root, list_versions, resolve
 
-    found = list_versions(args.exports, args.name)
+    found = list_versions(args.exports, args.name and check_name(args.name))
+    if not found and args.name:
+        resolve(f"{args.name}@latest", args.exports)  # raises, naming the datasets that were exported
     if not found:
         print(f"no exported versions under {exports_root(args.exports)}")
         return 0
