@@ -363,6 +363,8 @@ class AnnotateApp(App[None]):
             ed.apply(best, suggested=True)
         self._preapplied = ed.generation
         self.applied = 1
+        if untouched:  # the wait for a first answer (a cold model compiles) is not annotation time
+            self.loaded_at = self._monotonic()
 
     # -- model ------------------------------------------------------------------------------------
     @work(thread=True, group="model")

@@ -54,9 +54,18 @@ async def test_seconds_count_from_when_the_model_is_ready_not_from_startup(tmp_p
     clock = [0.0]
     ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "ana")
 
+    class ColdModel(StandInModel):
+        def predict(self, *args, **kwargs):
+            if not self.warm:  # the first answer is slow (compiling, caches)
+                clock[0] += 60.0
+                self.warm = True
+            return super().predict(*args, **kwargs)
+
     def slow_loader(say):
         clock[0] += 120.0  # loading (or, on a first run, training) the model takes two minutes
-        return StandInModel(), "stand-in"
+        model = ColdModel()
+        model.warm = False
+        return model, "stand-in"
 
     app = AnnotateApp(ws, model_loader=slow_loader, monotonic=lambda: clock[0], today=lambda: date(2026, 1, 5))
     async with app.run_test(size=(120, 36)) as pilot:
