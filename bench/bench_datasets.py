@@ -119,6 +119,10 @@ def main() -> None:
         print(f"    -> {imp.instructions:,} instructions, {imp.annotations:,} annotations")
         timed("corpus stats (table_stats)", lambda: table_stats(read_table(r2.path / "instructions.parquet", "instructions"),
                                                                read_table(r2.path / "annotations.parquet", "annotations")), ref)
+        from corpus.dataset import load_dataset
+        from corpus.stats import corpus_stats
+
+        timed("corpus stats via load_dataset (old)", lambda: corpus_stats(load_dataset(r2.path)), ref)
         env = {**os.environ, "WAYFRAME_EXPORTS": str(root)}
         for spec in (r2.spec, str(ws)):
             # the CLI path (`run_stats`: resolve the spec, read and check both tables, table_stats, print)
