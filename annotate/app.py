@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable
+from dataclasses import replace
 from datetime import date
 from typing import Any
 
@@ -263,6 +264,10 @@ class AnnotateApp(App[None]):
             snapshot = Snapshot(spans, min(draft.cursor, max(0, len(words) - 1)), None, draft.suggested)
         elif record is not None:
             snapshot = Snapshot(tuple(Span(s.start, s.end, s.frame) for s in record.segments))
+        view = self.ws.view
+        if view.position == iid and view.cursor is not None and words:  # resuming: the cursor was here
+            cursor = max(0, min(view.cursor, len(words) - 1))
+            snapshot = replace(snapshot, cursor=cursor) if snapshot is not None else Snapshot(cursor=cursor)
         self.current = inst
         try:
             self.editor = Editor(words, snapshot)
@@ -513,7 +518,7 @@ class AnnotateApp(App[None]):
         ed = self.editor
         if ed is None:
             return
-        before = ed.generation
+        before, cursor = ed.generation, ed.cursor
         try:
             change(ed)
         except EditRefused as err:
@@ -527,6 +532,8 @@ class AnnotateApp(App[None]):
             self._refresh_all()
             self._update_row(self.current.id)
         else:
+            if ed.cursor != cursor:  # a cursor move is not an edit, but a reopened session resumes there
+                self.ws.open_instruction(self.current.id, cursor=ed.cursor)
             self._refresh_instruction()
 
     def _save_draft(self) -> None:

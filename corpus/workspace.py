@@ -236,13 +236,15 @@ class Draft:
 
 @dataclass(frozen=True, slots=True)
 class JournalView:
-    """The state one journal describes: records, drafts, picked goals, the open instruction, order."""
+    """The state one journal describes: records, drafts, picked goals, the open instruction (and
+    its token cursor, when known), order."""
 
     records: dict[str, Record]
     drafts: dict[str, Draft]
     goals: dict[str, str]
     position: str | None
     order: str | None
+    cursor: int | None = None  # the token cursor on `position` (last `open` or `draft` entry there)
 
 
 def _segments(raw: Any, where: str) -> tuple[Segment, ...]:
@@ -258,11 +260,13 @@ def view_of(entries: list[Entry], where: str = "journal") -> JournalView:
     goals: dict[str, str] = {}
     position: str | None = None
     order: str | None = None
+    cursor: int | None = None
     for e in entries:
         place = f"{where}, entry {e.seq}"
         d = e.data
         if e.kind == "open":
             position = e.instruction
+            cursor = int(d["cursor"]) if d.get("cursor") is not None else None
         elif e.kind == "order":
             order = str(d.get("order", "corpus"))
         elif e.kind == "goal":
@@ -270,6 +274,8 @@ def view_of(entries: list[Entry], where: str = "journal") -> JournalView:
         elif e.kind == "draft":
             spans = tuple((int(s), int(t), None if f is None else str(f)) for s, t, f in d.get("spans", ()))
             drafts[e.instruction] = Draft(spans, int(d.get("cursor", 0)), bool(d.get("suggested", False)), e.time)
+            if e.instruction == position:
+                cursor = drafts[e.instruction].cursor
         elif e.kind == "annotation":
             status = str(d.get("status", "done"))
             if status not in FINAL_STATUSES:
@@ -279,7 +285,7 @@ def view_of(entries: list[Entry], where: str = "journal") -> JournalView:
                 e.time, float(d.get("seconds", 0.0)), str(d.get("source", "edited")),
             )
             drafts.pop(e.instruction, None)
-    return JournalView(records, drafts, goals, position, order)
+    return JournalView(records, drafts, goals, position, order, cursor)
 
 
 # -- the workspace -------------------------------------------------------------------------------
@@ -547,10 +553,15 @@ class Workspace:
         self.view = _fold(self.view, entry, str(self.journal.path))
         return entry
 
-    def open_instruction(self, instruction_id: str) -> None:
-        """Remember the instruction on screen (UI state: written, not fsynced; see `Journal.append`)."""
-        if self.view.position != instruction_id:
+    def open_instruction(self, instruction_id: str, cursor: int | None = None) -> None:
+        """Remember the instruction on screen and, when given, its token cursor (UI state: written,
+        not fsynced; see `Journal.append`), so a reopened session resumes with the cursor there."""
+        if self.view.position == instruction_id and (cursor is None or cursor == self.view.cursor):
+            return
+        if cursor is None:
             self._append("open", instruction_id, durable=False)
+        else:
+            self._append("open", instruction_id, durable=False, cursor=int(cursor))
 
     def set_order(self, order: str) -> None:
         if self.view.order != order:
@@ -601,4 +612,11 @@ def _fold(view: JournalView, entry: Entry, where: str) -> JournalView:
         drafts.pop(iid, None)
     drafts.update(new.drafts)
     goals.update(new.goals)
-    return JournalView(records, drafts, goals, new.position or view.position, new.order or view.order)
+    position = new.position or view.position
+    if entry.kind == "open":
+        cursor = new.cursor
+    elif entry.kind == "draft" and entry.instruction == position:
+        cursor = new.drafts[entry.instruction].cursor
+    else:
+        cursor = view.cursor
+    return JournalView(records, drafts, goals, position, new.order or view.order, cursor)

@@ -144,3 +144,56 @@ async def test_refused_make_keeps_its_reason_and_opens_no_dialog(tmp_path: Path)
         await pilot.pause()
         assert [(s.start, s.end, str(s.frame)) for s in app.editor.spans] == [(0, 2, "EDL2")]
     ws.close(compact_now=False)
+
+
+@run_async
+async def test_reopening_resumes_with_the_cursor_where_it_was(tmp_path: Path) -> None:
+    """Cursor moves are not edits (no draft), but a session killed after them resumes with the
+    cursor there: they were lost before, the cursor came back at the last edit's position."""
+    folder = make_tiny_workspace(tmp_path / "ws")
+    ws = Workspace.open(folder, "ana")
+    app = AnnotateApp(ws, model_loader=lambda say: (StandInModel(), "stand-in"), monotonic=lambda: 100.0,
+                      today=lambda: date(2026, 1, 5))
+    async with app.run_test(size=(120, 36)) as pilot:
+        await settle(pilot)
+        await pilot.press("right", "right", "right")  # untouched t1: only the cursor moves
+        await pilot.press("n", "u", "right", "right", "m", "e", "l", "1", "enter")  # t2: an edit at token 2
+        await pilot.pause()
+        await pilot.press(*["right"] * 4)  # then only cursor moves, to token 6
+        assert app.current.id == "t2" and app.editor.cursor == 6
+        assert ws.status("t1") == "to do"  # cursor moves never turn an instruction into a draft
+    ws.close(compact_now=False)  # as after a kill: nothing compacted, the journal is all there is
+
+    again = Workspace.open(folder, "ana")
+    assert again.view.position == "t2" and again.view.cursor == 6
+    app2 = AnnotateApp(again, model_loader=lambda say: (StandInModel(), "stand-in"), monotonic=lambda: 100.0,
+                       today=lambda: date(2026, 1, 5))
+    async with app2.run_test(size=(120, 36)) as pilot:
+        await settle(pilot)
+        assert app2.current.id == "t2" and app2.editor.cursor == 6
+        assert [(s.start, s.end, str(s.frame)) for s in app2.editor.spans] == [(2, 3, "EDL1")]
+        await pilot.press("p")  # another instruction opens at its own cursor, not this one's
+        assert app2.current.id == "t1" and app2.editor.cursor == 0
+    again.close(compact_now=False)
+
+
+def test_journal_view_cursor_follows_open_and_draft_entries(tmp_path: Path) -> None:
+    from corpus.workspace import read_journal, view_of
+
+    ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "ana")
+    ws.open_instruction("t1")
+    assert ws.view.cursor is None
+    ws.open_instruction("t1", cursor=3)
+    ws.open_instruction("t1", cursor=3)  # unchanged: nothing written
+    assert ws.view.cursor == 3 and len(ws.journal.entries) == 2
+    ws.save_draft("t1", ((0, 2, None),), 1, False)
+    assert ws.view.cursor == 1
+    ws.save_draft("t2", ((0, 1, None),), 0, False)  # a draft elsewhere leaves the open one's cursor
+    assert ws.view.cursor == 1
+    ws.open_instruction("t2")
+    assert ws.view.position == "t2" and ws.view.cursor is None
+    path = ws.journal.path
+    ws.close(compact_now=False)
+    reread = view_of(read_journal(path))
+    assert (reread.position, reread.cursor) == ("t2", None)
+    assert view_of(read_journal(path)[:4]).cursor == 1  # the fold and a fresh read agree
