@@ -521,8 +521,28 @@ def verify_version(spec: str, root: str | os.PathLike[str] | None = None) -> Ver
     manifest_problems = []
     if files_hash(listed) != m.get("files_hash"):
         manifest_problems.append("the file list does not match the manifest's files_hash (manifest edited?)")
+    elif not (changed or missing):
+        manifest_problems += _content_problems(folder, m)
     return VerifyResult(m["spec"], folder, len(listed), tuple(changed), tuple(missing), tuple(added),
                         tuple(manifest_problems))
+
+
+def _content_problems(folder: Path, m: dict[str, Any]) -> list[str]:
+    """The manifest's content hash and row counts against the (unchanged) files: catches a manifest
+    edited by hand outside its file list (files_hash covers only that)."""
+    from corpus.agreement import folder_maps
+    from corpus.store import read_table
+
+    instructions = read_table(folder / "instructions.parquet", "instructions")
+    annotations = read_annotations(folder)
+    out = []
+    if table_hash(instructions, annotations, folder_maps(folder)) != m.get("content_hash"):
+        out.append("content_hash does not match the tables and maps (manifest edited?)")
+    rows = m.get("rows", {})
+    for key, actual in (("instructions", instructions.num_rows), ("annotations", annotations.num_rows)):
+        if rows.get(key) != actual:
+            out.append(f"rows.{key} is {rows.get(key)!r}, the table has {actual} rows (manifest edited?)")
+    return out
 
 
 # ----------------------------------------------------------------------------- diff

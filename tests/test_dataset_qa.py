@@ -211,3 +211,24 @@ def test_versions_of_an_unknown_name_names_what_was_exported(capsys, tmp_path) -
     assert "no dataset named 'corpsu'" in err and "exported datasets: corpus" in err
     code, out, _ = run(capsys, "dataset", "versions", "corpus", "--exports", str(root))
     assert code == 0 and "corpus@v1" in out
+
+
+def test_verify_catches_a_manifest_whose_hash_or_counts_were_edited(capsys, tmp_path) -> None:
+    import json
+
+    ws = write_dataset(tmp_path / "ws", make_dataset(5, ("alice", "bob")))
+    root = tmp_path / "exports"
+    path = export_version(ws, name="corpus", root=root).path
+    manifest = path / "manifest.json"
+    original = manifest.read_text()
+    code, out, _ = run(capsys, "dataset", "verify", "corpus@v1", "--exports", str(root))
+    assert code == 0 and "ok" in out
+    manifest.chmod(0o644)
+    m = json.loads(original)
+    m["content_hash"] = "0" * 64
+    m["rows"]["annotations"] += 1
+    manifest.write_text(json.dumps(m))
+    code, out, err = run(capsys, "dataset", "verify", "corpus@v1", "--exports", str(root))
+    assert code == 1
+    assert f"{manifest}: content_hash does not match the tables and maps (manifest edited?)" in err
+    assert f"{manifest}: rows.annotations is {m['rows']['annotations']}, the table has 10 rows" in err
