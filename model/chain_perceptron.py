@@ -89,20 +89,13 @@ class ChainPerceptron:
     def train(cls, examples: Sequence[Example], maps: Mapping[str, nx.Graph], *, seed: int = 0,
               epochs: int | None = None, backend: bool = False,
               progress: Callable[[int, int], None] | None = None) -> ChainPerceptron:
-        from corpus.simulator import Simulator
+        from model.pose_tables import example_pose_tables
 
         epochs = DEFAULT_EPOCHS if epochs is None else int(epochs)
         feats = [token_features([t.text for t in ex.instruction.tokens]) for ex in examples]
         vocabulary = Vocabulary.fit(feats)
-        sims: dict[str, Simulator] = {}
         items = []
-        for ex, f in zip(examples, feats):
-            succ = None
-            if backend:
-                mid = ex.instruction.map_id
-                if mid not in sims:
-                    sims[mid] = Simulator(maps[mid])
-                succ = sims[mid].pose_graph(ex.instruction.start).succ
+        for ex, f, succ in zip(examples, feats, example_pose_tables(examples, maps, backend)):
             y = tags_to_ids(segments_to_bio(ex.segments, len(f)))
             items.append(_Item(vocabulary.encode(f), y, succ))
         labels = frames_to_mask({s.frame.index for ex in examples for s in ex.segments})

@@ -182,7 +182,7 @@ class SegmentModel:
               epochs: int | None = None, backend: bool = False,
               progress: Callable[[int, int], None] | None = None) -> SegmentModel:
         """Averaged perceptron with the same decoder as prediction (the map in the loop for a backend)."""
-        from corpus.simulator import Simulator
+        from model.pose_tables import example_pose_tables
 
         epochs = DEFAULT_EPOCHS if epochs is None else int(epochs)
         words = [[t.text for t in ex.instruction.tokens] for ex in examples]
@@ -190,15 +190,8 @@ class SegmentModel:
         token_vocab = Vocabulary.fit(feats)
         longest = max((len(s) for ex in examples for s in ex.segments), default=1)
         model = cls._empty(token_vocab, default_max_len(longest), backend, epochs)
-        sims: dict[str, Simulator] = {}
         items = []
-        for ex, f in zip(examples, feats):
-            succ = None
-            if backend:
-                mid = ex.instruction.map_id
-                if mid not in sims:
-                    sims[mid] = Simulator(maps[mid])
-                succ = sims[mid].pose_graph(ex.instruction.start).succ
+        for ex, f, succ in zip(examples, feats, example_pose_tables(examples, maps, backend)):
             items.append(_Item(model.encode_features(f), tuple(sorted(ex.segments)), succ))
         train_perceptron(items, model.dim, model._decode_item, model._phi_item, epochs=epochs, seed=seed,
                          state=model.state, progress=progress)
