@@ -117,17 +117,13 @@ def convert(source: str | os.PathLike[str], out: str | os.PathLike[str], to: str
     folder = dataset_folder(source, root)
     instructions, annotations, maps = read_checked(folder, "not converted")
     if to == "parquet":
-        from corpus.floor import save_map
-        from corpus.store import atomic_folder, write_table
+        from corpus.store import atomic_folder
+        from corpus.versions import write_dataset_files
 
         if target.parent != Path() and not target.parent.is_dir():
             target.parent.mkdir(parents=True)
         with atomic_folder(target) as build:
-            write_table(instructions, build / "instructions.parquet", "instructions")
-            write_table(annotations, build / "annotations.parquet", "annotations")
-            (build / "maps").mkdir()
-            for map_id, graph in sorted(maps.items()):
-                save_map(graph, build / "maps" / f"{map_id}.json")
+            write_dataset_files(build, instructions, annotations, maps)
             build.chmod(0o755)
         return ConvertResult(target, to, instructions.num_rows)
     del instructions, annotations, maps

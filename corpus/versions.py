@@ -194,8 +194,7 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
     `name` (default: the folder's name). Column-wise throughout (100,000 instructions in seconds):
     the tables are checked (`check_tables`), hashed (`table_hash`) and rewritten; nothing is
     written when they have problems or equal the latest version."""
-    from corpus.floor import save_map
-    from corpus.store import atomic_folder, atomic_write_text, write_table
+    from corpus.store import atomic_folder, atomic_write_text
 
     source = Path(workspace)
     if not (source / "instructions.parquet").is_file():
@@ -222,11 +221,7 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
                             f"exports root {base})") from None
     target = base / name / f"v{number}"
     with atomic_folder(target) as build:
-        write_table(instructions, build / "instructions.parquet", "instructions")
-        write_table(annotations, build / "annotations.parquet", "annotations")
-        (build / "maps").mkdir()
-        for map_id, graph in sorted(maps.items()):
-            save_map(graph, build / "maps" / f"{map_id}.json")
+        write_dataset_files(build, instructions, annotations, maps)
         files = {rel: {"sha256": file_sha256(build / rel), "bytes": (build / rel).stat().st_size}
                  for rel in _data_files(build)}
         manifest = _manifest(instructions, annotations, maps, name=name, number=number,
@@ -236,6 +231,18 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
         _make_read_only(build)
         build.chmod(0o755)  # the temporary folder it was built in is private
     return ExportResult(f"{name}@v{number}", target, True, manifest)
+
+
+def write_dataset_files(folder: Path, instructions: Any, annotations: Any, maps: dict[str, Any]) -> None:
+    """Write the two tables and `maps/<id>.json` into `folder` (a folder being built: not atomic itself)."""
+    from corpus.floor import save_map
+    from corpus.store import write_table
+
+    write_table(instructions, folder / "instructions.parquet", "instructions")
+    write_table(annotations, folder / "annotations.parquet", "annotations")
+    (folder / "maps").mkdir()
+    for map_id, graph in sorted(maps.items()):
+        save_map(graph, folder / "maps" / f"{map_id}.json")
 
 
 def read_checked(folder: str | os.PathLike[str], refusal: str = "invalid dataset") -> tuple[Any, Any, dict[str, Any]]:
