@@ -54,9 +54,7 @@ def verdict(graph: Any, sim: Any, start: Pose, frames: tuple[Frame, ...], goal: 
         goal_text = f"; the goal is {room_name(graph, goal)}" if goal else ""
         return Verdict("empty", f"no frames yet{extra}{goal_text}", (), None)
     result = sim.follow(start, list(frames))
-    route: list[str] = []
-    for path in result.paths:
-        route.extend(path if not route else path[1:])
+    route = result.route if result.paths else ()
     pending = f" ({unframed} segment(s) without a frame are not followed)" if unframed else ""
     if result.failed_at is not None:
         k = result.failed_at

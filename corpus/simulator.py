@@ -133,6 +133,14 @@ class FollowResult:
     def ok(self) -> bool:
         return self.failed_at is None
 
+    @property
+    def route(self) -> tuple[str, ...]:
+        """Every node walked, start first, each hand-over node once (for drawing the route)."""
+        nodes = [self.start.node]
+        for path in self.paths:
+            nodes.extend(path[1:] if path and path[0] == nodes[-1] else path)
+        return tuple(nodes)
+
     def reaches(self, goal: str) -> bool:
         """True when every frame was feasible and the final pose is at `goal`."""
         return self.destination is not None and self.destination == goal

@@ -174,11 +174,7 @@ def show_segments(tokens: Sequence[str], segments: Sequence[Segment]) -> str:
 
 def route_nodes(sim: Any, start: Any, frames: Sequence[Any]) -> list[str]:
     """The nodes walked following `frames` from `start`, up to the first infeasible frame."""
-    result = sim.follow(start, tuple(frames))
-    nodes = [start.node]
-    for path in result.paths:
-        nodes += [n for n in path if n != nodes[-1]]
-    return nodes
+    return list(sim.follow(start, tuple(frames)).route)
 
 
 def drawn(graph: nx.Graph, sim: Any, row: Mapping[str, Any], frames: Sequence[Any], width: int, height: int) -> str:

@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     for seg in best.segments:
         print(f"  {seg.frame}  {' '.join(tokens[seg.start:seg.end])!r:60}  {seg.frame.describe()}")
     result = sim.follow(pose, best.frames)
-    route = _route(pose, result.paths)
+    route = list(result.route)
     if not args.no_map:
         from corpus.render import render_map
 
@@ -103,16 +103,6 @@ def run(args: argparse.Namespace) -> int:
             parts = " | ".join(f"{s.frame} {' '.join(tokens[s.start:s.end])!r}" for s in a.segments) or "(no action)"
             print(f"  {i}. score {a.score:10.3f}  {parts}  -> {where}")
     return 0 if result.ok else 1
-
-
-def _route(start, paths) -> list[str]:
-    """The nodes walked, in order, without repeating a node where one frame hands over to the next."""
-    route = [start.node]
-    for path in paths:
-        for node in path:
-            if node != route[-1]:
-                route.append(node)
-    return route
 
 
 def _place(graph, node: str | None) -> str:
