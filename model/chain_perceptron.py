@@ -127,7 +127,7 @@ class ChainPerceptron:
         for s in gold:
             self.labels[1 + 2 * s.frame.index] = self.labels[2 + 2 * s.frame.index] = True
         succ = sim.pose_graph(start).succ if self.backend else None
-        item = _Item(self.vocabulary.encode(token_features(tokens)),
+        item = _Item(self.vocabulary.encode_tokens(tokens),
                      tags_to_ids(segments_to_bio(gold, len(tokens))), succ)
         self._averaged = None
         pred = self._decode_raw(self.state.w, item)

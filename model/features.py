@@ -137,18 +137,55 @@ _EDGE = tuple((f"lw[{d:+d}]=<s>", f"lw[{d:+d}]=</s>") for d in _OFFSETS)
 """Window features past the start (`<s>`) and the end (`</s>`) of the instruction."""
 
 
+_KWIN_STRINGS = tuple(sorted({f"kwin={cls}:{value}" for cls, words in KEYWORDS.items() for value in words.values()}))
+"""Every possible `kwin=` string, in the order `token_features` sorts them."""
+_KWIN_BIT = {name: 1 << b for b, name in enumerate(_KWIN_STRINGS)}
+
+_CACHE_SIZE = 1 << 16
+"""Bound on a vocabulary's per-token and per-bigram id caches (cleared when full)."""
+
+
+@dataclass(frozen=True, slots=True)
+class _TokenIds:
+    """A token's contribution as ids (`Vocabulary.encode_tokens`); `kwin` is a bit mask over
+    `_KWIN_STRINGS`, so the window's union is an OR and its string order the bit order."""
+
+    own: tuple[int, ...]
+    seen_from: tuple[int, ...]
+    kw: tuple[int, ...]
+    kw_prev: tuple[int, ...]
+    kw_next: tuple[int, ...]
+    kwin: int
+    lower: str
+
+
+def _edge_ids(index: dict[str, int], side: int) -> _TokenIds:
+    """The pseudo-token past the start (side 0, `<s>`) or the end (side 1, `</s>`) of an
+    instruction, as seen by the window features."""
+    return _TokenIds((), tuple(index.get(e[side], -1) for e in _EDGE), (), (), (), 0, "")
+
+
 @dataclass(frozen=True)
 class Vocabulary:
     """Feature string -> id, fixed at training time (saved in model files as a JSON list)."""
 
     names: tuple[str, ...]
     index: dict[str, int] = field(init=False, repr=False, compare=False)
+    _token_ids: dict[str, _TokenIds] = field(init=False, repr=False, compare=False)
+    _bigram_ids: dict[tuple[str, str], int] = field(init=False, repr=False, compare=False)
+    _kwin_ids: dict[int, tuple[int, ...]] = field(init=False, repr=False, compare=False)
+    _fixed_ids: tuple[_TokenIds, _TokenIds, tuple[int, ...]] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         index = {name: i for i, name in enumerate(self.names)}
         if len(index) != len(self.names):
             raise ValueError("vocabulary: duplicate feature names")
         object.__setattr__(self, "index", index)
+        object.__setattr__(self, "_token_ids", {})
+        object.__setattr__(self, "_bigram_ids", {})
+        object.__setattr__(self, "_kwin_ids", {})
+        marks = tuple(index.get(m, -1) for m in ("BOS", "EOS", "after_period", "before_period"))
+        object.__setattr__(self, "_fixed_ids", (_edge_ids(index, 0), _edge_ids(index, 1), marks))
 
     @classmethod
     def fit(cls, feature_lists: Iterable[Sequence[Sequence[str]]], min_count: int = 1) -> Vocabulary:
@@ -172,6 +209,85 @@ class Vocabulary:
         token_of = np.repeat(np.arange(len(feature_lists)), lengths)
         indptr = np.zeros(len(feature_lists) + 1, dtype=np.int64)
         np.cumsum(np.bincount(token_of[known], minlength=len(feature_lists)), out=indptr[1:])
+        return indptr, ids[known]
+
+    def _ids_of(self, token: str) -> _TokenIds:
+        """The ids of what `token` contributes (see `_word`), unknown features dropped (-1 where a
+        single id keeps its place)."""
+        cache = self._token_ids
+        if len(cache) >= _CACHE_SIZE:
+            cache.clear()
+        get = self.index.get
+        own, kw, seen_from, kw_near, kwin = _word(token)
+        ids = _TokenIds(
+            own=tuple(i for i in map(get, own) if i is not None),
+            seen_from=tuple(get(f, -1) for f in seen_from),
+            kw=tuple(i for i in map(get, kw) if i is not None),
+            kw_prev=tuple(i for i in map(get, kw_near[0]) if i is not None),
+            kw_next=tuple(i for i in map(get, kw_near[1]) if i is not None),
+            kwin=sum(_KWIN_BIT[c] for c in set(kwin)),
+            lower=token.lower(),
+        )
+        cache[token] = ids
+        return ids
+
+    def _bigram_id(self, prev: str, cur: str) -> int:
+        cache = self._bigram_ids
+        if len(cache) >= _CACHE_SIZE:
+            cache.clear()
+        i = cache[prev, cur] = self.index.get(f"bi[-1]={prev}|{cur}", -1)
+        return i
+
+    def _kwin_id(self, mask: int) -> tuple[int, ...]:
+        names = (name for b, name in enumerate(_KWIN_STRINGS) if mask >> b & 1)
+        ids = self._kwin_ids[mask] = tuple(i for i in map(self.index.get, names) if i is not None)
+        return ids
+
+    def encode_tokens(self, tokens: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        """`encode(token_features(tokens))`, the same ids in the same order, without building the
+        feature strings: the ids each distinct token contributes are cached, so prediction only
+        assembles integers (the string path cost about half of fs-backend's end-to-end predict)."""
+        n = len(tokens)
+        cache = self._token_ids
+        info = [cache.get(t) or self._ids_of(t) for t in tokens]
+        start, end, (bos, eos, after, before) = self._fixed_ids
+        pad = (start, start, *info, end, end)  # token m at pad[m + 2]; window offsets -2, -1, +1, +2
+        bigrams = self._bigram_ids
+        masks = (0, 0, 0, *(x.kwin for x in info), 0, 0, 0)  # token m at masks[m + 3]
+        kwin_ids = self._kwin_ids
+        flat: list[int] = []  # -1 where a single feature is unknown, dropped below
+        ext, app = flat.extend, flat.append
+        ends = [0] * n
+        prev = "<s>"
+        for i in range(n):
+            x = info[i]
+            ext(x.own)
+            ext((pad[i].seen_from[0], pad[i + 1].seen_from[1], pad[i + 3].seen_from[2], pad[i + 4].seen_from[3]))
+            cur = x.lower
+            v = bigrams.get((prev, cur))
+            app(self._bigram_id(prev, cur) if v is None else v)
+            prev = cur
+            ext(x.kw)
+            ext(pad[i + 1].kw_prev)
+            ext(pad[i + 3].kw_next)
+            near = masks[i] | masks[i + 1] | masks[i + 2] | masks[i + 4] | masks[i + 5] | masks[i + 6]
+            if near:
+                v = kwin_ids.get(near)
+                ext(self._kwin_id(near) if v is None else v)
+            if i == 0:
+                app(bos)
+            if i == n - 1:
+                app(eos)
+            if i > 0 and pad[i + 1].lower in SENTENCE_END:
+                app(after)
+            if i + 1 < n and pad[i + 3].lower in SENTENCE_END:
+                app(before)
+            ends[i] = len(flat)
+        ids = np.array(flat, dtype=np.int64)
+        known = ids >= 0
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        if n:
+            indptr[1:] = np.cumsum(known)[np.array(ends, dtype=np.int64) - 1]
         return indptr, ids[known]
 
     def to_json(self) -> list[str]:

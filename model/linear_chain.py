@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from model.analysis import Analysis
-from model.features import Vocabulary, token_features
+from model.features import Vocabulary
 from schema.frames import VALID_FRAMES
 from schema.segments import TAGS, bio_to_segments
 
@@ -465,7 +465,7 @@ class ChainScorer:
             )
 
     def encode(self, tokens: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
-        return self.vocabulary.encode(token_features(tokens))
+        return self.vocabulary.encode_tokens(tokens)  # == encode(token_features(tokens)), cached ids
 
     def emit(self, encoded: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
         e = emissions(self.state, encoded[0], encoded[1])

@@ -121,7 +121,10 @@ class SegmentModel:
     # ---- encoding and decoding -----------------------------------------------------------------
 
     def encode(self, tokens: Sequence[str]) -> Encoded:
-        return self.encode_features(token_features(list(tokens)))
+        """Through `Vocabulary.encode_tokens` (cached ids, no feature strings): the same as
+        `encode_features(token_features(tokens))`, faster."""
+        ids = self.token_vocab.encode_tokens(list(tokens))
+        return Encoded(len(ids[0]) - 1, ids, segment_inputs(ids, self.layout))
 
     def encode_features(self, feature_lists: Sequence[Sequence[str]]) -> Encoded:
         """From token feature strings (`model.features.token_features`), e.g. extracted once."""
