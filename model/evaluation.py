@@ -195,6 +195,7 @@ class RunInfo:
     format_version: str = RESULTS_VERSION
     timings: dict[str, float] = field(default_factory=dict)  # "partition/system" -> train + decode seconds
     command: str = ""  # the command line that made the run, when it came from the CLI
+    dataset_version_hash: str = ""  # the version manifest's content hash, when the dataset is NAME@vN
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -232,6 +233,14 @@ def _dataset_version(spec: str | None) -> str:
     return spec if spec and is_spec(spec) else ""
 
 
+def _dataset_version_hash(spec: str | None) -> str:
+    """The exported version's own content hash (`corpus.versions.table_hash`), so that a report can be
+    matched to its version by hash as well as by name."""
+    from corpus.versions import version_info
+
+    return str(version_info(spec)["content_hash"]) if _dataset_version(spec) else ""
+
+
 def evaluate(dataset: Dataset, config: EvalConfig, *, jobs: int = 1, dataset_spec: str | None = None,
              progress: Callable[[Job], None] | None = None) -> EvalResult:
     """Cross-validate `config.systems` on `dataset`'s gold examples; `progress(job)` after each job."""
@@ -262,6 +271,7 @@ def evaluate(dataset: Dataset, config: EvalConfig, *, jobs: int = 1, dataset_spe
             progress(job)
     info = RunInfo(
         dataset=dataset_spec or "bundled", dataset_version=_dataset_version(dataset_spec),
+        dataset_version_hash=_dataset_version_hash(dataset_spec),
         dataset_hash=dataset.content_hash(), dataset_size=len(examples), systems=config.systems,
         partitions=config.partitions, folds=config.folds, seed=config.seed, epochs=config.epochs,
         learning_fractions=config.learning_fractions, learning_partition=config.learning_partition,

@@ -368,7 +368,7 @@ def build_sections(main: pa.Table, info: RunInfo, *, learning: pa.Table | None =
     systems = ordered_systems(sorted({k[1] for k in sc}))
     about = Section("About this run").add(
         SYNTHETIC_NOTE,
-        f"Dataset: `{info.dataset}`{f' (version {info.dataset_version})' if info.dataset_version else ''}, "
+        f"Dataset: `{info.dataset}`{_version_text(info)}, "
         f"{info.dataset_size} gold instructions, content hash `{info.dataset_hash[:16]}…`. "
         f"{info.folds}-fold cross-validation, seed {info.seed}, epochs {info.epochs or 'system defaults'}, "
         f"wayframe {info.wayframe_version}, {info.created}. Each instruction is tested exactly once per "
@@ -439,3 +439,11 @@ def write_evaluation_report(folder: str | Path, main: pa.Table, info: RunInfo, *
     """Write `report.md` (+ `plots/*.png`) and the self-contained `report.html` into `folder`."""
     sections = build_sections(main, info, learning=learning, pairs=pairs, command=command)
     return write_report(Path(folder), "report", "Wayframe evaluation report", sections)
+
+
+def _version_text(info: RunInfo) -> str:
+    """` (version corpus@v2, version hash 3fe5…)` for an exported version, else nothing."""
+    if not info.dataset_version:
+        return ""
+    digest = f", version hash `{info.dataset_version_hash[:16]}…`" if info.dataset_version_hash else ""
+    return f" (version {info.dataset_version}{digest})"

@@ -178,3 +178,18 @@ def test_cli_evaluate_refuses_a_non_empty_out_folder(tiny_dataset_folder, tmp_pa
     assert main(["evaluate", "--dataset", str(tiny_dataset_folder), "--out", str(tmp_path / "o")]) == 2
     assert "not empty" in capsys.readouterr().err
     assert [p.name for p in (tmp_path / "o").iterdir()] == ["keep.txt"]
+
+
+def test_cli_evaluate_on_a_version_records_its_spec_and_version_hash(tiny_dataset_folder, tmp_path, monkeypatch):
+    from corpus.versions import export_version, version_info
+
+    monkeypatch.setenv("WAYFRAME_EXPORTS", str(tmp_path / "exports"))
+    export_version(tiny_dataset_folder, name="tiny")
+    out = tmp_path / "report"
+    code = main(["evaluate", "--dataset", "tiny@v1", "--systems", "heuristic", "--partitions", "mixed",
+                 "--out", str(out)])
+    assert code == 0
+    info = read_results(out).info
+    manifest_hash = version_info("tiny@v1")["content_hash"]
+    assert info.dataset_version == "tiny@v1" and info.dataset_version_hash == manifest_hash
+    assert f"version tiny@v1, version hash `{manifest_hash[:16]}" in (out / "report.md").read_text()
