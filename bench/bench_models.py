@@ -57,6 +57,19 @@ def _timed(fn):
     return out, time.process_time() - c0, time.perf_counter() - w0
 
 
+def one_fold(spec: str | None, seed: int):
+    """The bundled (or given) dataset split seeded into four folds: train on three, test on the first."""
+    from corpus.dataset import load_dataset
+    from corpus.simulator import Simulator
+
+    dataset = load_dataset(spec, verify=False)
+    examples = list(dataset.examples())
+    folds = np.array_split(np.random.default_rng(seed).permutation(len(examples)), 4)
+    test = [examples[i] for i in folds[0]]
+    train = [examples[i] for f in folds[1:] for i in f]
+    return dataset, train, test, {mid: Simulator(g) for mid, g in dataset.maps.items()}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dataset", default=None, help="dataset folder (default: the bundled corpus)")
@@ -68,8 +81,6 @@ def main(argv: list[str] | None = None) -> int:
     pin = _pin_one_core()
     import pycrfsuite
 
-    from corpus.dataset import load_dataset
-    from corpus.simulator import Simulator
     from model.crf import crf_sequences, train_crfsuite
     from model.features import token_features
     from model.systems import SYSTEMS, train_system
@@ -77,15 +88,9 @@ def main(argv: list[str] | None = None) -> int:
     systems = args.systems.split(",") if args.systems else list(SYSTEMS)
     print("command: .venv/bin/python bench/bench_models.py " + " ".join(argv if argv is not None else sys.argv[1:]))
     print(f"one core: {pin}; load average at start {os.getloadavg()[0]:.1f} (2-core machine, shared)")
-    dataset = load_dataset(args.dataset, verify=False)
-    examples = list(dataset.examples())
-    order = np.random.default_rng(args.seed).permutation(len(examples))
-    folds = np.array_split(order, 4)
-    test = [examples[i] for i in folds[0]]
-    train = [examples[i] for f in folds[1:] for i in f]
-    sims = {mid: Simulator(g) for mid, g in dataset.maps.items()}
+    dataset, train, test, sims = one_fold(args.dataset, args.seed)
     n_tokens = np.mean([len(e.words) for e in test])
-    print(f"data: {args.dataset or 'bundled corpus'}, {len(examples)} instructions; train on 3 folds "
+    print(f"data: {args.dataset or 'bundled corpus'}, {len(train) + len(test)} instructions; train on 3 folds "
           f"({len(train)}), decode fold 1 ({len(test)}, {n_tokens:.1f} tokens on average)\n")
 
     # ---- the CRFsuite reference ----

@@ -47,21 +47,14 @@ def main(argv: list[str] | None = None) -> int:
     except (AttributeError, OSError):
         pass
 
-    from corpus.dataset import load_dataset
-    from corpus.simulator import Simulator
+    from bench_models import one_fold
     from model.features import token_features
     from model.frame_segment import FrameSegmentModel
     from model.segment_decoders import decode
 
     print("command: .venv/bin/python bench/bench_segment_models.py " + " ".join(argv if argv is not None else sys.argv[1:]))
     print(f"load average at start {os.getloadavg()[0]:.1f} (2-core machine, shared)")
-    dataset = load_dataset(args.dataset, verify=False)
-    examples = list(dataset.examples())
-    order = np.random.default_rng(args.seed).permutation(len(examples))
-    folds = np.array_split(order, 4)
-    test = [examples[i] for i in folds[0]]
-    train = [examples[i] for f in folds[1:] for i in f]
-    sims = {mid: Simulator(g) for mid, g in dataset.maps.items()}
+    dataset, train, test, sims = one_fold(args.dataset, args.seed)
 
     t0 = time.process_time()
     model = FrameSegmentModel.train(train, dataset.maps, seed=0, backend=True)
