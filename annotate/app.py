@@ -25,17 +25,17 @@ from textual.screen import Screen
 from textual.widgets import Footer, Input
 from textual.worker import get_current_worker
 
-from annotate.instruction_view import InstructionView
-from annotate.map_view import MapView, verdict
-from annotate.queue import QueuePanel, Row
-from annotate.quiet import QuietStatic
-from annotate.screens import FrameScreen, GoalScreen, HelpScreen, PromptScreen
-from annotate.state import Editor, EditRefused, Snapshot, Span
-from annotate.suggest import Suggester, Suggestion
-from annotate.suggestions_view import SuggestionsView
-from corpus.workspace import Workspace
-from schema.errors import WayframeError
-from schema.frames import Frame
+from wayframe.annotate.widgets.instruction_view import InstructionView
+from wayframe.annotate.widgets.map_view import MapView, verdict
+from wayframe.annotate.widgets.queue import QueuePanel, Row
+from wayframe.annotate.quiet import QuietStatic
+from wayframe.annotate.screens.dialogs import FrameScreen, GoalScreen, HelpScreen, PromptScreen
+from wayframe.annotate.state import Editor, EditRefused, Snapshot, Span
+from wayframe.annotate.suggest import Suggester, Suggestion
+from wayframe.annotate.widgets.suggestions_view import SuggestionsView
+from wayframe.corpus.annotation.workspace import Workspace
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.frames import Frame
 
 ORDERS = ("corpus", "uncertainty")
 FINISHED = ("done", "flagged", "skipped")
@@ -663,7 +663,7 @@ class AnnotateApp(App[None]):
         self._refresh_progress()
 
     def _framed_segments(self) -> tuple[Any, ...]:
-        from schema.segments import Segment
+        from wayframe.schema.segments import Segment
 
         ed = self.editor
         return tuple(Segment(s.start, s.end, s.frame) for s in ed.spans if s.frame is not None) if ed else ()

@@ -4,7 +4,7 @@ Plain data (no Textual) so the text can be checked on its own and reused in the 
 """
 from __future__ import annotations
 
-from schema.frames import VALID_FRAMES, Frame
+from wayframe.schema.frames import VALID_FRAMES, Frame
 
 EXAMPLES: dict[str, str] = {
     "GHL1": "take the first left",

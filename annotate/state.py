@@ -10,9 +10,9 @@ import re
 from dataclasses import dataclass, replace
 from typing import Literal
 
-from schema.errors import WayframeError
-from schema.frames import FILLERS, SLOTS, VALID_FRAMES, Frame
-from schema.segments import Segment
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.frames import FILLERS, SLOTS, VALID_FRAMES, Frame
+from wayframe.schema.segments import Segment
 
 
 class EditRefused(WayframeError):

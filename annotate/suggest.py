@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from schema.errors import WayframeError
-from schema.segments import Segment
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.segments import Segment
 
 MAX_K = 5
 
@@ -114,17 +114,17 @@ def load_suggestion_model(path: str | None, say: Callable[[str], None] | None = 
     if path:
         if not Path(path).exists():
             raise WayframeError(f"--model {path}: no such model file")
-        from model.modelfile import load_model
+        from wayframe.model.io.modelfile import load_model
 
         return load_model(path), f"{Path(path).name}"
     try:
-        from model.default_model import default_model
+        from wayframe.model.io.default_model import default_model
 
         return default_model("fs-backend", on_train=say), "fs-backend (bundled)"
     except ImportError:
         pass
     try:
-        from model import heuristic
+        from wayframe.model.systems import heuristic
 
         return heuristic.Heuristic(), "heuristic"
     except ImportError:

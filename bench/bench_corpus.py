@@ -61,9 +61,9 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
 
-    from corpus.dataset import load_dataset
-    from corpus.stats import table_stats
-    from corpus.synthesize import synthesize
+    from wayframe.corpus.datasets.dataset import load_dataset
+    from wayframe.corpus.datasets.stats import table_stats
+    from wayframe.corpus.synth.synthesize import synthesize
 
     t_load, ds = _best(lambda: load_dataset(), 1)
     inst = _tile(ds.instructions_table(), "id", args.copies)

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from corpus.dataset import Annotation, Dataset, Instruction, load_dataset, save_dataset
-from corpus.floor import default_map
-from corpus.simulator import Simulator
-from schema.pose import Pose
-from schema.segments import Segment
+from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, load_dataset, save_dataset
+from wayframe.corpus.world.floor import default_map
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
 
 TEXTS = [
     "Go down the hall.Take the 2nd door on the left, you can't miss it!",

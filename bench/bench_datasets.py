@@ -59,12 +59,12 @@ def main() -> None:
     parser.add_argument("--copies", type=int, default=120, help="copies of the bundled corpus (default 120: ~100,000)")
     args = parser.parse_args()
 
-    from corpus.adjudicate import adjudicate_workspace
-    from corpus.agreement import agreement, folder_maps
-    from corpus.dataset import DEFAULT_FOLDER
-    from corpus.stats import table_stats
-    from corpus.store import read_table, write_table
-    from corpus.versions import diff_datasets, export_version, verify_version
+    from wayframe.corpus.annotation.adjudicate import adjudicate_workspace
+    from wayframe.corpus.annotation.agreement import agreement, folder_maps
+    from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER
+    from wayframe.corpus.datasets.stats import table_stats
+    from wayframe.corpus.store import read_table, write_table
+    from wayframe.corpus.datasets.versions import diff_datasets, export_version, verify_version
 
     inst = tile(read_table(DEFAULT_FOLDER / "instructions.parquet", "instructions"), "id", args.copies)
     gold = read_table(DEFAULT_FOLDER / "annotations.parquet", "annotations")
@@ -109,8 +109,8 @@ def main() -> None:
               f"kappa {rep.overall.kappa:.3f}, same destination {rep.overall.destination_agreement:.3f}")
         (adj, _), _ = timed("dataset adjudicate --rule majority", lambda: adjudicate_workspace(ws, rule="majority"), ref)
         print(f"    -> {len(adj.decisions):,} decided, {len(adj.disagreements):,} queued")
-        from corpus.exporting import convert
-        from corpus.importing import import_file
+        from wayframe.corpus.formats.exporting import convert
+        from wayframe.corpus.formats.importing import import_file
 
         conll = Path(tmp) / "all.conll"
         c, _ = timed("dataset convert v2 --to conll", lambda: convert(r2.spec, conll, "conll", root=root), ref)
@@ -119,8 +119,8 @@ def main() -> None:
         print(f"    -> {imp.instructions:,} instructions, {imp.annotations:,} annotations")
         timed("corpus stats (table_stats)", lambda: table_stats(read_table(r2.path / "instructions.parquet", "instructions"),
                                                                read_table(r2.path / "annotations.parquet", "annotations")), ref)
-        from corpus.dataset import load_dataset
-        from corpus.stats import corpus_stats
+        from wayframe.corpus.datasets.dataset import load_dataset
+        from wayframe.corpus.datasets.stats import corpus_stats
 
         timed("corpus stats via load_dataset (old)", lambda: corpus_stats(load_dataset(r2.path)), ref)
         env = {**os.environ, "WAYFRAME_EXPORTS": str(root)}

@@ -59,8 +59,8 @@ def _timed(fn):
 
 def one_fold(spec: str | None, seed: int):
     """The bundled (or given) dataset split seeded into four folds: train on three, test on the first."""
-    from corpus.dataset import load_dataset
-    from corpus.simulator import Simulator
+    from wayframe.corpus.datasets.dataset import load_dataset
+    from wayframe.corpus.world.simulator import Simulator
 
     dataset = load_dataset(spec, verify=False)
     examples = list(dataset.examples())
@@ -81,9 +81,9 @@ def main(argv: list[str] | None = None) -> int:
     pin = _pin_one_core()
     import pycrfsuite
 
-    from model.crf import crf_sequences, train_crfsuite
-    from model.features import token_features
-    from model.systems import SYSTEMS, train_system
+    from wayframe.model.systems.crf import crf_sequences, train_crfsuite
+    from wayframe.model.features.tokens import token_features
+    from wayframe.model.systems.registry import SYSTEMS, train_system
 
     systems = args.systems.split(",") if args.systems else list(SYSTEMS)
     print("command: .venv/bin/python bench/bench_models.py " + " ".join(argv if argv is not None else sys.argv[1:]))

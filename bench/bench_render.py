@@ -12,11 +12,11 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from corpus.floor import DEFAULT_MAP_PATH, default_map, load_map
-from corpus.render import render_map
-from corpus.simulator import Simulator
-from schema.frames import Frame
-from schema.pose import Pose
+from wayframe.corpus.world.floor import DEFAULT_MAP_PATH, default_map, load_map
+from wayframe.corpus.world.render import render_map
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
 
 
 def per_call(fn: Callable[[], object], min_seconds: float = 0.3) -> float:

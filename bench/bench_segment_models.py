@@ -48,9 +48,9 @@ def main(argv: list[str] | None = None) -> int:
         pass
 
     from bench_models import one_fold
-    from model.features import token_features
-    from model.frame_segment import FrameSegmentModel
-    from model.segment_decoders import decode
+    from wayframe.model.features.tokens import token_features
+    from wayframe.model.systems.frame_segment import FrameSegmentModel
+    from wayframe.model.decode.segments import decode
 
     print("command: .venv/bin/python bench/bench_segment_models.py " + " ".join(argv if argv is not None else sys.argv[1:]))
     print(f"load average at start {os.getloadavg()[0]:.1f} (2-core machine, shared)")

@@ -17,8 +17,8 @@ from collections.abc import Callable
 import networkx as nx
 import numpy as np
 
-from corpus.simulator import Simulator
-from schema.pose import Pose
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.schema.pose import Pose
 
 
 def grid_map(width: int, height: int, seed: int = 0) -> nx.Graph:
@@ -140,7 +140,7 @@ def main() -> None:
     width = int(sys.argv[1]) if len(sys.argv) > 1 else 10
     measure(f"generated grid {width}x{max(2, width * 2 // 3)}", grid_map(width, max(2, width * 2 // 3)))
     try:
-        from corpus.floor import default_map
+        from wayframe.corpus.world.floor import default_map
     except ImportError:
         return
     measure("default floor", default_map())

@@ -42,9 +42,9 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
     The action is called as the binding would call it; painting is timed by wrapping the screen's
     compositor refresh (headless, so the terminal write itself is not included). Pilot's own
     key-press round trip (tens of ms of idle waiting) is deliberately left out."""
-    from annotate.app import AnnotateApp
-    from annotate.suggest import load_suggestion_model
-    from corpus.workspace import Workspace
+    from wayframe.annotate.app import AnnotateApp
+    from wayframe.annotate.suggest import load_suggestion_model
+    from wayframe.corpus.annotation.workspace import Workspace
 
     ws = Workspace.open(folder, "bench")
     app = AnnotateApp(ws, model_loader=lambda say: load_suggestion_model(None, say))
@@ -105,10 +105,10 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
 
 def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 120
-    from annotate.suggest import Suggester, load_suggestion_model
-    from corpus.dataset import load_dataset
-    from corpus.simulator import Simulator
-    from corpus.workspace import create_workspace
+    from wayframe.annotate.suggest import Suggester, load_suggestion_model
+    from wayframe.corpus.datasets.dataset import load_dataset
+    from wayframe.corpus.world.simulator import Simulator
+    from wayframe.corpus.annotation.workspace import create_workspace
 
     t = time.perf_counter()
     model, name = load_suggestion_model(None, print)

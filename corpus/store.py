@@ -17,9 +17,9 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from schema.errors import Problem, ValidationError, WayframeError
-from schema.tables import TABLES, schema_for, table_name_of
-from schema.validate import check_layout, loose_type
+from wayframe.schema.errors import Problem, ValidationError, WayframeError
+from wayframe.schema.tables import TABLES, schema_for, table_name_of
+from wayframe.schema.validate import check_layout, loose_type
 
 
 def _fsync_folder(folder: Path) -> None:

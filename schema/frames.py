@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from itertools import product
 
-from schema.errors import FrameError
+from wayframe.schema.errors import FrameError
 
 SLOTS: tuple[str, ...] = ("action", "entity", "side", "ordinal")
 ACTIONS: tuple[str, ...] = ("G", "E")

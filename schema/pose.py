@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from schema.errors import WayframeError
+from wayframe.schema.errors import WayframeError
 
 
 def normalize_heading(degrees: float) -> float:

@@ -4,8 +4,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from schema.errors import BIOError, FrameError
-from schema.frames import VALID_FRAMES, Frame
+from wayframe.schema.errors import BIOError, FrameError
+from wayframe.schema.frames import VALID_FRAMES, Frame
 
 OUTSIDE = "O"
 TAGS: tuple[str, ...] = (OUTSIDE,) + tuple(f"{p}-{f}" for f in VALID_FRAMES for p in ("B", "I"))

@@ -13,9 +13,9 @@ from collections.abc import Mapping
 import pyarrow as pa
 import pyarrow.compute as pc
 
-from schema.errors import Problem
-from schema.frames import VALID_FRAMES
-from schema.tables import EDGE_KINDS, KNOWN_VERSIONS, NODE_KINDS, STATUSES, TABLES, table_name_of, version_of
+from wayframe.schema.errors import Problem
+from wayframe.schema.frames import VALID_FRAMES
+from wayframe.schema.tables import EDGE_KINDS, KNOWN_VERSIONS, NODE_KINDS, STATUSES, TABLES, table_name_of, version_of
 
 _FRAME_STRINGS: frozenset[str] = frozenset(str(f) for f in VALID_FRAMES)
 

@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from corpus.dataset import Example, Instruction
-from model.features import Vocabulary, token_features
-from schema.frames import Frame
-from schema.pose import Pose
-from schema.segments import Segment
+from wayframe.corpus.datasets.dataset import Example, Instruction
+from wayframe.model.features.tokens import Vocabulary, token_features
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
 from tests.sim_maps import make_map
 
 LEXICON = ("take", "the", "second", "door", "on", "left", ".", "turn", "right", "hall", "end", "then",
@@ -56,7 +56,7 @@ def random_model(cls, rng: np.random.Generator, *, backend: bool = False, max_le
 def enumerate_analyses(n: int, max_len: int, succ: np.ndarray | None):
     """Every segmentation of n tokens into O tokens and action segments (<= max_len) with every
     frame, feasible in sequence in the pose table `succ` (PoseGraph.succ) when given."""
-    from schema.frames import VALID_FRAMES
+    from wayframe.schema.frames import VALID_FRAMES
 
     out: list[tuple[Segment, ...]] = []
 

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from corpus.adjudicate import adjudicate, adjudicate_workspace, read_queue
-from corpus.dataset import Dataset, load_dataset
-from corpus.store import read_table
-from corpus.workspace import Workspace, compact
-from schema.errors import WayframeError
-from schema.frames import Frame
-from schema.segments import Segment
+from wayframe.corpus.annotation.adjudicate import adjudicate, adjudicate_workspace, read_queue
+from wayframe.corpus.datasets.dataset import Dataset, load_dataset
+from wayframe.corpus.store import read_table
+from wayframe.corpus.annotation.workspace import Workspace, compact
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.frames import Frame
+from wayframe.schema.segments import Segment
 from tests.test_versions_helpers import make_dataset, write_dataset
 
 

@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from sklearn.metrics import cohen_kappa_score
 
-from corpus.agreement import _ranges, agreement, fleiss_kappa
-from corpus.dataset import Annotation, Instruction, annotations_to_table, instructions_to_table
-from corpus.floor import default_map
-from corpus.simulator import Simulator
-from corpus.tokenizer import tokenize
-from schema.frames import Frame
-from schema.pose import Pose
-from schema.segments import TAGS, Segment, segments_to_bio
+from wayframe.corpus.annotation.agreement import _ranges, agreement, fleiss_kappa
+from wayframe.corpus.datasets.dataset import Annotation, Instruction, annotations_to_table, instructions_to_table
+from wayframe.corpus.world.floor import default_map
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.corpus.datasets.tokenizer import tokenize
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import TAGS, Segment, segments_to_bio
 from tests.test_versions_helpers import make_dataset
 
 T = datetime(2026, 12, 1, tzinfo=timezone.utc)

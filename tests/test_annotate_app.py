@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from annotate.app import AnnotateApp
-from corpus.store import read_table
-from corpus.workspace import Workspace, read_journal
-from schema.errors import WayframeError
+from wayframe.annotate.app import AnnotateApp
+from wayframe.corpus.store import read_table
+from wayframe.corpus.annotation.workspace import Workspace, read_journal
+from wayframe.schema.errors import WayframeError
 from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 SIZE = (120, 36)

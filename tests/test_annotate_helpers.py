@@ -6,9 +6,9 @@ from pathlib import Path
 import networkx as nx
 import pyarrow as pa
 
-from corpus.floor import save_map, validate_map
-from corpus.store import write_table
-from corpus.tokenizer import tokenize
+from wayframe.corpus.world.floor import save_map, validate_map
+from wayframe.corpus.store import write_table
+from wayframe.corpus.datasets.tokenizer import tokenize
 
 TEXTS = {
     "t1": ("enter the second door on the left", "R102"),
@@ -43,7 +43,7 @@ def instructions_table(texts: dict[str, tuple[str, str | None]] = TEXTS) -> pa.T
             "giver": "g1", "route": "r1", "map_id": "tiny", "start_node": "J0", "start_heading": 0.0,
             "goal": goal, "area": "A",
         })
-    from schema.tables import INSTRUCTIONS
+    from wayframe.schema.tables import INSTRUCTIONS
 
     return pa.Table.from_pylist(rows, schema=INSTRUCTIONS)
 
@@ -53,7 +53,7 @@ def make_tiny_workspace(folder: Path, texts: dict[str, tuple[str, str | None]] =
     (folder / "maps").mkdir(exist_ok=True)
     save_map(tiny_map(), folder / "maps" / "tiny.json")
     write_table(instructions_table(texts), folder / "instructions.parquet", "instructions")
-    from schema.tables import ANNOTATIONS
+    from wayframe.schema.tables import ANNOTATIONS
 
     write_table(ANNOTATIONS.empty_table(), folder / "annotations.parquet", "annotations")
     return folder
@@ -73,8 +73,8 @@ class StandInModel:
         self.learned: list[tuple[str, ...]] = []
 
     def predict(self, tokens, start, sim, k=1):
-        from model.analysis import Analysis
-        from schema.segments import Segment
+        from wayframe.model.decode.analysis import Analysis
+        from wayframe.schema.segments import Segment
 
         words = {t.lower() for t in tokens}
         scored = []

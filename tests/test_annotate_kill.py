@@ -11,9 +11,9 @@ import textwrap
 from datetime import date
 from pathlib import Path
 
-from annotate.app import AnnotateApp
-from corpus.store import read_table
-from corpus.workspace import Workspace, compact, read_journal
+from wayframe.annotate.app import AnnotateApp
+from wayframe.corpus.store import read_table
+from wayframe.corpus.annotation.workspace import Workspace, compact, read_journal
 from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -21,8 +21,8 @@ ROOT = Path(__file__).resolve().parent.parent
 CHILD = textwrap.dedent(
     """
     import asyncio, sys
-    from corpus.workspace import Workspace
-    from annotate.app import AnnotateApp
+    from wayframe.corpus.annotation.workspace import Workspace
+    from wayframe.annotate.app import AnnotateApp
     from tests.test_annotate_helpers import settle, stand_in_loader
 
     async def main():

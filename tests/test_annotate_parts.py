@@ -2,15 +2,15 @@
 filters, guidelines."""
 from __future__ import annotations
 
-from schema.frames import VALID_FRAMES, Frame
-from schema.pose import Pose
+from wayframe.schema.frames import VALID_FRAMES, Frame
+from wayframe.schema.pose import Pose
 
-from annotate.guidelines import frame_rows
-from annotate.map_view import verdict
-from annotate.queue import Row, matches
-from annotate.suggest import Suggester
-from corpus.simulator import Simulator
-from corpus.tokenizer import tokenize
+from wayframe.annotate.guidelines import frame_rows
+from wayframe.annotate.widgets.map_view import verdict
+from wayframe.annotate.widgets.queue import Row, matches
+from wayframe.annotate.suggest import Suggester
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.corpus.datasets.tokenizer import tokenize
 from tests.test_annotate_helpers import StandInModel, tiny_map
 
 
@@ -70,7 +70,7 @@ def test_guidelines_cover_every_frame() -> None:
 
 
 def test_raw_text_shown_only_when_spacing_says_more_than_the_tokens() -> None:
-    from annotate.instruction_view import raw_differs
+    from wayframe.annotate.widgets.instruction_view import raw_differs
 
     assert raw_differs(tokenize("turn left.Then enter"))
     assert raw_differs(tokenize("walk down the hall , take"))

@@ -9,9 +9,9 @@ import functools
 from datetime import date
 from pathlib import Path
 
-from annotate.app import AnnotateApp
-from annotate.screens import FrameScreen, GoalScreen
-from corpus.workspace import Workspace
+from wayframe.annotate.app import AnnotateApp
+from wayframe.annotate.screens.dialogs import FrameScreen, GoalScreen
+from wayframe.corpus.annotation.workspace import Workspace
 from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 
@@ -178,7 +178,7 @@ async def test_reopening_resumes_with_the_cursor_where_it_was(tmp_path: Path) ->
 
 
 def test_journal_view_cursor_follows_open_and_draft_entries(tmp_path: Path) -> None:
-    from corpus.workspace import read_journal, view_of
+    from wayframe.corpus.annotation.workspace import read_journal, view_of
 
     ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "ana")
     ws.open_instruction("t1")

@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from annotate.state import Editor, EditRefused, FrameEntry, Span, spans_from_segments, word_class
-from schema.frames import Frame
-from schema.segments import Segment
+from wayframe.annotate.state import Editor, EditRefused, FrameEntry, Span, spans_from_segments, word_class
+from wayframe.schema.frames import Frame
+from wayframe.schema.segments import Segment
 
 TOKENS = "go to the second hall on the right , then enter the first door on the left".split()
 EDL1, GHR2, EDL2 = Frame.parse("EDL1"), Frame.parse("GHR2"), Frame.parse("EDL2")
@@ -262,7 +262,7 @@ def test_an_instruction_without_tokens_refuses_edits() -> None:
 
 
 def test_snapshot_that_does_not_fit_is_refused() -> None:
-    from annotate.state import Snapshot
+    from wayframe.annotate.state import Snapshot
 
     with pytest.raises(ValueError):
         Editor(["a", "b"], Snapshot((Span(0, 5, EDL1),)))

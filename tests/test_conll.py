@@ -7,13 +7,13 @@ from datetime import datetime, timedelta, timezone
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from corpus.conll import read_conll, write_conll
-from corpus.dataset import Annotation, Instruction
-from corpus.jsonl import Record, Rejected, read_jsonl, write_jsonl
-from corpus.tokenizer import tokenize
-from schema.frames import VALID_FRAMES, Frame
-from schema.pose import Pose
-from schema.segments import Segment
+from wayframe.corpus.formats.conll import read_conll, write_conll
+from wayframe.corpus.datasets.dataset import Annotation, Instruction
+from wayframe.corpus.formats.jsonl import Record, Rejected, read_jsonl, write_jsonl
+from wayframe.corpus.datasets.tokenizer import tokenize
+from wayframe.schema.frames import VALID_FRAMES, Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
 
 GOOD = """\
 # a comment line without an equals sign

@@ -5,8 +5,8 @@ import dataclasses
 
 import pytest
 
-from corpus.dataset import load_dataset, save_dataset
-from schema.frames import Frame
+from wayframe.corpus.datasets.dataset import load_dataset, save_dataset
+from wayframe.schema.frames import Frame
 from wayframe.cli import build_parser, main
 
 
@@ -68,7 +68,7 @@ def test_stats_of_a_missing_dataset_is_a_user_error(capsys, tmp_path) -> None:
 
 
 def test_validate_the_bundled_corpus(capsys) -> None:
-    from corpus.dataset import DEFAULT_FOLDER
+    from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER
 
     code, out, err = run(capsys, "corpus", "validate", str(DEFAULT_FOLDER))
     assert code == 0 and err == ""
@@ -105,7 +105,7 @@ def test_validate_a_missing_path(capsys, tmp_path) -> None:
 def test_import_is_registered_from_corpus_importing() -> None:
     parser = build_parser()
     args = parser.parse_args(["corpus", "import", "some.conll"])
-    from corpus.importing import run_import
+    from wayframe.corpus.formats.importing import run_import
 
     assert args.run is run_import
 

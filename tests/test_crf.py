@@ -5,12 +5,12 @@ import numpy as np
 import pycrfsuite
 import pytest
 
-from corpus.dataset import load_dataset
-from corpus.simulator import Simulator
-from model.crf import CRFModel, crf_sequences, scorer_from_crfsuite, train_crfsuite
-from model.features import Vocabulary
-from model.linear_chain import decode, ids_to_tags
-from schema.segments import bio_to_segments
+from wayframe.corpus.datasets.dataset import load_dataset
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.systems.crf import CRFModel, crf_sequences, scorer_from_crfsuite, train_crfsuite
+from wayframe.model.features.tokens import Vocabulary
+from wayframe.model.decode.chain import decode, ids_to_tags
+from wayframe.schema.segments import bio_to_segments
 from tests.test_systems_toydata import START, toy_examples, toy_map
 
 
@@ -31,7 +31,7 @@ def trained(tmp_path_factory, corpus_examples):
 @pytest.fixture(scope="module")
 def instructions(corpus_examples):
     """Held-out corpus instructions, plus a few edited ones with unknown words and odd punctuation."""
-    from model.features import token_features
+    from wayframe.model.features.tokens import token_features
 
     held_out = [f for f, _ in crf_sequences(corpus_examples[250:400])]
     extra = ["go past the lobby , then take the 2nd door on the left . thanks",

@@ -6,8 +6,8 @@ import networkx as nx
 import pyarrow.parquet as pq
 import pytest
 
-import corpus.dataset as dataset_module
-from corpus.dataset import (
+import wayframe.corpus.datasets.dataset as dataset_module
+from wayframe.corpus.datasets.dataset import (
     Annotation,
     Dataset,
     Example,
@@ -17,11 +17,11 @@ from corpus.dataset import (
     load_dataset,
     save_dataset,
 )
-from corpus.tokenizer import Token
-from schema.errors import ValidationError, WayframeError
-from schema.frames import Frame
-from schema.pose import Pose
-from schema.segments import Segment
+from wayframe.corpus.datasets.tokenizer import Token
+from wayframe.schema.errors import ValidationError, WayframeError
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
 
 T0 = datetime(2026, 3, 1, 9, 30, 15, 250000, tzinfo=timezone.utc)
 
@@ -213,22 +213,22 @@ def test_specs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     (tmp_path / "file.txt").write_text("x")
     with pytest.raises(WayframeError, match="is a file"):
         load_dataset(tmp_path / "file.txt")
-    import corpus
+    import wayframe.corpus.datasets as corpus_datasets
 
-    monkeypatch.delattr(corpus, "versions", raising=False)
-    monkeypatch.setitem(sys.modules, "corpus.versions", None)
+    monkeypatch.delattr(corpus_datasets, "versions", raising=False)
+    monkeypatch.setitem(sys.modules, "wayframe.corpus.datasets.versions", None)
     with pytest.raises(WayframeError, match="corpus@v1: dataset versions are not available"):
         load_dataset("corpus@v1")
 
 
 def test_version_spec_is_resolved_by_versions_module(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     save_dataset(small_dataset(), tmp_path / "v3")
-    fake = type(sys)("corpus.versions")
+    fake = type(sys)("wayframe.corpus.datasets.versions")
     fake.resolve = lambda spec: tmp_path / "v3" if spec == "mine@v3" else None  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "corpus.versions", fake)
-    import corpus
+    monkeypatch.setitem(sys.modules, "wayframe.corpus.datasets.versions", fake)
+    import wayframe.corpus.datasets as corpus_datasets
 
-    monkeypatch.setattr(corpus, "versions", fake, raising=False)
+    monkeypatch.setattr(corpus_datasets, "versions", fake, raising=False)
     assert load_dataset("mine@v3").content_hash() == small_dataset().content_hash()
     fake.resolve = lambda spec: tmp_path / "v3" if spec == "mine@latest" else None  # type: ignore[attr-defined]
     assert load_dataset("mine@latest").content_hash() == small_dataset().content_hash()

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from corpus.agreement import agreement
-from corpus.conll import write_conll
-from corpus.dataset import load_dataset
-from corpus.workspace import Workspace
-from schema.segments import Segment
+from wayframe.corpus.annotation.agreement import agreement
+from wayframe.corpus.formats.conll import write_conll
+from wayframe.corpus.datasets.dataset import load_dataset
+from wayframe.corpus.annotation.workspace import Workspace
+from wayframe.schema.segments import Segment
 from tests.test_versions_helpers import make_dataset
 from wayframe.cli import main
 
@@ -101,7 +101,7 @@ def test_the_new_user_story(tmp_path: Path, capsys: pytest.CaptureFixture[str], 
 
 
 def test_show_versions_and_convert(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
-    from corpus.dataset import save_dataset
+    from wayframe.corpus.datasets.dataset import save_dataset
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("WAYFRAME_EXPORTS", str(tmp_path / "ex"))
@@ -115,7 +115,7 @@ def test_show_versions_and_convert(tmp_path: Path, capsys: pytest.CaptureFixture
     assert code == 0 and "rows      10 instructions, 20 annotations, 10 gold" in out
     assert "annotators alice 10, bob 10" in out and "Table 1" in out and "GHR1" in out
     code, out, _ = run(capsys, "dataset", "show", "corpus@v1", "--json")
-    from corpus.versions import table_hash
+    from wayframe.corpus.datasets.versions import table_hash
 
     assert json.loads(out)["content_hash"] == table_hash(ds.instructions_table(), ds.annotations_table(), ds.maps)
 
@@ -148,7 +148,7 @@ def test_user_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[
 
 def test_diff_against_a_live_workspace_sees_uncompacted_edits(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                               monkeypatch: pytest.MonkeyPatch) -> None:
-    from corpus.dataset import save_dataset
+    from wayframe.corpus.datasets.dataset import save_dataset
 
     monkeypatch.chdir(tmp_path)
     ds = make_dataset(3, seed=4)

@@ -10,7 +10,7 @@ import pyarrow.parquet as pq
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from corpus.dataset import (
+from wayframe.corpus.datasets.dataset import (
     Annotation,
     Dataset,
     Instruction,
@@ -19,11 +19,11 @@ from corpus.dataset import (
     instructions_from_table,
     instructions_to_table,
 )
-from corpus.store import open_table, table_to_bytes
-from schema.frames import VALID_FRAMES
-from schema.pose import Pose
-from schema.segments import Segment
-from schema.validate import check_annotations, check_instructions
+from wayframe.corpus.store import open_table, table_to_bytes
+from wayframe.schema.frames import VALID_FRAMES
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
+from wayframe.schema.validate import check_annotations, check_instructions
 
 words = st.text(alphabet=st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=40)
 names = st.text(alphabet="abcxyz019_-", min_size=1, max_size=6)

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-import corpus.dataset
-from corpus.dataset import DEFAULT_FOLDER, load_dataset
-from corpus.stats import corpus_stats, format_stats
-from corpus.versions import export_version
+import wayframe.corpus.datasets.dataset as dataset_module
+from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER, load_dataset
+from wayframe.corpus.datasets.stats import corpus_stats, format_stats
+from wayframe.corpus.datasets.versions import export_version
 from tests.test_versions_helpers import make_dataset, write_dataset
 from wayframe.cli import main
 
@@ -37,7 +37,7 @@ def test_corpus_stats_reads_the_tables_not_the_python_objects(capsys, tmp_path, 
     def slow_path(*args: object, **kwargs: object) -> None:
         raise AssertionError("corpus stats must not build the dataset's Python objects")
 
-    monkeypatch.setattr(corpus.dataset, "load_dataset", slow_path)
+    monkeypatch.setattr(dataset_module, "load_dataset", slow_path)
     monkeypatch.setenv("WAYFRAME_EXPORTS", str(root))
     code, out, err = run(capsys, "corpus", "stats", str(DEFAULT_FOLDER))
     assert (code, err) == (0, "") and out == expected["bundled"]
@@ -48,7 +48,7 @@ def test_corpus_stats_reads_the_tables_not_the_python_objects(capsys, tmp_path, 
 def test_corpus_stats_refuses_a_bad_table_layout_naming_the_file(capsys, tmp_path) -> None:
     import pyarrow as pa
 
-    from corpus.store import read_table, write_table
+    from wayframe.corpus.store import read_table, write_table
 
     ws = write_dataset(tmp_path / "ws", make_dataset(6, ("alice",)))
     inst = read_table(ws / "instructions.parquet", "instructions")
@@ -104,8 +104,8 @@ def test_adjudicate_with_a_queue_in_a_missing_folder_writes_nothing(capsys, tmp_
 
 
 def test_read_queue_of_a_missing_file_is_one_line_error(tmp_path) -> None:
-    from corpus.adjudicate import read_queue
-    from schema.errors import WayframeError
+    from wayframe.corpus.annotation.adjudicate import read_queue
+    from wayframe.schema.errors import WayframeError
 
     with pytest.raises(WayframeError, match="no such adjudication queue"):
         read_queue(tmp_path / "adjudication.jsonl")
@@ -132,7 +132,7 @@ def test_diff_refuses_a_negative_limit(capsys, tmp_path) -> None:
 def test_manifest_says_which_hash_content_hash_is(capsys, tmp_path) -> None:
     import json
 
-    from corpus import versions
+    from wayframe.corpus.datasets import versions
 
     ds = make_dataset(6, ("alice", "bob"))
     ws = write_dataset(tmp_path / "ws", ds)
@@ -140,7 +140,7 @@ def test_manifest_says_which_hash_content_hash_is(capsys, tmp_path) -> None:
     m = json.loads((r.path / "manifest.json").read_text())
     assert m["content_hash"] == versions.table_hash(ds.instructions_table(), ds.annotations_table(), ds.maps)
     assert m["content_hash"] != ds.content_hash()  # the two hashes differ: the manifest must say which it is
-    assert m["content_hash_method"].startswith("corpus.versions.table_hash") and "Dataset.content_hash" in m["content_hash_method"]
+    assert m["content_hash_method"].startswith("wayframe.corpus.datasets.versions.table_hash") and "Dataset.content_hash" in m["content_hash_method"]
     code, out, _ = run(capsys, "dataset", "show", "corpus@v1", "--exports", str(tmp_path / "exports"))
     assert code == 0 and f"content   {m['content_hash']}  (versions.table_hash, not Dataset.content_hash)" in out
 
@@ -157,13 +157,13 @@ def test_export_into_an_exports_root_that_is_a_file_is_one_line_error(capsys, tm
 def _read_conll_text(text: str) -> list[object]:
     import io
 
-    from corpus.conll import read_conll
+    from wayframe.corpus.formats.conll import read_conll
 
     return list(read_conll(io.StringIO(text), "x.conll"))
 
 
 def test_conll_tags_never_land_on_another_token() -> None:
-    from corpus.jsonl import Rejected
+    from wayframe.corpus.formats.jsonl import Rejected
 
     # the first token line has no tag, the second has one: the tag belonged to 'left', not to 'turn'
     (item,) = _read_conll_text("# id = q1\n# start = J5@0\nturn\nleft\tB-GHL1\n")
@@ -172,7 +172,7 @@ def test_conll_tags_never_land_on_another_token() -> None:
 
 
 def test_conll_header_after_tokens_says_the_blank_line_is_missing() -> None:
-    from corpus.jsonl import Rejected
+    from wayframe.corpus.formats.jsonl import Rejected
 
     items = _read_conll_text("# id = a\n# start = J5@0\nturn\nleft\n# id = b\n# start = J5@0\ngo\n")
     assert len(items) == 1 and isinstance(items[0], Rejected)

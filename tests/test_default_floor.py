@@ -8,12 +8,12 @@ from itertools import combinations
 import networkx as nx
 import pytest
 
-from corpus.default_floor import build_default_floor
-from corpus.floor import DEFAULT_MAP_PATH, default_map, hall_nodes, map_to_json, room_nodes, validate_map
-from corpus.geometry import direction, turn
-from corpus.simulator import Simulator
-from schema.frames import Frame
-from schema.pose import Pose
+from wayframe.corpus.world.default_floor import build_default_floor
+from wayframe.corpus.world.floor import DEFAULT_MAP_PATH, default_map, hall_nodes, map_to_json, room_nodes, validate_map
+from wayframe.corpus.world.geometry import direction, turn
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
 
 AXES = (0.0, 90.0, 180.0, 270.0)
 

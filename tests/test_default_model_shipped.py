@@ -4,10 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import model.default_model as dm
-import model.systems
-from corpus.dataset import load_dataset
-from model.modelfile import TrainingInfo, read_model, save_model
+import wayframe.model.io.default_model as dm
+import wayframe.model.systems.registry as registry
+from wayframe.corpus.datasets.dataset import load_dataset
+from wayframe.model.io.modelfile import TrainingInfo, read_model, save_model
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +35,7 @@ def test_shipped_file_was_trained_on_the_bundled_corpus(corpus_hash) -> None:
 
 
 def test_default_model_loads_the_shipped_file_without_training(empty_cache, monkeypatch) -> None:
-    monkeypatch.setattr(model.systems, "train_system", _no_training)
+    monkeypatch.setattr(registry, "train_system", _no_training)
     messages: list[str] = []
     first = dm.default_model(on_train=messages.append)
     again = dm.default_model(on_train=messages.append)
@@ -48,7 +48,7 @@ def test_a_stale_shipped_file_falls_back_to_training(empty_cache, tmp_path, monk
     monkeypatch.setattr(dm, "SHIPPED_DIR", tmp_path / "shipped")
     monkeypatch.setattr(dm, "SHIPPED_SYSTEMS", ("heuristic",))
     (tmp_path / "shipped").mkdir()
-    heuristic = model.systems.train_system("heuristic", [], {})
+    heuristic = registry.train_system("heuristic", [], {})
     save_model(heuristic, dm.shipped_path("heuristic"), TrainingInfo("x", 1, "other", "0" * 64))
     messages: list[str] = []
     assert dm.default_model("heuristic", on_train=messages.append).system == "heuristic"
@@ -57,7 +57,7 @@ def test_a_stale_shipped_file_falls_back_to_training(empty_cache, tmp_path, monk
     save_model(heuristic, dm.shipped_path("heuristic"), TrainingInfo("x", 1, "bundled corpus", corpus_hash))
     for cached in (empty_cache / "models").iterdir():
         cached.unlink()
-    monkeypatch.setattr(model.systems, "train_system", _no_training)
+    monkeypatch.setattr(registry, "train_system", _no_training)
     assert dm.default_model("heuristic", on_train=messages.append).system == "heuristic"
     assert len(messages) == 1
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from model.error_analysis import best_matches, breakdown, cause, confusion, length_bin, outcome, slot_errors
-from model.evaluation import read_results
-from schema.frames import Frame
-from schema.segments import Segment
+from wayframe.model.reports.errors import best_matches, breakdown, cause, confusion, length_bin, outcome, slot_errors
+from wayframe.model.evaluation.runs import read_results
+from wayframe.schema.frames import Frame
+from wayframe.schema.segments import Segment
 from tests.test_evaluation_helpers import written_run
 from wayframe.cli import main
 

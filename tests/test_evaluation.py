@@ -7,13 +7,13 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from corpus.dataset import save_dataset
-from corpus.simulator import Simulator
-from model.evaluation import (
+from wayframe.corpus.datasets.dataset import save_dataset
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.evaluation.runs import (
     RESULTS, EvalConfig, evaluate, plan_jobs, pose_of, read_results, segments_of, training_subset, write_run,
 )
-from model.partitions import assign_folds
-from schema.errors import WayframeError
+from wayframe.model.evaluation.partitions import assign_folds
+from wayframe.schema.errors import WayframeError
 from tests.test_evaluation_helpers import small_dataset, small_run, written_run
 from wayframe.cli import main
 
@@ -181,7 +181,7 @@ def test_cli_evaluate_refuses_a_non_empty_out_folder(tiny_dataset_folder, tmp_pa
 
 
 def test_cli_evaluate_on_a_version_records_its_spec_and_version_hash(tiny_dataset_folder, tmp_path, monkeypatch):
-    from corpus.versions import export_version, version_info
+    from wayframe.corpus.datasets.versions import export_version, version_info
 
     monkeypatch.setenv("WAYFRAME_EXPORTS", str(tmp_path / "exports"))
     export_version(tiny_dataset_folder, name="tiny")

@@ -5,8 +5,8 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from corpus.dataset import Dataset, load_dataset
-from model.evaluation import EvalConfig, EvalResult, evaluate, write_run
+from wayframe.corpus.datasets.dataset import Dataset, load_dataset
+from wayframe.model.evaluation.runs import EvalConfig, EvalResult, evaluate, write_run
 
 
 @lru_cache(maxsize=None)

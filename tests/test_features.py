@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from model.features import Vocabulary, keyword_classes, token_features, word_shape
+from wayframe.model.features.tokens import Vocabulary, keyword_classes, token_features, word_shape
 
 
 def test_feature_families_of_one_token() -> None:

@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from corpus.dataset import load_dataset
-from model.default_model import default_model
-from model.features import Vocabulary, token_features
+from wayframe.corpus.datasets.dataset import load_dataset
+from wayframe.model.io.default_model import default_model
+from wayframe.model.features.tokens import Vocabulary, token_features
 
 
 def _same(vocab: Vocabulary, tokens: list[str]) -> None:

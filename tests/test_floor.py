@@ -1,4 +1,4 @@
-"""corpus.floor: graph convention queries, validation of every problem kind, JSON and Parquet IO."""
+"""wayframe.corpus.world.floor: graph convention queries, validation of every problem kind, JSON and Parquet IO."""
 from __future__ import annotations
 
 import json
@@ -10,7 +10,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from corpus.floor import (
+from wayframe.corpus.world.floor import (
     default_map,
     hall_nodes,
     load_map,
@@ -20,7 +20,7 @@ from corpus.floor import (
     save_map,
     validate_map,
 )
-from schema.errors import ValidationError, WayframeError
+from wayframe.schema.errors import ValidationError, WayframeError
 
 
 def tiny() -> nx.Graph:

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from model.modelfile import save_model
-from model.systems import train_system
+from wayframe.model.io.modelfile import save_model
+from wayframe.model.systems.registry import train_system
 from tests.test_systems_toydata import toy_examples, toy_map
 from wayframe.cli import main
 

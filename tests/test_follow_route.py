@@ -1,8 +1,8 @@
 """FollowResult.route: the walked nodes that the CLI, the UI and the error report draw."""
-from corpus.floor import default_map
-from corpus.simulator import Simulator
-from schema.frames import Frame
-from schema.pose import Pose
+from wayframe.corpus.world.floor import default_map
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
 
 
 def test_route_joins_the_paths_of_each_frame_once_at_each_hand_over() -> None:

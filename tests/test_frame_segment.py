@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from corpus.simulator import Simulator
-from model.frame_segment import FILLER_COLUMNS, N_COLUMNS, FrameSegmentModel
-from model.segment_model import segments_to_items
-from model.semimarkov import SemiMarkovModel
-from schema.frames import VALID_FRAMES, Frame
-from schema.segments import Segment
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.systems.frame_segment import FILLER_COLUMNS, N_COLUMNS, FrameSegmentModel
+from wayframe.model.systems.segment_model import segments_to_items
+from wayframe.model.systems.semimarkov import SemiMarkovModel
+from wayframe.schema.frames import VALID_FRAMES, Frame
+from wayframe.schema.segments import Segment
 from tests.segment_helpers import HAND_START, hand_examples, hand_floor, random_model
 
 MAPS = {"hand": hand_floor()}

@@ -1,10 +1,10 @@
 from hypothesis import given, strategies as st
 import pytest
 
-from schema.errors import BIOError, FrameError
-from schema.frames import PAPER_FRAMES, VALID_FRAMES, Frame, complete, is_valid
-from schema.pose import Pose
-from schema.segments import TAGS, Segment, bio_to_segments, segments_to_bio
+from wayframe.schema.errors import BIOError, FrameError
+from wayframe.schema.frames import PAPER_FRAMES, VALID_FRAMES, Frame, complete, is_valid
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import TAGS, Segment, bio_to_segments, segments_to_bio
 
 
 def test_eighteen_valid_frames_and_fifteen_seen_in_paper() -> None:

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import pytest
 
-from model.heuristic import Heuristic
-from schema.frames import Frame
-from schema.pose import Pose
-from schema.segments import Segment
+from wayframe.model.systems.heuristic import Heuristic
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
 
 
 def _seg(text: str) -> list[tuple[str, str]]:

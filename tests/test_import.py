@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from corpus.conll import write_conll
-from corpus.dataset import load_dataset
-from corpus.importing import import_file
-from schema.errors import ValidationError, WayframeError
+from wayframe.corpus.formats.conll import write_conll
+from wayframe.corpus.datasets.dataset import load_dataset
+from wayframe.corpus.formats.importing import import_file
+from wayframe.schema.errors import ValidationError, WayframeError
 from tests.test_versions_helpers import make_dataset, write_dataset
 
 GOOD_BLOCK = "# id = {id}\n# start = J2@0\n# annotator = alice\nTurn\tB-GHR1\nright\tI-GHR1\n.\tO\n\n"

@@ -8,9 +8,9 @@ from pathlib import Path
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from corpus.dataset import Dataset, load_dataset, save_dataset
-from corpus.exporting import convert
-from corpus.importing import import_file
+from wayframe.corpus.datasets.dataset import Dataset, load_dataset, save_dataset
+from wayframe.corpus.formats.exporting import convert
+from wayframe.corpus.formats.importing import import_file
 from tests.test_versions_helpers import make_dataset
 
 _notes = st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=10)

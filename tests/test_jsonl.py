@@ -4,10 +4,10 @@ from __future__ import annotations
 import io
 import json
 
-from corpus.jsonl import Record, Rejected, read_jsonl
-from corpus.rawtext import read_raw_csv, read_raw_jsonl
-from schema.frames import Frame
-from schema.segments import Segment
+from wayframe.corpus.formats.jsonl import Record, Rejected, read_jsonl
+from wayframe.corpus.formats.rawtext import read_raw_csv, read_raw_jsonl
+from wayframe.schema.frames import Frame
+from wayframe.schema.segments import Segment
 
 
 def one(line: dict | str) -> Record | Rejected:
@@ -84,7 +84,7 @@ def test_raw_csv_defaults_ids_and_reports_rows() -> None:
 def test_raw_csv_header_must_be_known() -> None:
     import pytest
 
-    from schema.errors import WayframeError
+    from wayframe.schema.errors import WayframeError
 
     with pytest.raises(WayframeError, match="raw.csv line 1: unknown column"):
         list(read_raw_csv(io.StringIO("text,start,colour\n"), "raw.csv"))

@@ -6,7 +6,7 @@ import itertools
 import numpy as np
 import pytest
 
-from model.linear_chain import (
+from wayframe.model.decode.chain import (
     N_FRAMES, N_TAGS, TAG_FRAME, TAG_KIND, decode, decode_backend, emissions, path_score,
 )
 

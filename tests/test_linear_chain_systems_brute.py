@@ -12,14 +12,14 @@ import itertools
 import numpy as np
 import pytest
 
-from corpus.simulator import Simulator
-from model.chain_perceptron import ChainPerceptron, weight_dim
-from model.crf import CRFModel
-from model.features import Vocabulary, token_features
-from model.linear_chain import N_TAGS, ChainScorer, frames_to_mask, ids_to_tags
-from model.perceptron import PerceptronState
-from schema.frames import VALID_FRAMES
-from schema.segments import bio_to_segments
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.systems.chain_perceptron import ChainPerceptron, weight_dim
+from wayframe.model.systems.crf import CRFModel
+from wayframe.model.features.tokens import Vocabulary, token_features
+from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, ids_to_tags
+from wayframe.model.systems.perceptron import PerceptronState
+from wayframe.schema.frames import VALID_FRAMES
+from wayframe.schema.segments import bio_to_segments
 from tests.segment_helpers import LEXICON, START, random_floor
 
 VOCAB = Vocabulary.fit([token_features(list(LEXICON))])

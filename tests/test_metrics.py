@@ -7,13 +7,13 @@ from hypothesis import strategies as st
 from seqeval.metrics import f1_score, precision_score, recall_score
 from seqeval.scheme import IOB2
 
-from corpus.simulator import Simulator
-from model.evaluation import segments_of
-from model.metrics import (
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.evaluation.runs import segments_of
+from wayframe.model.evaluation.metrics import (
     Counts, exact_counts, follow_through, overlap_counts, per_frame_counts, pooled_per_frame, total,
 )
-from schema.frames import VALID_FRAMES, Frame
-from schema.segments import Segment, segments_to_bio
+from wayframe.schema.frames import VALID_FRAMES, Frame
+from wayframe.schema.segments import Segment, segments_to_bio
 from tests.test_evaluation_helpers import small_dataset, small_run
 
 F = Frame.parse

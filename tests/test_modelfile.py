@@ -8,12 +8,12 @@ import zipfile
 import numpy as np
 import pytest
 
-from corpus.simulator import Simulator
-from model.modelfile import META_KEY, TrainingInfo, load_model, read_model, save_model
-from model.systems import SYSTEMS, train_system
-from schema.errors import WayframeError
-from schema.frames import Frame
-from schema.segments import Segment
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.io.modelfile import META_KEY, TrainingInfo, load_model, read_model, save_model
+from wayframe.model.systems.registry import SYSTEMS, train_system
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.frames import Frame
+from wayframe.schema.segments import Segment
 from tests.test_systems_toydata import START, toy_examples, toy_map
 
 MAPS = {"toy": toy_map()}

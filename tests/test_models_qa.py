@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from model.modelfile import read_model
-from schema.errors import WayframeError
+from wayframe.model.io.modelfile import read_model
+from wayframe.schema.errors import WayframeError
 from wayframe.cli import main
 
 
@@ -51,7 +51,7 @@ def test_follow_checks_the_map_size_before_any_work(argv, words, capsys) -> None
 
 
 def test_train_system_refuses_a_negative_seed() -> None:
-    from model.systems import train_system
+    from wayframe.model.systems.registry import train_system
     from tests.test_systems_toydata import toy_examples, toy_map
 
     with pytest.raises(WayframeError, match="seed -1 must be a non-negative integer"):

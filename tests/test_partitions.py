@@ -6,9 +6,9 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from corpus.dataset import load_dataset
-from model.partitions import PARTITIONS, assign_folds, grouped_folds, mixed_folds
-from schema.errors import WayframeError
+from wayframe.corpus.datasets.dataset import load_dataset
+from wayframe.model.evaluation.partitions import PARTITIONS, assign_folds, grouped_folds, mixed_folds
+from wayframe.schema.errors import WayframeError
 
 
 @pytest.fixture(scope="module")

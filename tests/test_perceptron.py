@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
-from model.perceptron import PerceptronState, train_perceptron
+from wayframe.model.systems.perceptron import PerceptronState, train_perceptron
 
 
 @settings(max_examples=60, deadline=None)

@@ -3,14 +3,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from corpus.simulator import Simulator
-from model.chain_perceptron import ChainPerceptron, chain_phi, split_weights, weight_dim
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.systems.chain_perceptron import ChainPerceptron, chain_phi, split_weights, weight_dim
 import pytest
 
-from model.features import token_features
-from model.linear_chain import emissions, path_score, tags_to_ids
-from schema.frames import Frame
-from schema.segments import Segment, segments_to_bio
+from wayframe.model.features.tokens import token_features
+from wayframe.model.decode.chain import emissions, path_score, tags_to_ids
+from wayframe.schema.frames import Frame
+from wayframe.schema.segments import Segment, segments_to_bio
 from tests.test_systems_toydata import START, toy_examples, toy_map
 
 MAPS = {"toy": toy_map()}
@@ -65,7 +65,7 @@ def _margin(model: ChainPerceptron, tokens, gold, sim) -> float:
 
 
 def _raw_prediction(model: ChainPerceptron, tokens) -> tuple[int, ...]:
-    from model.chain_perceptron import _Item
+    from wayframe.model.systems.chain_perceptron import _Item
     return model._decode_raw(model.state.w, _Item(model.vocabulary.encode(token_features(tokens)), (), None))
 
 

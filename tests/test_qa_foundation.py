@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from schema.errors import WayframeError
-from schema.pose import Pose
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.pose import Pose
 from wayframe.cli import main
 
 
@@ -26,7 +26,7 @@ def test_map_show_with_a_nan_heading_is_one_line_error(capsys: pytest.CaptureFix
 
 
 def test_corpus_validate_without_a_path_checks_the_bundled_corpus(capsys: pytest.CaptureFixture[str]) -> None:
-    from corpus.dataset import DEFAULT_FOLDER
+    from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER
 
     assert main(["corpus", "validate"]) == 0
     out = capsys.readouterr().out
@@ -50,23 +50,23 @@ def test_map_show_refuses_empty_frames(frames: str, capsys: pytest.CaptureFixtur
 
 @pytest.mark.parametrize("tags", [["B-edl2"], ["B-EDL2", "I-edl2"], ["b-EDL2"]])
 def test_bio_tags_are_exact_not_repaired(tags: list[str]) -> None:
-    from schema.errors import BIOError
-    from schema.segments import bio_to_segments
+    from wayframe.schema.errors import BIOError
+    from wayframe.schema.segments import bio_to_segments
 
     with pytest.raises(BIOError, match=r"f\.conll line 3: token \d: tag"):
         bio_to_segments(tags, "f.conll line 3")
 
 
 def test_bio_error_after_an_e_frame_reads_well() -> None:
-    from schema.errors import BIOError
-    from schema.segments import bio_to_segments
+    from wayframe.schema.errors import BIOError
+    from wayframe.schema.segments import bio_to_segments
 
     with pytest.raises(BIOError, match="I-GHR1 follows an EDL2 segment, not B-GHR1 or I-GHR1"):
         bio_to_segments(["B-EDL2", "I-GHR1"])
 
 
 def test_map_show_given_a_parquet_file_says_to_name_the_folder(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
-    from corpus.floor import default_map, save_map
+    from wayframe.corpus.world.floor import default_map, save_map
 
     folder = save_map(default_map(), tmp_path / "floor")
     assert main(["map", "show", str(folder / "nodes.parquet")]) == 2
@@ -80,7 +80,7 @@ def test_a_failed_save_leaves_the_old_dataset_whole(tmp_path, monkeypatch: pytes
     beside old annotations (before the fix, instructions and maps were already replaced)."""
     import os
 
-    from corpus.dataset import Dataset, load_dataset, save_dataset
+    from wayframe.corpus.datasets.dataset import Dataset, load_dataset, save_dataset
 
     bundled = load_dataset()
     folder = save_dataset(bundled, tmp_path / "ds")
@@ -107,9 +107,9 @@ def test_a_failed_save_leaves_the_old_dataset_whole(tmp_path, monkeypatch: pytes
 def test_annotation_frames_are_in_text_order_however_segments_were_given() -> None:
     from datetime import datetime, timezone
 
-    from corpus.dataset import Annotation
-    from schema.frames import Frame
-    from schema.segments import Segment
+    from wayframe.corpus.datasets.dataset import Annotation
+    from wayframe.schema.frames import Frame
+    from wayframe.schema.segments import Segment
 
     later, first = Segment(3, 5, Frame.parse("EDL2")), Segment(0, 2, Frame.parse("GHR1"))
     ann = Annotation("i1", "alice", (later, first), datetime(2026, 1, 1, tzinfo=timezone.utc), gold=False)
@@ -117,15 +117,15 @@ def test_annotation_frames_are_in_text_order_however_segments_were_given() -> No
 
 
 def test_tokenizer_keeps_a_combining_accent_with_its_letter() -> None:
-    from corpus.tokenizer import tokenize
+    from wayframe.corpus.datasets.tokenizer import tokenize
 
     text = "cafe\u0301 then na\u0308i\u0308ve"  # decomposed Unicode, as macOS writes it
     assert [t.text for t in tokenize(text)] == ["cafe\u0301", "then", "na\u0308i\u0308ve"]
 
 
 def test_bundled_corpus_tokens_are_what_the_tokenizer_gives() -> None:
-    from corpus.dataset import load_dataset
-    from corpus.tokenizer import tokenize
+    from wayframe.corpus.datasets.dataset import load_dataset
+    from wayframe.corpus.datasets.tokenizer import tokenize
 
     ds = load_dataset(verify=False)
     assert [i.id for i in ds.instructions if tokenize(i.text) != i.tokens] == []
@@ -134,13 +134,13 @@ def test_bundled_corpus_tokens_are_what_the_tokenizer_gives() -> None:
 def _floor_copy():
     import networkx as nx
 
-    from corpus.floor import default_map
+    from wayframe.corpus.world.floor import default_map
 
     return nx.Graph(default_map())
 
 
 def test_two_rooms_with_one_label_are_a_map_problem() -> None:
-    from corpus.floor import validate_map
+    from wayframe.corpus.world.floor import validate_map
 
     g = _floor_copy()
     g.nodes["R102"]["label"] = g.nodes["R101"]["label"]
@@ -153,7 +153,7 @@ def test_two_rooms_with_one_label_are_a_map_problem() -> None:
     ("NOPE", "'NOPE' is not a node of this map"),
 ])
 def test_start_nodes_must_be_hallway_nodes_of_the_map(node: str, message: str) -> None:
-    from corpus.floor import validate_map
+    from wayframe.corpus.world.floor import validate_map
 
     g = _floor_copy()
     g.graph["start_nodes"] = [*g.graph["start_nodes"], node]
@@ -161,8 +161,8 @@ def test_start_nodes_must_be_hallway_nodes_of_the_map(node: str, message: str) -
 
 
 def test_stats_without_gold_show_no_actions_per_instruction() -> None:
-    from corpus.dataset import Dataset, load_dataset
-    from corpus.stats import corpus_stats, format_stats
+    from wayframe.corpus.datasets.dataset import Dataset, load_dataset
+    from wayframe.corpus.datasets.stats import corpus_stats, format_stats
 
     bundled = load_dataset(verify=False)
     text = format_stats(corpus_stats(Dataset(bundled.instructions[:5], (), bundled.maps)))
@@ -183,7 +183,7 @@ def test_validate_a_misnamed_table_file(tmp_path, capsys: pytest.CaptureFixture[
     """An instructions table saved as edges.parquet was reported valid."""
     import shutil
 
-    from corpus.dataset import DEFAULT_FOLDER
+    from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER
 
     shutil.copy(DEFAULT_FOLDER / "instructions.parquet", tmp_path / "edges.parquet")
     shutil.copy(DEFAULT_FOLDER / "instructions.parquet", tmp_path / "my-copy.parquet")
@@ -200,7 +200,7 @@ def test_map_show_refuses_a_huge_size_instead_of_filling_memory(capsys: pytest.C
 
 
 def test_synthesize_will_not_overwrite_the_bundled_corpus_with_another_config(capsys: pytest.CaptureFixture[str]) -> None:
-    from corpus.dataset import DEFAULT_FOLDER
+    from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER
 
     before = (DEFAULT_FOLDER / "instructions.parquet").read_bytes()
     assert main(["corpus", "synthesize", "--seed", "5", "--instructions", "3", "--out", str(DEFAULT_FOLDER)]) == 2

@@ -1,4 +1,4 @@
-"""corpus.render on a tiny hand-drawn map (exact cells) and on the default floor (size, legibility)."""
+"""wayframe.corpus.world.render on a tiny hand-drawn map (exact cells) and on the default floor (size, legibility)."""
 from __future__ import annotations
 
 import re
@@ -6,10 +6,10 @@ import re
 import networkx as nx
 import pytest
 
-from corpus.floor import default_map, room_nodes
-from corpus.render import GOAL_MARK, STYLES, render_map
-from schema.errors import WayframeError
-from schema.pose import Pose
+from wayframe.corpus.world.floor import default_map, room_nodes
+from wayframe.corpus.world.render import GOAL_MARK, STYLES, render_map
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.pose import Pose
 
 W, H = 29, 13
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from corpus.floor import default_map, map_to_json
+from wayframe.corpus.world.floor import default_map, map_to_json
 from wayframe.cli import main
 
 

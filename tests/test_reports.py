@@ -8,13 +8,13 @@ from itertools import combinations
 import numpy as np
 import pytest
 
-from model.evaluation import read_results
-from model.metrics import exact_counts, overlap_counts, total
-from model.reports import (
+from wayframe.model.evaluation.runs import read_results
+from wayframe.model.evaluation.metrics import exact_counts, overlap_counts, total
+from wayframe.model.reports.evaluation_report import (
     PAPER_TABLE3, PAPER_TABLE4, build_sections, main_table_text, pct, rows_by, scores, table3, write_evaluation_report,
 )
-from model.report_doc import Figure, Table, to_html, to_markdown
-from model.significance import compare
+from wayframe.model.reports.document import Figure, Table, to_html, to_markdown
+from wayframe.model.evaluation.significance import compare
 from tests.test_evaluation_helpers import small_run, written_run
 from wayframe.cli import main
 
@@ -37,7 +37,7 @@ def test_table3_rows_are_the_pooled_figures_with_the_paper_beside(run):
         rows = groups[("mixed", system)]
         gold = [[(s["start"], s["end"], s["frame"]) for s in r["gold_segments"]] for r in rows]
         assert len(gold) == 96
-        from model.evaluation import segments_of
+        from wayframe.model.evaluation.runs import segments_of
         ex = total(exact_counts(segments_of(r["gold_segments"]), segments_of(r["pred_segments"])) for r in rows)
         ov = total(overlap_counts(segments_of(r["gold_segments"]), segments_of(r["pred_segments"])) for r in rows)
         ok = sum(r["success"] for r in rows)
@@ -110,7 +110,7 @@ def test_html_is_self_contained_and_output_is_deterministic(run, tmp_path):
 
 
 def test_html_escapes_text():
-    from model.report_doc import Section, table
+    from wayframe.model.reports.document import Section, table
 
     page = to_html("t", [Section("s").add("<b>x</b> & `y`", table(["<a>"], [["<script>"]]))])
     assert "<script>" not in page and "&lt;script&gt;" in page and "<code>y</code>" in page
@@ -135,6 +135,6 @@ def test_cli_report_build_reproduces_the_report(tmp_path, capsys):
 
 
 def test_learning_curve_rows_in_spec_order(run):
-    from model.reports import learning_points
+    from wayframe.model.reports.evaluation_report import learning_points
 
     assert list(learning_points(run.learning, run.results, "mixed")) == ["heuristic", "perceptron", "fs-backend"]

@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from corpus.simulator import Simulator
-from model.frame_segment import FrameSegmentModel
-from model.semimarkov import SemiMarkovModel
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.systems.frame_segment import FrameSegmentModel
+from wayframe.model.systems.semimarkov import SemiMarkovModel
 from tests.segment_helpers import LEXICON, START, enumerate_analyses, random_floor, random_model
 
 

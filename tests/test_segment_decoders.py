@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from model.segment_decoders import NEG, decode, outside_scores
+from wayframe.model.decode.segments import NEG, decode, outside_scores
 
 
 def enumerate_structures(seg, cls, trans, succ):

@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from model.features import Vocabulary, token_features
-from model.segment_features import (
+from wayframe.model.features.tokens import Vocabulary, token_features
+from wayframe.model.features.segments import (
     FIXED,
     LENGTH_BUCKETS,
     SegmentLayout,

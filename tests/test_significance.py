@@ -5,8 +5,8 @@ import math
 
 import pytest
 
-from model.significance import compare, mcnemar_exact, paired_t
-from schema.errors import WayframeError
+from wayframe.model.evaluation.significance import compare, mcnemar_exact, paired_t
+from wayframe.schema.errors import WayframeError
 
 A = [1, 1, 1, 0, 0, 1, 1, 0]
 B = [0, 1, 0, 0, 0, 0, 1, 1]

@@ -7,10 +7,10 @@ import math
 import networkx as nx
 import pytest
 
-from corpus.simulator import Simulator
-from schema.errors import WayframeError
-from schema.frames import VALID_FRAMES, Frame
-from schema.pose import Pose
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.frames import VALID_FRAMES, Frame
+from wayframe.schema.pose import Pose
 from tests.sim_maps import make_map, polar, transformed
 
 F = Frame.parse

@@ -7,9 +7,9 @@ import math
 import networkx as nx
 from hypothesis import given, settings, strategies as st
 
-from corpus.simulator import Simulator
-from schema.frames import VALID_FRAMES, Frame
-from schema.pose import Pose
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.schema.frames import VALID_FRAMES, Frame
+from wayframe.schema.pose import Pose
 from tests.sim_maps import polar, transformed
 
 SETTINGS = settings(max_examples=100, deadline=None)

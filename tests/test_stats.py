@@ -6,11 +6,11 @@ from datetime import datetime, timezone
 
 import pytest
 
-from corpus.dataset import Annotation, Dataset, Instruction, load_dataset
-from corpus.stats import PAPER_COUNTS, corpus_stats, format_stats
-from schema.frames import Frame
-from schema.pose import Pose
-from schema.segments import Segment
+from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, load_dataset
+from wayframe.corpus.datasets.stats import PAPER_COUNTS, corpus_stats, format_stats
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
 
 T = datetime(2026, 1, 1, tzinfo=timezone.utc)
 

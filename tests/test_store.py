@@ -5,10 +5,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from corpus import store
-from corpus.store import atomic_folder, atomic_write_bytes, atomic_write_text, open_table, read_table, write_table
-from schema.errors import ValidationError, WayframeError
-from schema.tables import MAP_EDGES, SCHEMA_KEY, VERSION_KEY
+from wayframe.corpus import store
+from wayframe.corpus.store import atomic_folder, atomic_write_bytes, atomic_write_text, open_table, read_table, write_table
+from wayframe.schema.errors import ValidationError, WayframeError
+from wayframe.schema.tables import MAP_EDGES, SCHEMA_KEY, VERSION_KEY
 
 
 def edges(n: int = 2) -> pa.Table:

@@ -7,11 +7,11 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from corpus.dataset import DEFAULT_FOLDER, load_dataset
-from corpus.floor import default_map
-from corpus.simulator import Simulator
-from corpus.stats import corpus_stats
-from corpus.synthesize import (
+from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER, load_dataset
+from wayframe.corpus.world.floor import default_map
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.corpus.datasets.stats import corpus_stats
+from wayframe.corpus.synth.synthesize import (
     Synthesis,
     SynthesisConfig,
     natural_plans,
@@ -21,9 +21,9 @@ from corpus.synthesize import (
     start_poses,
     synthesize,
 )
-from corpus.tokenizer import tokenize
-from schema.errors import WayframeError
-from schema.frames import PAPER_FRAMES, Frame
+from wayframe.corpus.datasets.tokenizer import tokenize
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.frames import PAPER_FRAMES, Frame
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +50,7 @@ def test_bundled_corpus_is_the_default_synthesis(default: Synthesis) -> None:
 
 
 def test_regenerated_into_a_folder_has_the_bundled_hash(default: Synthesis, tmp_path) -> None:
-    from corpus.dataset import save_dataset
+    from wayframe.corpus.datasets.dataset import save_dataset
 
     save_dataset(default.dataset, tmp_path / "regen")
     assert load_dataset(tmp_path / "regen").content_hash() == load_dataset(DEFAULT_FOLDER).content_hash()

@@ -7,9 +7,9 @@ from functools import lru_cache
 
 import pytest
 
-from corpus.givers import KEYWORD_TYPOS
-from corpus.stats import corpus_stats
-from corpus.synthesize import Synthesis, SynthesisConfig, synthesize
+from wayframe.corpus.synth.givers import KEYWORD_TYPOS
+from wayframe.corpus.datasets.stats import corpus_stats
+from wayframe.corpus.synth.synthesize import Synthesis, SynthesisConfig, synthesize
 
 N = 400
 TYPO_WORDS = {t for options in KEYWORD_TYPOS.values() for t in options}

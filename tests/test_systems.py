@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from corpus.simulator import Simulator
-from model.systems import SYSTEMS, system_spec, train_system
-from schema.errors import WayframeError
-from schema.frames import VALID_FRAMES
-from schema.pose import Pose
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.systems.registry import SYSTEMS, system_spec, train_system
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.frames import VALID_FRAMES
+from wayframe.schema.pose import Pose
 from tests.test_systems_toydata import START, toy_examples, toy_map
 
 MAPS = {"toy": toy_map()}

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import pytest
 
-import model.systems
-from corpus.dataset import load_dataset
-from model.default_model import cache_dir, cache_path, default_model
-from model.modelfile import read_model, wayframe_version
+import wayframe.model.systems.registry as registry
+from wayframe.corpus.datasets.dataset import load_dataset
+from wayframe.model.io.default_model import cache_dir, cache_path, default_model
+from wayframe.model.io.modelfile import read_model, wayframe_version
 from wayframe.cli import main
 
 
@@ -36,7 +36,7 @@ def test_trains_once_then_loads_from_the_cache(cache, monkeypatch) -> None:
     def no_training(*a, **k):
         raise AssertionError("must not train: the cache holds the model")
 
-    monkeypatch.setattr(model.systems, "train_system", no_training)
+    monkeypatch.setattr(registry, "train_system", no_training)
     again = default_model("heuristic", on_train=messages.append)
     assert again is not first and again.system == "heuristic" and len(messages) == 1
 

@@ -7,11 +7,11 @@ from functools import lru_cache
 
 import networkx as nx
 
-from corpus.dataset import Example, Instruction
-from corpus.simulator import Simulator
-from schema.frames import Frame
-from schema.pose import Pose
-from schema.segments import Segment
+from wayframe.corpus.datasets.dataset import Example, Instruction
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
 from tests.sim_maps import make_map
 
 START = Pose("S", 0.0)

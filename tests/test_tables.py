@@ -1,7 +1,7 @@
 import pyarrow as pa
 import pytest
 
-from schema.tables import (
+from wayframe.schema.tables import (
     ANNOTATIONS,
     INSTRUCTIONS,
     MAP_NODES,
@@ -12,7 +12,7 @@ from schema.tables import (
     table_name_of,
     version_of,
 )
-from schema.validate import check_annotations, check_instructions, check_layout, check_map_edges, check_map_nodes
+from wayframe.schema.validate import check_annotations, check_instructions, check_layout, check_map_edges, check_map_nodes
 
 
 def instructions(**overrides: list) -> pa.Table:

@@ -2,7 +2,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from corpus.tokenizer import Token, token_texts, tokenize
+from wayframe.corpus.datasets.tokenizer import Token, token_texts, tokenize
 
 
 @pytest.mark.parametrize(

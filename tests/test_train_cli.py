@@ -5,8 +5,8 @@ from datetime import datetime, timezone
 
 import pytest
 
-from corpus.dataset import Annotation, Dataset, load_dataset, save_dataset
-from model.modelfile import read_model
+from wayframe.corpus.datasets.dataset import Annotation, Dataset, load_dataset, save_dataset
+from wayframe.model.io.modelfile import read_model
 from tests.test_systems_toydata import toy_examples, toy_map
 from wayframe.cli import main
 

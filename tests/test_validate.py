@@ -7,13 +7,13 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from corpus.dataset import Annotation, Dataset, Instruction, save_dataset
-from corpus.floor import map_to_json
-from corpus.tokenizer import Token
-from corpus.validate import follow_problems, validate_dataset, validate_path
-from schema.frames import Frame
-from schema.pose import Pose
-from schema.segments import Segment
+from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, save_dataset
+from wayframe.corpus.world.floor import map_to_json
+from wayframe.corpus.datasets.tokenizer import Token
+from wayframe.corpus.datasets.validate import follow_problems, validate_dataset, validate_path
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
 
 T0 = datetime(2026, 3, 1, 9, 0, tzinfo=timezone.utc)
 
@@ -188,7 +188,7 @@ def test_row_problems_and_follow_problems_are_reported_together(tmp_path: Path) 
 
 
 def test_map_folder_tables_are_checked_on_their_own(tmp_path: Path) -> None:
-    from corpus.floor import save_map
+    from wayframe.corpus.world.floor import save_map
 
     save_map(hall_map(), tmp_path / "hall")
     assert validate_path(tmp_path / "hall") == []

@@ -9,12 +9,12 @@ from pathlib import Path
 
 import pytest
 
-from corpus import versions
-from corpus.dataset import load_dataset, save_dataset
-from corpus.versions import diff_datasets, export_version, list_versions, resolve, verify_version, version_info
-from schema.errors import ValidationError, WayframeError
-from schema.frames import Frame
-from schema.segments import Segment
+from wayframe.corpus.datasets import versions
+from wayframe.corpus.datasets.dataset import load_dataset, save_dataset
+from wayframe.corpus.datasets.versions import diff_datasets, export_version, list_versions, resolve, verify_version, version_info
+from wayframe.schema.errors import ValidationError, WayframeError
+from wayframe.schema.frames import Frame
+from wayframe.schema.segments import Segment
 from tests.test_versions_helpers import make_dataset, write_dataset
 
 

@@ -5,13 +5,13 @@ import random
 from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
-from corpus.dataset import Annotation, Dataset, Instruction, save_dataset
-from corpus.floor import default_map
-from corpus.simulator import Simulator
-from corpus.tokenizer import tokenize
-from schema.frames import Frame
-from schema.pose import Pose
-from schema.segments import Segment
+from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, save_dataset
+from wayframe.corpus.world.floor import default_map
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.corpus.datasets.tokenizer import tokenize
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
 
 T0 = datetime(2026, 12, 1, 12, 0, tzinfo=timezone.utc)
 _SIM: Simulator | None = None

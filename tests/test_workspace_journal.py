@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from corpus.store import read_table
-from corpus.workspace import (
+from wayframe.corpus.store import read_table
+from wayframe.corpus.annotation.workspace import (
     Journal,
     check_annotator,
     compact,
@@ -17,7 +17,7 @@ from corpus.workspace import (
     read_journal,
     view_of,
 )
-from schema.errors import WayframeError
+from wayframe.schema.errors import WayframeError
 from tests.test_annotate_helpers import make_tiny_workspace
 
 
@@ -143,9 +143,9 @@ def test_create_workspace_copies_a_dataset_folder_atomically(tmp_path: Path) -> 
 
 
 def test_two_annotators_at_once_never_overwrite_each_other(tmp_path: Path) -> None:
-    from corpus.workspace import Workspace
-    from schema.frames import Frame
-    from schema.segments import Segment
+    from wayframe.corpus.annotation.workspace import Workspace
+    from wayframe.schema.frames import Frame
+    from wayframe.schema.segments import Segment
 
     folder = make_tiny_workspace(tmp_path / "ws")
     ana = Workspace.open(folder, "ana")

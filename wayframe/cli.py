@@ -13,7 +13,7 @@ import pkgutil
 import sys
 
 import wayframe.commands
-from schema.errors import WayframeError
+from wayframe.schema.errors import WayframeError
 
 
 def build_parser() -> argparse.ArgumentParser:

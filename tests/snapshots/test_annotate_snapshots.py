@@ -7,8 +7,8 @@ from __future__ import annotations
 from datetime import date
 from pathlib import Path
 
-from annotate.app import AnnotateApp
-from corpus.workspace import Workspace
+from wayframe.annotate.app import AnnotateApp
+from wayframe.corpus.annotation.workspace import Workspace
 from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 

@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from schema.errors import WayframeError
+from wayframe.schema.errors import WayframeError
 
 
 def register(subparsers: Any) -> None:
@@ -37,7 +37,7 @@ def register(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from corpus.workspace import Workspace, compact, is_workspace
+    from wayframe.corpus.annotation.workspace import Workspace, compact, is_workspace
 
     if args.compact:
         if not is_workspace(args.workspace):
@@ -48,8 +48,8 @@ def run(args: argparse.Namespace) -> int:
               f"{result.goals} goal(s) set")
         return 0
 
-    from annotate.app import AnnotateApp
-    from annotate.suggest import load_suggestion_model
+    from wayframe.annotate.app import AnnotateApp
+    from wayframe.annotate.suggest import load_suggestion_model
 
     if args.model and not Path(args.model).is_file():
         raise WayframeError(f"--model {args.model}: no such model file")

@@ -50,9 +50,9 @@ def register(subparsers: Any) -> None:
     val.set_defaults(run=run_validate)
 
     try:
-        from corpus.importing import add_import_arguments, run_import
+        from wayframe.corpus.formats.importing import add_import_arguments, run_import
     except ModuleNotFoundError as err:
-        if err.name != "corpus.importing":
+        if err.name != "wayframe.corpus.formats.importing":
             raise
         return
     imp = sub.add_parser("import", help="import instructions or annotations from other formats")
@@ -65,9 +65,9 @@ def run_synthesize(args: argparse.Namespace) -> int:
     from dataclasses import replace
     from pathlib import Path
 
-    from corpus.dataset import DEFAULT_FOLDER, save_dataset
-    from corpus.synthesize import PER_INSTRUCTION, SynthesisConfig, phenomenon_rates, synthesize
-    from schema.errors import WayframeError
+    from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER, save_dataset
+    from wayframe.corpus.synth.synthesize import PER_INSTRUCTION, SynthesisConfig, phenomenon_rates, synthesize
+    from wayframe.schema.errors import WayframeError
 
     names = ("seed", "instructions", "givers", "start_poses", "routes_per_start", *_KNOB_HELP)
     config = replace(SynthesisConfig(), **{k: getattr(args, k) for k in names if getattr(args, k) is not None})
@@ -94,9 +94,9 @@ def run_synthesize(args: argparse.Namespace) -> int:
 
 
 def run_stats(args: argparse.Namespace) -> int:
-    from corpus.dataset import resolve_spec
-    from corpus.stats import format_stats, table_stats
-    from corpus.versions import read_checked
+    from wayframe.corpus.datasets.dataset import resolve_spec
+    from wayframe.corpus.datasets.stats import format_stats, table_stats
+    from wayframe.corpus.datasets.versions import read_checked
 
     folder = resolve_spec(args.dataset)
     # The two tables, checked column-wise (layout, references, gold follow-able): building the
@@ -109,8 +109,8 @@ def run_stats(args: argparse.Namespace) -> int:
 
 
 def run_validate(args: argparse.Namespace) -> int:
-    from corpus.dataset import DEFAULT_FOLDER
-    from corpus.validate import validate_path
+    from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER
+    from wayframe.corpus.datasets.validate import validate_path
 
     if args.path is None:
         args.path = str(DEFAULT_FOLDER)

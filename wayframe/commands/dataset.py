@@ -102,7 +102,7 @@ def _pct(x: float) -> str:
 
 
 def run_export(args: argparse.Namespace) -> int:
-    from corpus.versions import export_version
+    from wayframe.corpus.datasets.versions import export_version
 
     r = export_version(args.workspace, name=args.name, message=args.message, root=args.exports)
     rows = r.manifest["rows"]
@@ -117,7 +117,7 @@ def run_export(args: argparse.Namespace) -> int:
 
 
 def run_versions(args: argparse.Namespace) -> int:
-    from corpus.versions import check_name, exports_root, list_versions, resolve
+    from wayframe.corpus.datasets.versions import check_name, exports_root, list_versions, resolve
 
     found = list_versions(args.exports, args.name and check_name(args.name))
     if not found and args.name:
@@ -134,9 +134,9 @@ def run_versions(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
-    from corpus.stats import format_stats, table_stats
-    from corpus.store import read_table
-    from corpus.versions import read_manifest, resolve
+    from wayframe.corpus.datasets.stats import format_stats, table_stats
+    from wayframe.corpus.store import read_table
+    from wayframe.corpus.datasets.versions import read_manifest, resolve
 
     folder = resolve(args.spec, args.exports)
     m = read_manifest(folder)
@@ -167,13 +167,13 @@ def _compact_if_workspace(spec: str) -> None:
 
     folder = Path(spec)
     if (folder / "journals").is_dir() and (folder / "instructions.parquet").is_file():
-        from corpus.workspace import compact
+        from wayframe.corpus.annotation.workspace import compact
 
         compact(folder)
 
 
 def run_diff(args: argparse.Namespace) -> int:
-    from corpus.versions import diff_datasets
+    from wayframe.corpus.datasets.versions import diff_datasets
 
     for spec in (args.a, args.b):
         _compact_if_workspace(spec)
@@ -202,7 +202,7 @@ def run_diff(args: argparse.Namespace) -> int:
 
 
 def run_verify(args: argparse.Namespace) -> int:
-    from corpus.versions import verify_version
+    from wayframe.corpus.datasets.versions import verify_version
 
     r = verify_version(args.spec, args.exports)
     if r.ok:
@@ -219,9 +219,9 @@ def run_agreement(args: argparse.Namespace) -> int:
 
     import pyarrow.compute as pc
 
-    from corpus.agreement import agreement, folder_maps
-    from corpus.store import read_table
-    from corpus.versions import dataset_folder
+    from wayframe.corpus.annotation.agreement import agreement, folder_maps
+    from wayframe.corpus.store import read_table
+    from wayframe.corpus.datasets.versions import dataset_folder
 
     folder = Path(dataset_folder(args.workspace, args.exports))
     _compact_if_workspace(str(folder))
@@ -263,7 +263,7 @@ def format_agreement(report: Any, where: str) -> str:
 
 
 def run_adjudicate(args: argparse.Namespace) -> int:
-    from corpus.adjudicate import adjudicate_workspace
+    from wayframe.corpus.annotation.adjudicate import adjudicate_workspace
 
     result, queue = adjudicate_workspace(args.workspace, rule=args.rule, adjudicator=args.adjudicator,
                                          queue=args.queue, dry_run=args.dry_run)
@@ -283,7 +283,7 @@ def run_adjudicate(args: argparse.Namespace) -> int:
 
 
 def run_convert(args: argparse.Namespace) -> int:
-    from corpus.exporting import convert
+    from wayframe.corpus.formats.exporting import convert
 
     r = convert(args.source, args.out, args.to, source_format=args.format, root=args.exports)
     print(f"wrote {r.instructions} instruction(s) as {r.fmt} to {r.out}")

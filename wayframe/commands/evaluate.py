@@ -37,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def parse_systems(text: str) -> tuple[str, ...]:
-    from model.systems import SYSTEMS, system_spec
+    from wayframe.model.systems.registry import SYSTEMS, system_spec
 
     if text.strip() == "all":
         return tuple(SYSTEMS)
@@ -48,8 +48,8 @@ def parse_systems(text: str) -> tuple[str, ...]:
 
 
 def parse_pairs(text: str) -> tuple[tuple[str, str], ...]:
-    from model.systems import system_spec
-    from schema.errors import WayframeError
+    from wayframe.model.systems.registry import system_spec
+    from wayframe.schema.errors import WayframeError
 
     pairs = []
     for item in (x.strip() for x in text.split(",") if x.strip()):
@@ -90,10 +90,10 @@ def command_line(args: argparse.Namespace, out: Path) -> str:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from corpus.dataset import load_dataset
-    from model.evaluation import LEARNING_FRACTIONS, EvalConfig, evaluate, plan_jobs, write_run
-    from model.reports import main_table_text, scores, write_evaluation_report
-    from schema.errors import WayframeError
+    from wayframe.corpus.datasets.dataset import load_dataset
+    from wayframe.model.evaluation.runs import LEARNING_FRACTIONS, EvalConfig, evaluate, plan_jobs, write_run
+    from wayframe.model.reports.evaluation_report import main_table_text, scores, write_evaluation_report
+    from wayframe.schema.errors import WayframeError
 
     systems = parse_systems(args.systems)
     partitions = tuple(dict.fromkeys(p.strip() for p in args.partitions.split(",") if p.strip()))

@@ -36,18 +36,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    from corpus.floor import default_map, load_map
-    from corpus.simulator import Simulator
-    from corpus.tokenizer import token_texts
-    from model.default_model import DEFAULT_SYSTEM, default_model
-    from model.modelfile import load_model
-    from schema.errors import WayframeError
-    from schema.pose import Pose
+    from wayframe.corpus.world.floor import default_map, load_map
+    from wayframe.corpus.world.simulator import Simulator
+    from wayframe.corpus.datasets.tokenizer import token_texts
+    from wayframe.model.io.default_model import DEFAULT_SYSTEM, default_model
+    from wayframe.model.io.modelfile import load_model
+    from wayframe.schema.errors import WayframeError
+    from wayframe.schema.pose import Pose
 
     if not 1 <= args.k <= 5:
         raise WayframeError(f"-k {args.k}: must be between 1 and 5")
     if not args.no_map:
-        from corpus.render import MAX_HEIGHT, MAX_WIDTH, MIN_HEIGHT, MIN_WIDTH
+        from wayframe.corpus.world.render import MAX_HEIGHT, MAX_WIDTH, MIN_HEIGHT, MIN_WIDTH
 
         if not (MIN_WIDTH <= args.width <= MAX_WIDTH and MIN_HEIGHT <= args.height <= MAX_HEIGHT):
             # checked before any work, so that no partial answer is printed above the error
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     result = sim.follow(pose, best.frames)
     route = list(result.route)
     if not args.no_map:
-        from corpus.render import render_map
+        from wayframe.corpus.world.render import render_map
 
         picture = render_map(graph, width=args.width, height=args.height, pose=pose, route=route,
                              goal=result.destination if result.ok else None)

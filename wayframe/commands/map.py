@@ -27,11 +27,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_show(args: argparse.Namespace) -> int:
-    from corpus.floor import default_map, load_map, room_nodes
-    from corpus.render import render_map
-    from schema.errors import ValidationError, WayframeError
-    from schema.frames import Frame
-    from schema.pose import Pose
+    from wayframe.corpus.world.floor import default_map, load_map, room_nodes
+    from wayframe.corpus.world.render import render_map
+    from wayframe.schema.errors import ValidationError, WayframeError
+    from wayframe.schema.frames import Frame
+    from wayframe.schema.pose import Pose
 
     if args.map is None:
         graph = default_map()
@@ -59,7 +59,7 @@ def run_show(args: argparse.Namespace) -> int:
     verdict = ""
     status = 0
     if pose is not None and frames:
-        from corpus.simulator import Simulator
+        from wayframe.corpus.world.simulator import Simulator
 
         result = Simulator(graph).follow(pose, frames)
         for path in result.paths:

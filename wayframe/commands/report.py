@@ -44,9 +44,9 @@ def _folder(results: str, out: str | None) -> tuple[Path, Path]:
 
 
 def run_errors(args: argparse.Namespace) -> int:
-    from model.error_analysis import write_error_report
-    from model.evaluation import read_results
-    from schema.errors import WayframeError
+    from wayframe.model.reports.errors import write_error_report
+    from wayframe.model.evaluation.runs import read_results
+    from wayframe.schema.errors import WayframeError
 
     if args.limit < 0:
         raise WayframeError(f"--limit {args.limit}: must be 0 or more")
@@ -58,8 +58,8 @@ def run_errors(args: argparse.Namespace) -> int:
 
 
 def run_build(args: argparse.Namespace) -> int:
-    from model.evaluation import LEARNING_FILE, read_results
-    from model.reports import main_table_text, scores, write_evaluation_report
+    from wayframe.model.evaluation.runs import LEARNING_FILE, read_results
+    from wayframe.model.reports.evaluation_report import main_table_text, scores, write_evaluation_report
     from wayframe.commands.evaluate import parse_pairs
 
     src, out = _folder(args.results, args.out)

@@ -27,10 +27,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import time
 
-    from corpus.dataset import load_dataset
-    from model.modelfile import TrainingInfo, save_model
-    from model.systems import system_spec, train_system
-    from schema.errors import WayframeError
+    from wayframe.corpus.datasets.dataset import load_dataset
+    from wayframe.model.io.modelfile import TrainingInfo, save_model
+    from wayframe.model.systems.registry import system_spec, train_system
+    from wayframe.schema.errors import WayframeError
 
     system_spec(args.system)
     out = Path(args.out)
@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
 
 def training_fit(model, examples, maps) -> tuple[int, int]:
     """(instructions whose predicted frames reach the goal, instructions segmented exactly)."""
-    from corpus.simulator import Simulator
+    from wayframe.corpus.world.simulator import Simulator
 
     sims: dict[str, Simulator] = {}
     reached = exact = 0

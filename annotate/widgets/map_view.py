@@ -1,0 +1,146 @@
+"""The map panel: the floor drawn by `corpus.render.render_map`, coloured from its style grid,
+with the start pose, the route of the current segments, the goal, and the verdict line."""
+from __future__ import annotations
+
+import textwrap
+from dataclasses import dataclass
+from typing import Any
+
+from rich.cells import cell_len, set_cell_size
+from rich.segment import Segment
+from rich.style import Style
+from textual.strip import Strip
+from textual.widget import Widget
+
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+
+STYLE_OF: dict[str, Style] = {
+    "hall": Style(color="#808080"),
+    "door": Style(color="#d7af5f"),
+    "room": Style(color="#5f87af"),
+    "label": Style(color="#87afd7"),
+    "pose": Style(color="#ffff00", bold=True),
+    "route": Style(color="#5fff5f", bold=True),
+    "goal": Style(color="#ff5fff", bold=True),
+    "end": Style(color="#ff5f5f", bold=True),
+    "highlight": Style(color="#000000", bgcolor="#ff5fff", bold=True),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Verdict:
+    """What the current segments do on the map: `kind` is ok, elsewhere, impossible, nogoal, empty."""
+
+    kind: str
+    text: str
+    route: tuple[str, ...]
+    destination: str | None
+
+
+def room_name(graph: Any, node: str | None) -> str:
+    if node is None:
+        return "nowhere"
+    attrs = graph.nodes[node]
+    if attrs.get("kind") == "room":
+        return f"room {attrs.get('label') or node}"
+    return f"the hall at {node}"
+
+
+def verdict(graph: Any, sim: Any, start: Pose, frames: tuple[Frame, ...], goal: str | None, *, unframed: int = 0) -> Verdict:
+    """The verdict line: reaches the goal / reaches room 214 instead / frame 2 (EDL3) is impossible here: ..."""
+    if not frames:
+        extra = f" ({unframed} segment(s) still without a frame)" if unframed else ""
+        goal_text = f"; the goal is {room_name(graph, goal)}" if goal else ""
+        return Verdict("empty", f"no frames yet{extra}{goal_text}", (), None)
+    result = sim.follow(start, list(frames))
+    route = result.route if result.paths else ()
+    pending = f" ({unframed} segment(s) without a frame are not followed)" if unframed else ""
+    if result.failed_at is not None:
+        k = result.failed_at
+        reason = sim.why_infeasible(result.poses[-1] if result.poses else start, frames[k]) or result.reason
+        text = f"frame {k + 1} ({frames[k]}) is impossible here: {reason}{pending}"
+        return Verdict("impossible", text, tuple(route), None)
+    dest = result.destination
+    if goal is None:
+        return Verdict("nogoal", f"ends at {room_name(graph, dest)}; this instruction has no goal yet: press G to pick it{pending}", tuple(route), dest)
+    if dest == goal:
+        return Verdict("ok", f"reaches the goal, {room_name(graph, goal)}{pending}", tuple(route), dest)
+    return Verdict("elsewhere", f"reaches {room_name(graph, dest)} instead of {room_name(graph, goal)}{pending}", tuple(route), dest)
+
+
+VERDICT_STYLE = {
+    "ok": Style(color="#00ff87", bold=True),
+    "elsewhere": Style(color="#ffaf00", bold=True),
+    "impossible": Style(color="#ff5f5f", bold=True),
+    "nogoal": Style(color="#87d7ff", bold=True),
+    "empty": Style(color="#8a8a8a"),
+}
+VERDICT_MARK = {"ok": "✓ ", "elsewhere": "✗ ", "impossible": "✗ ", "nogoal": "? ", "empty": "· "}
+
+
+Run = tuple[str, Style]
+
+
+def floor_runs(graph: Any, width: int, height: int, pose: Pose | None, route: tuple[str, ...],
+               goal: str | None, highlight: str | None = None) -> list[list[Run]]:
+    """The floor as (text, style) runs per line, coloured from the renderer's style grid (the
+    renderer knows nothing of Textual or Rich)."""
+    from wayframe.corpus.world.render import MIN_HEIGHT, MIN_WIDTH, render_map
+
+    rendered = render_map(graph, width=max(MIN_WIDTH, width), height=max(MIN_HEIGHT, height), pose=pose,
+                          route=route, goal=goal, highlight=(highlight,) if highlight else ())
+    plain = Style()
+    return [[(chunk, STYLE_OF.get(style, plain)) for chunk, style in rendered.runs(row)]
+            for row in range(rendered.height)]
+
+
+class MapView(Widget):
+    """The app sets `graph`, `start`, `goal`, `highlight`, `verdict` and calls `refresh_view`."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.graph: Any = None
+        self.start: Pose | None = None
+        self.goal: str | None = None
+        self.highlight: str | None = None
+        self.verdict: Verdict | None = None
+        self._lines: list[list[Run]] = []
+
+    def on_resize(self) -> None:
+        self.refresh_view()
+
+    def refresh_view(self) -> None:
+        width, height = self.content_size.width, self.content_size.height
+        if self.graph is None or width <= 0 or height <= 0:
+            self._lines = []
+            self.refresh()
+            return
+        v = self.verdict
+        verdict_lines: list[list[Run]] = []
+        if v is not None:
+            style = VERDICT_STYLE[v.kind]
+            verdict_lines = [[(chunk, style)] for chunk in textwrap.wrap(VERDICT_MARK[v.kind] + v.text, width) or [""]]
+        floor = floor_runs(self.graph, width, height - len(verdict_lines), self.start,
+                           v.route if v else (), self.goal, self.highlight)
+        self._lines = floor[: max(0, height - len(verdict_lines))] + verdict_lines
+        self.refresh()
+
+    def render_line(self, y: int) -> Strip:
+        """One Strip per line, built once (a Strip is costly to create; no crop/extend copies)."""
+        width = self.content_size.width
+        base = self.rich_style
+        segments: list[Segment] = []
+        used = 0
+        for text, style in self._lines[y] if y < len(self._lines) else ():
+            n = cell_len(text)
+            if used + n > width:
+                text = set_cell_size(text, width - used)
+                n = width - used
+            segments.append(Segment(text, base + style))
+            used += n
+            if used >= width:
+                break
+        if used < width:
+            segments.append(Segment(" " * (width - used), base))
+        return Strip(segments, width)

@@ -1,0 +1,701 @@
+"""Dataset versions: immutable, hashed snapshots of a workspace under `exports/<name>/v<N>/`.
+
+```
+exports/<name>/v3/
+  instructions.parquet  annotations.parquet  maps/<map_id>.json     (a dataset folder)
+  manifest.json     schema and wayframe versions, parent, time, message, row counts, frame
+                    distribution, annotators, the SHA-256 of every file, one content hash
+```
+
+A version is written into a hidden folder beside its final place and renamed into place in one
+step (`corpus.store.atomic_folder`), so a crash leaves the complete version or nothing; its files
+are then made read-only. Exporting content identical to the latest version (same
+`table_hash`) makes no new version. `verify` recomputes every file's hash and names
+each file changed, missing or added since export. The exports root is `./exports` unless
+`WAYFRAME_EXPORTS` or an explicit root says otherwise. A version is named `NAME@vN`
+(`NAME@latest` for the newest).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import stat
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from wayframe.schema.errors import Problem, ValidationError, WayframeError
+from wayframe.schema.frames import VALID_FRAMES
+
+EXPORTS_ENV = "WAYFRAME_EXPORTS"
+MANIFEST = "manifest.json"
+MANIFEST_FORMAT = "wayframe-dataset-version/1"
+NAME_PATTERN = re.compile(r"^[A-Za-z0-9][\w.-]*$")
+SPEC_PATTERN = re.compile(r"^(?P<name>[A-Za-z0-9][\w.-]*)@(?:v(?P<n>\d+)|(?P<latest>latest))$")
+_VERSION_DIR = re.compile(r"^v(\d+)$")
+CONTENT_HASH_METHOD = ("wayframe.corpus.datasets.versions.table_hash (wayframe-tables/1): SHA-256 of the tables' column values, "
+                       "rows sorted, and the maps' JSON; not Dataset.content_hash()")
+"""Says in every manifest which hash `content_hash` is: model files and evaluation reports record
+`Dataset.content_hash()` (a row-by-row serialization), a different number for the same content."""
+
+
+# ----------------------------------------------------------------------------- names and places
+
+
+def exports_root(root: str | os.PathLike[str] | None = None) -> Path:
+    """The folder holding every exported dataset: `root`, else `$WAYFRAME_EXPORTS`, else `./exports`."""
+    if root is not None:
+        return Path(root)
+    return Path(os.environ.get(EXPORTS_ENV) or "exports")
+
+
+def is_spec(text: str) -> bool:
+    """Does `text` name a version (`NAME@vN` or `NAME@latest`)?"""
+    return SPEC_PATTERN.match(text) is not None
+
+
+def parse_spec(spec: str) -> tuple[str, int | None]:
+    """`"corpus@v3"` -> ("corpus", 3); `"corpus@latest"` -> ("corpus", None)."""
+    m = SPEC_PATTERN.match(spec.strip())
+    if m is None:
+        raise WayframeError(f"{spec!r}: not a dataset version; write NAME@vN (e.g. corpus@v2) or NAME@latest")
+    return m["name"], None if m["latest"] else int(m["n"])
+
+
+def check_name(name: str) -> str:
+    if not NAME_PATTERN.match(name):
+        raise WayframeError(f"dataset name {name!r}: use letters, digits, '.', '_' or '-', starting with a letter or digit")
+    return name
+
+
+def version_numbers(name: str, root: str | os.PathLike[str] | None = None) -> list[int]:
+    """The version numbers of `name` present on disk, ascending (hidden half-built folders ignored)."""
+    folder = exports_root(root) / name
+    if not folder.is_dir():
+        return []
+    found = []
+    for child in folder.iterdir():
+        m = _VERSION_DIR.match(child.name)
+        if m and (child / MANIFEST).is_file():
+            found.append(int(m[1]))
+    return sorted(found)
+
+
+def resolve(spec: str, root: str | os.PathLike[str] | None = None) -> Path:
+    """The folder of version `NAME@vN` (or `NAME@latest`); WayframeError naming what exists if absent."""
+    name, number = parse_spec(spec)
+    numbers = version_numbers(name, root)
+    base = exports_root(root)
+    if not numbers:
+        names = sorted(p.name for p in base.iterdir() if p.is_dir() and version_numbers(p.name, root)) \
+            if base.is_dir() else []
+        known = f"exported datasets: {', '.join(names)}" if names else "nothing has been exported there yet"
+        raise WayframeError(f"{spec}: no dataset named {name!r} in {base} ({known})")
+    if number is None:
+        number = numbers[-1]
+    if number not in numbers:
+        raise WayframeError(f"{spec}: {name} has no version {number} (versions: {', '.join(f'v{n}' for n in numbers)})")
+    return base / name / f"v{number}"
+
+
+def read_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
+    path = Path(folder) / MANIFEST
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise WayframeError(f"{path}: no manifest (not an exported dataset version)") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise WayframeError(f"{path}: not a readable manifest ({err})") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != MANIFEST_FORMAT:
+        raise WayframeError(f"{path}: not a {MANIFEST_FORMAT} manifest")
+    return manifest
+
+
+def version_info(spec: str, root: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+    """What an evaluation report records about the version it ran on: spec, path, content hash."""
+    folder = resolve(spec, root)
+    m = read_manifest(folder)
+    return {"spec": m["spec"], "name": m["name"], "version": m["version"], "path": str(folder),
+            "content_hash": m["content_hash"], "created": m["created"]}
+
+
+@dataclass(frozen=True, slots=True)
+class VersionSummary:
+    spec: str
+    path: Path
+    created: str
+    message: str
+    instructions: int
+    annotations: int
+    gold: int
+    content_hash: str
+
+
+def list_versions(root: str | os.PathLike[str] | None = None, name: str | None = None) -> list[VersionSummary]:
+    """Every version under the exports root (or of one dataset), by name then number."""
+    base = exports_root(root)
+    names = [name] if name else sorted(p.name for p in base.iterdir() if p.is_dir()) if base.is_dir() else []
+    out = []
+    for n in names:
+        for v in version_numbers(n, root):
+            folder = base / n / f"v{v}"
+            m = read_manifest(folder)
+            rows = m.get("rows", {})
+            out.append(VersionSummary(m["spec"], folder, m["created"], m.get("message", ""),
+                                      rows.get("instructions", 0), rows.get("annotations", 0),
+                                      rows.get("gold", 0), m["content_hash"]))
+    return out
+
+
+# ----------------------------------------------------------------------------- hashing
+
+
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _data_files(folder: Path) -> Iterator[str]:
+    """Relative paths (POSIX) of the files of a version, the manifest excluded."""
+    for p in sorted(folder.rglob("*")):
+        if p.is_file() and p.name != MANIFEST:
+            yield p.relative_to(folder).as_posix()
+
+
+def files_hash(files: dict[str, dict[str, Any]]) -> str:
+    """One SHA-256 over the sorted `path sha256` lines of the files."""
+    h = hashlib.sha256()
+    for rel in sorted(files):
+        h.update(f"{rel} {files[rel]['sha256']}\n".encode())
+    return h.hexdigest()
+
+
+# ----------------------------------------------------------------------------- export
+
+
+@dataclass(frozen=True, slots=True)
+class ExportResult:
+    spec: str
+    path: Path
+    created: bool        # False: the content equals the latest version, nothing was written
+    manifest: dict[str, Any]
+
+
+def export_version(workspace: str | os.PathLike[str], *, name: str | None = None, message: str = "",
+                   root: str | os.PathLike[str] | None = None, now: datetime | None = None) -> ExportResult:
+    """Freeze a workspace (its journals compacted first) or dataset folder as the next version of
+    `name` (default: the folder's name). Column-wise throughout (100,000 instructions in seconds):
+    the tables are checked (`check_tables`), hashed (`table_hash`) and rewritten; nothing is
+    written when they have problems or equal the latest version."""
+    from wayframe.corpus.store import atomic_folder, atomic_write_text
+
+    source = Path(workspace)
+    if not (source / "instructions.parquet").is_file():
+        raise WayframeError(f"{source}: no such workspace or dataset folder (no instructions.parquet)")
+    if (source / "journals").is_dir():
+        from wayframe.corpus.annotation.workspace import compact
+
+        compact(source)
+    name = check_name(name or source.resolve().name)
+    instructions, annotations, maps = read_checked(source, "not exported")
+    content = table_hash(instructions, annotations, maps)
+    base = exports_root(root)
+    numbers = version_numbers(name, root)
+    if numbers:
+        latest = base / name / f"v{numbers[-1]}"
+        previous = read_manifest(latest)
+        if previous.get("content_hash") == content:
+            return ExportResult(previous["spec"], latest, False, previous)
+    number = numbers[-1] + 1 if numbers else 1
+    try:
+        (base / name).mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise WayframeError(f"{base / name}: cannot create the version's folder ({err.strerror}; "
+                            f"exports root {base})") from None
+    target = base / name / f"v{number}"
+    with atomic_folder(target) as build:
+        write_dataset_files(build, instructions, annotations, maps)
+        files = {rel: {"sha256": file_sha256(build / rel), "bytes": (build / rel).stat().st_size}
+                 for rel in _data_files(build)}
+        manifest = _manifest(instructions, annotations, maps, name=name, number=number,
+                             parent=f"{name}@v{numbers[-1]}" if numbers else None, message=message,
+                             source=source, files=files, content=content, now=now)
+        atomic_write_text(build / MANIFEST, json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
+        _make_read_only(build)
+        build.chmod(0o755)  # the temporary folder it was built in is private
+    return ExportResult(f"{name}@v{number}", target, True, manifest)
+
+
+def write_dataset_files(folder: Path, instructions: Any, annotations: Any, maps: dict[str, Any]) -> None:
+    """Write the two tables and `maps/<id>.json` into `folder` (a folder being built: not atomic itself)."""
+    from wayframe.corpus.world.floor import save_map
+    from wayframe.corpus.store import write_table
+
+    write_table(instructions, folder / "instructions.parquet", "instructions")
+    write_table(annotations, folder / "annotations.parquet", "annotations")
+    (folder / "maps").mkdir()
+    for map_id, graph in sorted(maps.items()):
+        save_map(graph, folder / "maps" / f"{map_id}.json")
+
+
+def read_checked(folder: str | os.PathLike[str], refusal: str = "invalid dataset") -> tuple[Any, Any, dict[str, Any]]:
+    """A dataset folder's instructions and annotations tables and its maps, checked column-wise
+    (`check_tables`); ValidationError listing every problem, prefixed `<folder>: <refusal>`."""
+    from wayframe.corpus.annotation.agreement import folder_maps
+    from wayframe.corpus.store import read_table
+
+    source = Path(folder)
+    instructions = read_table(source / "instructions.parquet", "instructions")
+    annotations = read_annotations(source)
+    maps = folder_maps(source)
+    problems = check_tables(instructions, annotations, maps, str(source))
+    if problems:
+        raise ValidationError(problems, f"{source}: {refusal}")
+    return instructions, annotations, maps
+
+
+def read_annotations(folder: Path) -> Any:
+    """A folder's annotations table. A workspace may have none yet (an empty table); a version
+    always has one, so there a missing file is an error naming it, not an empty table."""
+    from wayframe.corpus.datasets.dataset import annotations_to_table
+    from wayframe.corpus.store import read_table
+
+    path = folder / "annotations.parquet"
+    if path.exists() or (folder / MANIFEST).exists():
+        return read_table(path, "annotations")
+    return annotations_to_table([])
+
+
+def _manifest(instructions: Any, annotations: Any, maps: dict[str, Any], *, name: str, number: int,
+              parent: str | None, message: str, source: Path, files: dict[str, dict[str, Any]], content: str,
+              now: datetime | None) -> dict[str, Any]:
+    import pyarrow.compute as pc
+
+    from wayframe.schema.tables import SCHEMA_VERSION
+
+    gold = annotations.filter(annotations.column("gold"))
+    frames_col = pc.struct_field(pc.list_flatten(gold.column("segments")), "frame")
+    frames = {d["values"]: d["counts"] for d in pc.value_counts(frames_col).to_pylist()} if len(frames_col) else {}
+    annotators = {d["values"]: d["counts"] for d in pc.value_counts(annotations.column("annotator")).to_pylist()} \
+        if annotations.num_rows else {}
+    return {
+        "format": MANIFEST_FORMAT,
+        "name": name,
+        "version": number,
+        "spec": f"{name}@v{number}",
+        "parent": parent,
+        "created": (now or datetime.now(timezone.utc)).astimezone(timezone.utc).isoformat(timespec="seconds"),
+        "message": message,
+        "source": str(source.resolve()),
+        "schema_version": SCHEMA_VERSION,
+        "wayframe_version": _wayframe_version(),
+        "rows": {"instructions": instructions.num_rows, "annotations": annotations.num_rows, "gold": gold.num_rows,
+                 "gold_segments": len(frames_col), "maps": len(maps)},
+        "frames": {str(f): frames[str(f)] for f in VALID_FRAMES if frames.get(str(f))},
+        "annotators": dict(sorted(annotators.items())),
+        "files": files,
+        "files_hash": files_hash(files),
+        "content_hash": content,
+        "content_hash_method": CONTENT_HASH_METHOD,
+    }
+
+
+def _wayframe_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("wayframe")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+def _make_read_only(folder: Path) -> None:
+    for p in folder.rglob("*"):
+        if p.is_file():
+            p.chmod(p.stat().st_mode & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
+
+
+# ----------------------------------------------------------------------------- checks and hashes of tables
+
+
+def check_tables(instructions: Any, annotations: Any, maps: dict[str, Any], where: str = "") -> list[Problem]:
+    """Every problem that would make the tables an invalid dataset, found column-wise: duplicate
+    ids, token lists of unequal length, unknown maps/nodes/goals, annotations of unknown
+    instructions, an annotator twice on one instruction, two gold annotations, segments out of
+    range, overlapping or with invalid frames, and gold annotations that do not reach the goal.
+    (Token offsets against the text are checked row by row on import and by `corpus validate`.)"""
+    import numpy as np
+    import pandas as pd
+    import pyarrow.compute as pc
+
+    from wayframe.corpus.annotation.agreement import annotation_rows, destinations
+
+    ip = f"{where}/instructions.parquet" if where else "instructions.parquet"
+    ap = f"{where}/annotations.parquet" if where else "annotations.parquet"
+    problems: list[Problem] = []
+    ids = pd.Series(instructions.column("id").to_pylist(), dtype=object)
+    first = {}
+    for row in np.flatnonzero(ids.duplicated(keep=False).to_numpy()):
+        iid = ids.iat[row]
+        if iid in first:
+            problems.append(Problem(f"{ip} row {row} (id {iid}), field id", f"duplicate id (first at row {first[iid]})"))
+        else:
+            first[iid] = row
+    lengths = [pc.list_value_length(instructions.column(c)).to_numpy(zero_copy_only=False)
+               for c in ("tokens", "token_starts", "token_ends")]
+    for row in np.flatnonzero((lengths[0] != lengths[1]) | (lengths[0] != lengths[2])):
+        problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field tokens",
+                                "tokens, token_starts and token_ends differ in length"))
+    map_ids = instructions.column("map_id").to_numpy(zero_copy_only=False)
+    nodes = instructions.column("start_node").to_numpy(zero_copy_only=False)
+    goals = np.asarray(instructions.column("goal").to_pylist(), dtype=object)
+    for map_id in pd.unique(map_ids):
+        rows = np.flatnonzero(map_ids == map_id)
+        graph = maps.get(map_id)
+        if graph is None:
+            for row in rows:
+                problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field map_id",
+                                        f"map {map_id!r} is not in the dataset (maps/{map_id}.json)"))
+            continue
+        known = pd.Index(list(graph.nodes))
+        rooms = pd.Index([n for n, d in graph.nodes(data=True) if d.get("kind") == "room"])
+        for row in rows[~pd.Index(nodes[rows]).isin(known)]:
+            problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field start_node",
+                                    f"node {nodes[row]!r} is not on map {map_id}"))
+        for row in rows[pd.Index(nodes[rows]).isin(rooms)]:
+            problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field start_node",
+                                    f"node {nodes[row]!r} is a room; a start pose is on a hallway node"))
+        g = goals[rows]
+        for row in rows[pd.notna(g) & ~pd.Index(g).isin(known)]:
+            problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field goal",
+                                    f"node {goals[row]!r} is not on map {map_id}"))
+
+    rows, segs = annotation_rows(instructions, annotations, statuses=None)
+    label = (" (instruction " + rows["instruction_id"].astype(str) + ")").to_numpy()
+    for k in np.flatnonzero(rows["n_tokens"].isna().to_numpy()):
+        problems.append(Problem(f"{ap} row {rows['row'].iat[k]}{label[k]}, field instruction_id",
+                                "no such instruction in instructions.parquet"))
+    for k in np.flatnonzero(rows.duplicated(["instruction_id", "annotator"]).to_numpy()):
+        problems.append(Problem(f"{ap} row {rows['row'].iat[k]}{label[k]}, field annotator",
+                                f"{rows['annotator'].iat[k]!r} annotates this instruction twice"))
+    golds = rows[rows["gold"]]
+    for k in np.flatnonzero(golds.duplicated("instruction_id").to_numpy()):
+        problems.append(Problem(f"{ap} row {golds['row'].iat[k]} (instruction {golds['instruction_id'].iat[k]}), field gold",
+                                "a second gold annotation of this instruction"))
+    bad_rows: set[int] = set()
+    if len(segs):
+        n_tok = rows.set_index("row")["n_tokens"].reindex(segs["row"]).to_numpy()
+        k = segs.groupby("row").cumcount().to_numpy()
+        prev_end = segs.groupby("row")["end"].shift().to_numpy()
+        valid_frame = segs["frame"].isin([str(f) for f in VALID_FRAMES]).to_numpy()
+        out_of_range = (segs["start"].to_numpy() < 0) | (segs["end"].to_numpy() <= segs["start"].to_numpy()) \
+            | (segs["end"].to_numpy() > np.nan_to_num(n_tok, nan=-1))
+        overlap = segs["start"].to_numpy() < np.nan_to_num(prev_end, nan=-1)
+        for j in np.flatnonzero(~valid_frame | out_of_range | overlap):
+            r, iid = int(segs["row"].iat[j]), segs["instruction_id"].iat[j]
+            place = f"{ap} row {r} (instruction {iid}), field segments[{k[j]}]"
+            s0, e0, f0 = segs["start"].iat[j], segs["end"].iat[j], segs["frame"].iat[j]
+            if not valid_frame[j]:
+                problems.append(Problem(f"{place}.frame", f"{f0!r} is not a valid frame"))
+            if out_of_range[j] and not np.isnan(n_tok[j]):
+                problems.append(Problem(place, f"tokens {s0}..{e0} are not inside the {int(n_tok[j])} tokens"))
+            if overlap[j]:
+                problems.append(Problem(place, f"tokens {s0}..{e0} overlap the previous segment"))
+            bad_rows.add(r)
+    checkable = golds[golds["n_tokens"].notna() & ~golds["row"].isin(bad_rows) & golds["map_id"].isin(list(maps))]
+    if len(checkable):
+        reached = destinations(checkable, maps).to_numpy()
+        for k in range(len(checkable)):
+            goal, dest = checkable["goal"].iat[k], reached[k]
+            if goal is not None and dest == goal:
+                continue
+            place = f"{ap} row {checkable['row'].iat[k]} (instruction {checkable['instruction_id'].iat[k]}), field segments"
+            shown = checkable["frames"].iat[k] or "(none)"
+            if goal is None:
+                problems.append(Problem(place, "gold annotation, but the instruction has no goal to verify it against"))
+            elif dest is None:
+                problems.append(Problem(place, f"gold frames {shown} are not follow-able from the start pose"))
+            else:
+                problems.append(Problem(place, f"gold frames {shown} end at {dest}, not at the goal {goal}"))
+    return problems
+
+
+def table_hash(instructions: Any, annotations: Any, maps: dict[str, Any]) -> str:
+    """SHA-256 of the content of a dataset's tables and maps, independent of the Parquet encoding
+    and of row order (rows sorted by id, annotations by instruction and annotator): column values
+    are hashed from their Arrow buffers, so 100,000 instructions hash in well under a second."""
+    import pyarrow.compute as pc
+
+    from wayframe.corpus.world.floor import map_to_json
+    from wayframe.schema.tables import TABLES
+
+    h = hashlib.sha256(b"wayframe-tables/1\n")
+    orders = {"instructions": [("id", "ascending")],
+              "annotations": [("instruction_id", "ascending"), ("annotator", "ascending")]}
+    for name, table in (("instructions", instructions), ("annotations", annotations)):
+        table = table.take(pc.sort_indices(table, sort_keys=orders[name]))
+        h.update(f"{name} {table.num_rows}\n".encode())
+        for f in TABLES[name]:
+            h.update(f"{f.name}\n".encode())
+            _digest(h, table.column(f.name).combine_chunks())
+    for map_id in sorted(maps):
+        h.update(f"map {map_id}\n".encode())
+        h.update(map_to_json(maps[map_id]).encode("utf-8"))
+    return h.hexdigest()
+
+
+def _digest(h: Any, arr: Any) -> None:
+    """Feed an Arrow array's values (and nulls) into `h`, the same bytes for the same values."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    t = arr.type
+    h.update(len(arr).to_bytes(8, "little"))
+    h.update(np.packbits(arr.is_null().to_numpy(zero_copy_only=False)).tobytes())
+    if pa.types.is_string(t) or pa.types.is_large_string(t):
+        lengths = pc.fill_null(pc.binary_length(arr), 0).to_numpy(zero_copy_only=False).astype(np.int64)
+        h.update(lengths.tobytes())
+        width = 8 if pa.types.is_large_string(t) else 4
+        offsets = np.frombuffer(arr.buffers()[1], dtype=f"<i{width}")[arr.offset: arr.offset + len(arr) + 1]
+        data = arr.buffers()[2]
+        if data is not None and len(offsets):
+            h.update(memoryview(data)[int(offsets[0]): int(offsets[-1])])
+    elif pa.types.is_list(t) or pa.types.is_large_list(t):
+        lengths = pc.fill_null(pc.list_value_length(arr), 0).to_numpy(zero_copy_only=False).astype(np.int64)
+        h.update(lengths.tobytes())
+        _digest(h, arr.flatten())
+    elif pa.types.is_struct(t):
+        for i in range(t.num_fields):
+            _digest(h, pc.struct_field(arr, [i]))
+    elif pa.types.is_timestamp(t):
+        h.update(pc.fill_null(arr.cast(pa.int64()), 0).to_numpy(zero_copy_only=False).astype("<i8").tobytes())
+    elif pa.types.is_boolean(t):
+        h.update(pc.fill_null(arr, False).to_numpy(zero_copy_only=False).astype(np.uint8).tobytes())
+    elif pa.types.is_integer(t):
+        h.update(pc.fill_null(arr, 0).to_numpy(zero_copy_only=False).astype("<i8").tobytes())
+    elif pa.types.is_floating(t):
+        h.update(pc.fill_null(arr, 0.0).to_numpy(zero_copy_only=False).astype("<f8").tobytes())
+    else:
+        raise TypeError(f"cannot hash a column of type {t}")
+
+
+# ----------------------------------------------------------------------------- verify
+
+
+@dataclass(frozen=True, slots=True)
+class VerifyResult:
+    spec: str
+    path: Path
+    checked: int
+    changed: tuple[str, ...] = ()
+    missing: tuple[str, ...] = ()
+    added: tuple[str, ...] = ()
+    manifest_problems: tuple[str, ...] = field(default=())
+
+    @property
+    def ok(self) -> bool:
+        return not (self.changed or self.missing or self.added or self.manifest_problems)
+
+    def problems(self) -> list[str]:
+        out = [f"{self.path / rel}: changed since export (SHA-256 differs)" for rel in self.changed]
+        out += [f"{self.path / rel}: missing (listed in the manifest)" for rel in self.missing]
+        out += [f"{self.path / rel}: added after export (not in the manifest)" for rel in self.added]
+        out += [f"{self.path / MANIFEST}: {p}" for p in self.manifest_problems]
+        return out
+
+
+def verify_version(spec: str, root: str | os.PathLike[str] | None = None) -> VerifyResult:
+    """Recompute the hash of every file of a version and compare with its manifest."""
+    folder = resolve(spec, root)
+    m = read_manifest(folder)
+    listed: dict[str, dict[str, Any]] = m.get("files", {})
+    changed, missing = [], []
+    for rel, entry in sorted(listed.items()):
+        p = folder / rel
+        if not p.is_file():
+            missing.append(rel)
+        elif p.stat().st_size != entry.get("bytes") or file_sha256(p) != entry.get("sha256"):
+            changed.append(rel)
+    added = [rel for rel in _data_files(folder) if rel not in listed]
+    manifest_problems = []
+    if files_hash(listed) != m.get("files_hash"):
+        manifest_problems.append("the file list does not match the manifest's files_hash (manifest edited?)")
+    elif not (changed or missing):
+        manifest_problems += _content_problems(folder, m)
+    return VerifyResult(m["spec"], folder, len(listed), tuple(changed), tuple(missing), tuple(added),
+                        tuple(manifest_problems))
+
+
+def _content_problems(folder: Path, m: dict[str, Any]) -> list[str]:
+    """The manifest's content hash and row counts against the (unchanged) files: catches a manifest
+    edited by hand outside its file list (files_hash covers only that)."""
+    from wayframe.corpus.annotation.agreement import folder_maps
+    from wayframe.corpus.store import read_table
+
+    instructions = read_table(folder / "instructions.parquet", "instructions")
+    annotations = read_annotations(folder)
+    out = []
+    if table_hash(instructions, annotations, folder_maps(folder)) != m.get("content_hash"):
+        out.append("content_hash does not match the tables and maps (manifest edited?)")
+    rows = m.get("rows", {})
+    for key, actual in (("instructions", instructions.num_rows), ("annotations", annotations.num_rows)):
+        if rows.get(key) != actual:
+            out.append(f"rows.{key} is {rows.get(key)!r}, the table has {actual} rows (manifest edited?)")
+    return out
+
+
+# ----------------------------------------------------------------------------- diff
+
+
+def dataset_folder(spec: str | os.PathLike[str], root: str | os.PathLike[str] | None = None) -> Path:
+    """A version spec (under `root`) or a dataset folder path -> the folder."""
+    text = os.fspath(spec)
+    if not Path(text).exists() and is_spec(text):
+        return resolve(text, root)
+    folder = Path(text)
+    if not (folder / "instructions.parquet").is_file():
+        raise WayframeError(f"{text}: neither a dataset version (NAME@vN) nor a dataset folder")
+    return folder
+
+
+@dataclass(frozen=True, slots=True)
+class AnnotationChange:
+    """One (instruction, annotator) annotation that differs between two datasets."""
+
+    instruction_id: str
+    annotator: str
+    kind: str                      # "added", "removed" or "changed"
+    removed: tuple[str, ...]       # segments only before, as "EDL2[3:7]"
+    added: tuple[str, ...]         # segments only after
+    gold: tuple[bool | None, bool | None]
+    status: tuple[str | None, str | None]
+
+    def describe(self) -> str:
+        parts = [f"-{s}" for s in self.removed] + [f"+{s}" for s in self.added]
+        before, after = self.gold
+        if before != after and before is not None and after is not None:
+            parts.append("now gold" if after else "no longer gold")
+        elif after and self.kind == "added":
+            parts.append("gold")
+        if self.status[0] != self.status[1] and None not in self.status:
+            parts.append(f"status {self.status[0]} -> {self.status[1]}")
+        what = {"added": "new annotation", "removed": "annotation removed", "changed": ""}[self.kind]
+        body = " ".join(parts) or "(no segments)"
+        return f"{self.instruction_id} {self.annotator}: {what + ': ' if what else ''}{body}"
+
+
+@dataclass(frozen=True)
+class DatasetDiff:
+    a: str
+    b: str
+    added: tuple[str, ...]          # instruction ids only in b
+    removed: tuple[str, ...]        # instruction ids only in a
+    edited: tuple[tuple[str, tuple[str, ...]], ...]   # (id, fields whose value changed)
+    reannotated: tuple[AnnotationChange, ...]
+
+    @property
+    def empty(self) -> bool:
+        return not (self.added or self.removed or self.edited or self.reannotated)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "a": self.a, "b": self.b, "added": list(self.added), "removed": list(self.removed),
+            "edited": [{"id": i, "fields": list(f)} for i, f in self.edited],
+            "reannotated": [{"id": c.instruction_id, "annotator": c.annotator, "kind": c.kind,
+                             "removed": list(c.removed), "added": list(c.added),
+                             "gold": list(c.gold), "status": list(c.status)} for c in self.reannotated],
+        }
+
+
+_COMPARED = ("text", "tokens", "token_starts", "token_ends", "giver", "route", "map_id", "start_node",
+             "start_heading", "goal", "area")
+
+
+def diff_datasets(a: str | os.PathLike[str], b: str | os.PathLike[str],
+                  root: str | os.PathLike[str] | None = None) -> DatasetDiff:
+    """Instructions added, removed and edited, and annotations added, removed or re-annotated
+    (with the segments that changed) between two versions or dataset folders. Column-wise: only
+    the rows that differ are looked at one by one."""
+    import numpy as np
+    import pandas as pd
+
+    from wayframe.corpus.annotation.agreement import annotation_rows
+    from wayframe.corpus.store import read_table
+
+    fa, fb = dataset_folder(a, root), dataset_folder(b, root)
+    ia, ib = read_table(fa / "instructions.parquet", "instructions"), read_table(fb / "instructions.parquet", "instructions")
+    ids_a = pd.Index(ia.column("id").to_pylist())
+    ids_b = pd.Index(ib.column("id").to_pylist())
+    added = tuple(sorted(ids_b.difference(ids_a)))
+    removed = tuple(sorted(ids_a.difference(ids_b)))
+
+    da, db = _instruction_strings(ia), _instruction_strings(ib)
+    both = da.merge(db, on="id", suffixes=("_a", "_b"))
+    edited = []
+    if len(both):
+        differs = np.column_stack([(both[f"{c}_a"] != both[f"{c}_b"]).to_numpy() for c in _COMPARED])
+        for row in np.flatnonzero(differs.any(axis=1)):
+            edited.append((both["id"].iat[row], tuple(c for c, d in zip(_COMPARED, differs[row]) if d)))
+    edited.sort()
+
+    def table(folder: Path, inst: Any) -> pd.DataFrame:
+        rows, _ = annotation_rows(inst, read_annotations(folder), statuses=None)
+        return rows[["instruction_id", "annotator", "key", "gold", "status"]]
+
+    ra, rb = table(fa, ia), table(fb, ib)
+    common = set(ids_a.intersection(ids_b))
+    ra = ra[ra["instruction_id"].isin(common)]
+    rb = rb[rb["instruction_id"].isin(common)]
+    m = ra.merge(rb, on=["instruction_id", "annotator"], how="outer", suffixes=("_a", "_b"), indicator="side")
+    differ = (m["side"] != "both") | (m["key_a"] != m["key_b"]) | (m["gold_a"] != m["gold_b"]) \
+        | (m["status_a"] != m["status_b"])
+    changes = []
+    for r in m[differ].sort_values(["instruction_id", "annotator"]).itertuples(index=False):
+        kind = {"both": "changed", "left_only": "removed", "right_only": "added"}[r.side]
+        before = set(_key_segments(r.key_a)) if kind != "added" else set()
+        after = set(_key_segments(r.key_b)) if kind != "removed" else set()
+        changes.append(AnnotationChange(
+            r.instruction_id, r.annotator, kind,
+            tuple(_show(s) for s in sorted(before - after)), tuple(_show(s) for s in sorted(after - before)),
+            (None if kind == "added" else bool(r.gold_a), None if kind == "removed" else bool(r.gold_b)),
+            (None if kind == "added" else r.status_a, None if kind == "removed" else r.status_b),
+        ))
+    return DatasetDiff(str(a), str(b), added, removed, tuple(edited), tuple(changes))
+
+
+def _instruction_strings(table: Any) -> Any:
+    """The compared instruction fields as plain comparable scalars (lists joined)."""
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    cols: dict[str, Any] = {"id": table.column("id").to_numpy(zero_copy_only=False)}
+    for c in _COMPARED:
+        col = table.column(c)
+        if pa.types.is_list(col.type):
+            col = pc.binary_join(pc.cast(col, pa.list_(pa.string())), "\x1f")
+        values = col.to_pandas()
+        cols[c] = values if pd.api.types.is_numeric_dtype(values) else values.astype(object).fillna("\x00<none>")
+    return pd.DataFrame(cols)
+
+
+def _key_segments(key: Any) -> list[tuple[int, int, str]]:
+    if not isinstance(key, str) or not key:
+        return []
+    out = []
+    for piece in key.split():
+        s, e, f = piece.split(":")
+        out.append((int(s), int(e), f))
+    return out
+
+
+def _show(seg: tuple[int, int, str]) -> str:
+    return f"{seg[2]}[{seg[0]}:{seg[1]}]"

@@ -1,0 +1,160 @@
+"""`wayframe dataset convert`: write a dataset (folder or `NAME@vN`) or an importable file as CoNLL,
+JSONL, raw CSV or a Parquet dataset folder.
+
+File outputs are streamed into a temporary file beside the target and renamed over it when
+complete, so a failure leaves the old file (or none). CoNLL and JSONL carry everything (ids, text,
+offsets, metadata, every annotation with its time, gold flag, status and note): importing the
+output gives back the same dataset (`Dataset.content_hash()` equal). Raw CSV keeps only the
+instructions (text, start, goal, metadata) for annotating afresh.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+from wayframe.corpus.datasets.dataset import Annotation, Instruction
+from wayframe.schema.errors import Problem, ValidationError, WayframeError
+
+FORMATS = ("conll", "jsonl", "raw", "parquet")
+SUFFIX = {"conll": ".conll", "jsonl": ".jsonl", "raw": ".csv", "parquet": ""}
+
+Items = Iterable[tuple[Instruction, Iterable[Annotation]]]
+
+
+@dataclass(frozen=True, slots=True)
+class ConvertResult:
+    out: Path
+    fmt: str
+    instructions: int
+
+
+@contextlib.contextmanager
+def atomic_text_file(path: str | os.PathLike[str]) -> Iterator[TextIO]:
+    """Write a text file in place of `path` only when the block succeeds (temp file in the same
+    folder, fsync, rename)."""
+    target = Path(path)
+    if not target.parent.is_dir():
+        raise WayframeError(f"{target}: cannot write, folder {target.parent} does not exist")
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
+            yield handle
+            handle.flush()
+            os.fsync(handle.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_items(items: Items, fmt: str, out: str | os.PathLike[str]) -> int:
+    """Write instructions with their annotations as `fmt` (conll, jsonl, raw) to the file `out`."""
+    from wayframe.corpus.formats.conll import write_conll
+    from wayframe.corpus.formats.jsonl import write_jsonl
+    from wayframe.corpus.formats.rawtext import write_raw_csv
+
+    writers = {"conll": write_conll, "jsonl": write_jsonl, "raw": write_raw_csv}
+    if fmt not in writers:
+        raise WayframeError(f"format {fmt!r}: files are written as {', '.join(writers)}")
+    with atomic_text_file(out) as handle:
+        return writers[fmt](items, handle)
+
+
+def folder_items(folder: str | os.PathLike[str], batch: int = 5000
+                 ) -> Iterator[tuple[Instruction, tuple[Annotation, ...]]]:
+    """Each instruction of a dataset folder (stored order) with its annotations (stored order),
+    built from the Arrow tables `batch` instructions at a time: the whole dataset is never held
+    as Python objects."""
+    import numpy as np
+    import pandas as pd
+    import pyarrow as pa
+
+    from wayframe.corpus.datasets.dataset import annotations_from_table, instructions_from_table
+    from wayframe.corpus.store import read_table
+
+    inst = read_table(Path(folder) / "instructions.parquet", "instructions")
+    ann_path = Path(folder) / "annotations.parquet"
+    ann = read_table(ann_path, "annotations") if ann_path.exists() else None
+    n = inst.num_rows
+    if ann is not None and ann.num_rows:
+        where = pd.Index(inst.column("id").to_pylist()).get_indexer(ann.column("instruction_id").to_pylist())
+        order = np.argsort(where, kind="stable")
+        bounds = np.searchsorted(where[order], np.arange(n + 1))
+    else:
+        order, bounds = np.zeros(0, dtype=np.int64), np.zeros(n + 1, dtype=np.int64)
+    for lo in range(0, n, batch):
+        hi = min(lo + batch, n)
+        instructions = instructions_from_table(inst.slice(lo, hi - lo))
+        rows = order[bounds[lo]:bounds[hi]]
+        annotations = annotations_from_table(ann.take(pa.array(rows))) if ann is not None and len(rows) else ()
+        for k, instruction in enumerate(instructions):
+            a, b = bounds[lo + k] - bounds[lo], bounds[lo + k + 1] - bounds[lo]
+            yield instruction, tuple(annotations[a:b])
+
+
+def convert(source: str | os.PathLike[str], out: str | os.PathLike[str], to: str, *,
+            source_format: str | None = None, root: str | os.PathLike[str] | None = None) -> ConvertResult:
+    """Convert `source` (a dataset version, a dataset folder, or a CoNLL/JSONL/raw file) to `to`.
+    A dataset is checked column-wise first (`corpus.versions.check_tables`); nothing is written
+    when it has problems."""
+    if to not in FORMATS:
+        raise WayframeError(f"format {to!r}: choose one of {', '.join(FORMATS)}")
+    target = Path(out)
+    src = Path(source)
+    if src.is_file():
+        return _convert_file(src, target, to, source_format)
+    from wayframe.corpus.datasets.versions import dataset_folder, read_checked
+
+    folder = dataset_folder(source, root)
+    instructions, annotations, maps = read_checked(folder, "not converted")
+    if to == "parquet":
+        from wayframe.corpus.store import atomic_folder
+        from wayframe.corpus.datasets.versions import write_dataset_files
+
+        if target.parent != Path() and not target.parent.is_dir():
+            target.parent.mkdir(parents=True)
+        with atomic_folder(target) as build:
+            write_dataset_files(build, instructions, annotations, maps)
+            build.chmod(0o755)
+        return ConvertResult(target, to, instructions.num_rows)
+    del instructions, annotations, maps
+    return ConvertResult(target, to, write_items(folder_items(folder), to, target))
+
+
+def _convert_file(src: Path, target: Path, to: str, source_format: str | None) -> ConvertResult:
+    """A file to another format: to Parquet it is an import into a new dataset folder (so it is
+    checked against the maps); to a file, records are streamed through (bad ones listed, nothing
+    written)."""
+    from wayframe.corpus.formats.importing import detect_format, import_file, reader_for
+    from wayframe.corpus.formats.jsonl import Rejected
+
+    if to == "parquet":
+        if target.exists():
+            raise WayframeError(f"{target}: already exists (a Parquet conversion writes a new dataset folder)")
+        result = import_file(src, target, fmt=source_format)
+        return ConvertResult(target, to, result.instructions)
+    fmt = source_format or detect_format(src)
+    read = reader_for(fmt, src)
+    problems: list[Problem] = []
+    with open(src, encoding="utf-8-sig", newline="") as handle:
+
+        def records() -> Iterator[tuple[Instruction, tuple[Annotation, ...]]]:
+            for item in read(handle, src.name):
+                if isinstance(item, Rejected):
+                    problems.extend(item.problems)
+                elif not problems:
+                    yield item.instruction, item.annotations
+            if problems:  # raised inside the writer: its temporary file is removed
+                raise ValidationError(problems, f"{src}: {len(problems)} problem(s), {target} not written")
+
+        n = write_items(records(), to, target)
+    return ConvertResult(target, to, n)

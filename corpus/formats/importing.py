@@ -1,0 +1,368 @@
+"""`wayframe corpus import FILE`: bring instructions from CoNLL, JSONL or raw CSV/JSONL files into
+a workspace, streaming (memory holds one batch of records, plus the set of instruction ids).
+
+Each record is checked on its own (format, tokens, segments, frames, IOB2) and against the
+workspace: the map is known, the start is a hallway node, the goal a node of the map, the id new,
+a gold annotation follow-able to its goal. With `--strict` (the default) one bad record means
+nothing is imported and every problem is listed with its line; with `--skip-bad` the good records
+go in and the bad ones are written, as they stood, to a rejects file in the input's format (fix
+and import that file again). The workspace's tables are rewritten atomically, instructions first
+(an instruction without annotations is valid, so a crash in between loses no consistency), under
+the workspace's compaction lock so that an annotator's compaction cannot interleave.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TextIO
+
+from wayframe.schema.errors import Problem, ValidationError, WayframeError
+
+if TYPE_CHECKING:  # kept light: `wayframe --help` imports this module to register `corpus import`
+    import networkx as nx
+
+    from wayframe.corpus.formats.jsonl import Record, Rejected
+
+FORMATS = ("conll", "jsonl", "raw")
+DEFAULT_WORKSPACE = "workspace"
+BATCH = 5000
+_SUFFIX_FORMAT = {".conll": "conll", ".bio": "conll", ".iob": "conll", ".iob2": "conll", ".tsv": "conll",
+                  ".txt": "conll", ".jsonl": "jsonl", ".ndjson": "jsonl", ".csv": "raw"}
+
+
+def add_import_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of `wayframe corpus import`."""
+    parser.add_argument("file", metavar="FILE", help="the file to import (CoNLL, JSONL, or raw CSV/JSONL)")
+    parser.add_argument("--format", choices=FORMATS,
+                        help="file format (default: from the suffix: .conll/.bio/.txt conll, .jsonl jsonl, .csv raw)")
+    parser.add_argument("--into", metavar="WORKSPACE", default=DEFAULT_WORKSPACE,
+                        help=f"workspace (dataset folder) to import into; created if missing (default: ./{DEFAULT_WORKSPACE})")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--strict", dest="skip_bad", action="store_false",
+                      help="import nothing when any record is bad (the default)")
+    mode.add_argument("--skip-bad", dest="skip_bad", action="store_true",
+                      help="import the good records and write the bad ones to the rejects file")
+    parser.set_defaults(skip_bad=False)
+    parser.add_argument("--rejects", metavar="PATH", help="rejects file for --skip-bad (default: FILE.rejects.<ext> beside FILE)")
+
+
+def run_import(args: argparse.Namespace) -> int:
+    """Run `corpus import`; every bad record is printed to stderr (one line each)."""
+    result = import_file(args.file, args.into, fmt=args.format, skip_bad=args.skip_bad,
+                         rejects=args.rejects, report=lambda p: print(f"wayframe: {p}", file=sys.stderr))
+    made = " (new workspace)" if result.created_workspace else ""
+    print(f"imported {result.instructions} instruction(s) and {result.annotations} annotation(s) "
+          f"from {result.source} into {result.workspace}{made}")
+    if result.rejected:
+        print(f"skipped {result.rejected} bad record(s); written to {result.rejects}")
+    return 0
+
+
+@dataclass(frozen=True, slots=True)
+class ImportResult:
+    source: Path
+    workspace: Path
+    instructions: int
+    annotations: int
+    rejected: int
+    rejects: Path | None
+    created_workspace: bool
+    problems: tuple[Problem, ...]
+
+
+def detect_format(path: Path) -> str:
+    fmt = _SUFFIX_FORMAT.get(path.suffix.lower())
+    if fmt is None:
+        raise WayframeError(f"{path}: cannot tell the format from the suffix {path.suffix!r}; give --format {'|'.join(FORMATS)}")
+    return fmt
+
+
+def reader_for(fmt: str, path: Path) -> Callable[..., Iterator[Record | Rejected]]:
+    """The streaming reader of a format (raw: CSV or JSONL by the suffix, else by a leading `{`)."""
+    from wayframe.corpus.formats import conll, jsonl, rawtext
+
+    if fmt == "conll":
+        return conll.read_conll
+    if fmt == "jsonl":
+        return jsonl.read_jsonl
+    if fmt == "raw":
+        suffix = path.suffix.lower()
+        if suffix in (".jsonl", ".ndjson", ".json"):
+            return rawtext.read_raw_jsonl
+        if suffix != ".csv" and _first_character(path) == "{":
+            return rawtext.read_raw_jsonl
+        return rawtext.read_raw_csv
+    raise WayframeError(f"format {fmt!r}: choose one of {', '.join(FORMATS)}")
+
+
+def _first_character(path: Path) -> str:
+    with open(path, encoding="utf-8-sig", errors="replace") as f:
+        return f.read(256).lstrip()[:1]
+
+
+def import_file(file: str | os.PathLike[str], workspace: str | os.PathLike[str] = DEFAULT_WORKSPACE, *,
+                fmt: str | None = None, skip_bad: bool = False, rejects: str | os.PathLike[str] | None = None,
+                report: Callable[[Problem], None] | None = None, batch: int = BATCH,
+                now: datetime | None = None) -> ImportResult:
+    """Import `file` into `workspace` (see the module doc). Strict: raises ValidationError with
+    every problem and changes nothing when a record is bad."""
+    from wayframe.corpus.formats.exporting import atomic_text_file
+    from wayframe.corpus.formats.jsonl import Record, Rejected
+
+    source = Path(file)
+    if not source.is_file():
+        raise WayframeError(f"{source}: no such file")
+    fmt = fmt or detect_format(source)
+    read = reader_for(fmt, source)
+    ws = Path(workspace)
+    exists = ws.exists()
+    if exists and not (ws / "instructions.parquet").is_file():
+        raise WayframeError(f"{ws}: exists but is not a workspace (no instructions.parquet)")
+    rejects_path = Path(rejects) if rejects else source.with_name(f"{source.stem}.rejects{source.suffix}")
+    if skip_bad and (rejects_path.is_dir() or not rejects_path.parent.is_dir()):
+        # checked first: the rejects file is renamed into place last, after the good records went in
+        problem = "is a folder" if rejects_path.is_dir() else f"folder {rejects_path.parent} does not exist"
+        raise WayframeError(f"{rejects_path}: cannot write the rejects file, {problem}")
+    now = now or datetime.now(timezone.utc)
+    checker = _WorkspaceChecks(ws if exists else None, source.name)
+
+    problems: list[Problem] = []
+    n_inst = n_ann = n_bad = 0
+    with contextlib.ExitStack() as stack:
+        if not exists:
+            ws.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(stack.enter_context(tempfile.TemporaryDirectory(dir=ws if exists else ws.parent,
+                                                                       prefix=".import.")))
+        staged = stack.enter_context(_Staged(staging, batch))
+        rejected: TextIO | None = None
+        handle = stack.enter_context(open(source, encoding="utf-8-sig", newline=""))
+        for item in read(handle, source.name, now=now):
+            if isinstance(item, Record):
+                item, found = checker.check(item)
+                if found:
+                    item = Rejected(item.line, item.raw, tuple(found))
+            if isinstance(item, Rejected):
+                n_bad += 1
+                problems.extend(item.problems)
+                if report:
+                    for p in item.problems:
+                        report(p)
+                if skip_bad:
+                    if rejected is None:
+                        rejected = stack.enter_context(atomic_text_file(rejects_path))
+                        if fmt == "raw" and read.__name__ == "read_raw_csv":
+                            rejected.write(_csv_header(source) + "\n")
+                    rejected.write(item.raw + ("\n\n" if fmt == "conll" else "\n"))
+                continue
+            staged.add(item)
+            n_inst += 1
+            n_ann += len(item.annotations)
+        if problems and not skip_bad:
+            raise ValidationError(problems, f"{source}: nothing imported, {n_bad} bad record(s)")
+        staged.close()
+        if exists:
+            _merge_into(ws, staged)
+        else:
+            _create_workspace(ws, staged, checker.used_maps())
+    return ImportResult(source, ws, n_inst, n_ann, n_bad, rejects_path if n_bad else None, not exists, tuple(problems))
+
+
+def _csv_header(source: Path) -> str:
+    with open(source, encoding="utf-8-sig", newline="") as f:
+        return f.readline().rstrip("\r\n")
+
+
+class _WorkspaceChecks:
+    """Checks records against the workspace: maps, nodes, ids, gold follow-ability."""
+
+    def __init__(self, ws: Path | None, name: str) -> None:
+        self.ws = ws
+        self.name = name
+        self.maps: dict[str, nx.Graph | None] = {}
+        self.sims: dict[str, Any] = {}
+        self.ids: set[str] = set()
+        if ws is not None:
+            import pyarrow.parquet as pq
+
+            self.ids = set(pq.read_table(ws / "instructions.parquet", columns=["id"]).column("id").to_pylist())
+
+    def graph(self, map_id: str) -> nx.Graph | None:
+        if map_id not in self.maps:
+            from wayframe.corpus.world.floor import default_map, load_map
+
+            path = self.ws / "maps" / f"{map_id}.json" if self.ws is not None else None
+            if path is not None and path.is_file():
+                self.maps[map_id] = load_map(path)
+            elif map_id == "default":
+                self.maps[map_id] = default_map()
+            else:
+                self.maps[map_id] = None
+        return self.maps[map_id]
+
+    def used_maps(self) -> dict[str, nx.Graph]:
+        return {k: g for k, g in self.maps.items() if g is not None}
+
+    def check(self, record: Record) -> tuple[Record, list[Problem]]:
+        """The record (area filled in from the map when empty) and its problems."""
+        inst = record.instruction
+        out: list[Problem] = []
+
+        def bad(field: str, message: str) -> None:
+            out.append(Problem(f"{self.name} line {record.line} (instruction {inst.id}), field {field}", message))
+
+        if inst.id in self.ids:
+            bad("id", f"{inst.id!r} is already in the workspace (or earlier in this file)")
+        g = self.graph(inst.map_id)
+        if g is None:
+            bad("map", f"map {inst.map_id!r} is not in the workspace (maps/{inst.map_id}.json)")
+            return record, out
+        node = inst.start.node
+        if node not in g:
+            bad("start", f"node {node!r} is not on map {inst.map_id}")
+        elif g.nodes[node].get("kind") == "room":
+            bad("start", f"node {node!r} is a room; a start pose is on a hallway node")
+        if inst.goal is not None and inst.goal not in g:
+            bad("goal", f"node {inst.goal!r} is not on map {inst.map_id}")
+        if out:
+            return record, out
+        for a in record.annotations:
+            if not a.gold:
+                continue
+            if inst.goal is None:
+                bad("annotations", f"the gold annotation by {a.annotator} has no goal to reach")
+                continue
+            result = self.sim(inst.map_id).follow(inst.start, a.frames)
+            if not result.reaches(inst.goal):
+                why = result.reason or f"it ends at {result.destination}"
+                bad("annotations", f"the gold annotation by {a.annotator} does not reach {inst.goal}: {why}")
+        if out:
+            return record, out
+        self.ids.add(inst.id)
+        if "area" in record.absent and g.nodes[node].get("area"):
+            record = replace(record, instruction=replace(inst, area=str(g.nodes[node]["area"])))
+        return record, out
+
+    def sim(self, map_id: str) -> Any:
+        if map_id not in self.sims:
+            from wayframe.corpus.world.simulator import Simulator
+
+            self.sims[map_id] = Simulator(self.graph(map_id))
+        return self.sims[map_id]
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+class _Staged:
+    """Good records, written batch by batch to staged Parquet files (the only memory they use)."""
+
+    NAMES = ("instructions", "annotations")
+
+    def __init__(self, staging: Path, size: int) -> None:
+        self.staging, self.size = staging, size
+        self.rows: dict[str, list[Any]] = {n: [] for n in self.NAMES}
+        self.writers: dict[str, Any] = {}
+
+    def __enter__(self) -> _Staged:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for w in self.writers.values():
+            w.close()
+        self.writers.clear()
+
+    def add(self, record: Record) -> None:
+        self.rows["instructions"].append(record.instruction)
+        self.rows["annotations"].extend(record.annotations)
+        if len(self.rows["instructions"]) >= self.size:
+            self.write()
+
+    def write(self) -> None:
+        import pyarrow.parquet as pq
+
+        from wayframe.corpus.datasets.dataset import annotations_to_table, instructions_to_table
+
+        for name, convert in zip(self.NAMES, (instructions_to_table, annotations_to_table)):
+            rows = self.rows[name]
+            if not rows:
+                continue
+            table = convert(rows)
+            if name not in self.writers:
+                self.writers[name] = pq.ParquetWriter(self.path(name), table.schema, compression="zstd")
+            self.writers[name].write_table(table)
+            rows.clear()
+
+    def close(self) -> None:
+        self.write()
+        self.__exit__()
+
+    def path(self, name: str) -> Path:
+        return self.staging / f"{name}.parquet"
+
+
+def _concatenate(target: Path, parts: list[Path], name: str, batch: int = BATCH) -> None:
+    """Write the rows of `parts` (Parquet files, in order) to `target` atomically, batch by batch."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from wayframe.corpus.store import conform
+    from wayframe.schema.tables import schema_for
+
+    schema = schema_for(name)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            writer = pq.ParquetWriter(handle, schema, compression="zstd")
+            try:
+                for part in parts:
+                    for rows in pq.ParquetFile(part).iter_batches(batch_size=batch):
+                        writer.write_table(conform(pa.Table.from_batches([rows]), name))
+            finally:
+                writer.close()
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _merge_into(ws: Path, staged: _Staged) -> None:
+    """Append the staged rows to the workspace's tables, instructions first, under its compaction lock."""
+    from wayframe.corpus.annotation.workspace import _compact_lock
+
+    with _compact_lock(ws):
+        for name in staged.NAMES:
+            new = staged.path(name)
+            if not new.exists():
+                continue
+            target = ws / f"{name}.parquet"
+            _concatenate(target, [target, new] if target.exists() else [new], name, staged.size)
+
+
+def _create_workspace(ws: Path, staged: _Staged, maps: dict[str, nx.Graph]) -> None:
+    """A new workspace holding only the imported records and the maps they use, created atomically."""
+    from wayframe.corpus.datasets.dataset import annotations_to_table, instructions_to_table
+    from wayframe.corpus.world.floor import save_map
+    from wayframe.corpus.store import atomic_folder, write_table
+
+    with atomic_folder(ws) as build:
+        for name, empty in zip(staged.NAMES, (instructions_to_table, annotations_to_table)):
+            if staged.path(name).exists():
+                _concatenate(build / f"{name}.parquet", [staged.path(name)], name, staged.size)
+            else:
+                write_table(empty([]), build / f"{name}.parquet", name)
+        (build / "maps").mkdir()
+        for map_id, graph in sorted(maps.items()):
+            save_map(graph, build / "maps" / f"{map_id}.json")
+        (build / "journals").mkdir()
+        build.chmod(0o755)  # the temporary folder it was built in is private

@@ -1,0 +1,418 @@
+"""A text rendering of a building map for terminals: halls, doors, room labels, pose, route, goal.
+
+`render_map` returns a `RenderedMap`: `lines` (plain text, exactly `height` lines of `width`
+characters) and `styles`, a parallel grid holding one style-class character per cell, so that the CLI
+prints plain text and the Textual UI colours it without this module knowing about Textual or Rich.
+
+Style legend (`STYLES`): ` ` none, `h` hall, `d` door, `r` room mark, `l` room label, `p` pose,
+`t` route, `g` goal, `x` highlighted node.
+
+Drawing: halls with box-drawing lines (`─ │ ┌ ┬ ┼ ...`; non-axis halls with `/` and `\\`); a door as
+a double stub on the hall pointing at its room (`╨` room above, `╥` below, `╞` right, `╡` left;
+`o` on a diagonal hall); room numbers beside their doors where they fit without touching another
+label (else a `·` room mark); the pose as an arrow (`> ^ < v`, `↗ ↖ ↙ ↘` between the axes, taken
+on screen); the route over the halls in heavy lines (`━ ┃ ╋ ╱ ╲ ...`); the goal as `◆`, with its
+room label always shown. World x and y are scaled independently to fill the box (a schematic, not
+to scale). The static layer (halls, doors, labels) is computed once per (graph, size) and cached;
+a render copies it and overlays route, pose, goal and highlights, well under a millisecond.
+"""
+from __future__ import annotations
+
+import math
+import weakref
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import networkx as nx
+
+from wayframe.corpus.world.floor import HALL_KINDS
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.pose import Pose
+
+STYLES: Mapping[str, str] = MappingProxyType(
+    {
+        " ": "none",
+        "h": "hall",
+        "d": "door",
+        "r": "room",
+        "l": "label",
+        "p": "pose",
+        "t": "route",
+        "g": "goal",
+        "x": "highlight",
+    }
+)
+"""Style-class character -> style name (the UI maps names to colours)."""
+
+MIN_WIDTH, MIN_HEIGHT = 20, 8
+MAX_WIDTH, MAX_HEIGHT = 1000, 1000
+"""No terminal is larger; a typo such as `--width 1000000` is refused instead of filling memory."""
+CELL_ASPECT = 2.0
+"""A terminal cell is about twice as tall as it is wide; used to pick arrows and line characters."""
+GOAL_MARK = "◆"
+ROOM_MARK = "·"
+ARROWS = (">", "↗", "^", "↖", "<", "↙", "v", "↘")
+"""Pose arrows for screen directions 0, 45, ..., 315 degrees."""
+
+# arms (N, E, S, W) -> box character
+_BOX = {
+    frozenset(): "•",
+    frozenset("E"): "─", frozenset("W"): "─", frozenset("EW"): "─",
+    frozenset("N"): "│", frozenset("S"): "│", frozenset("NS"): "│",
+    frozenset("ES"): "┌", frozenset("SW"): "┐", frozenset("NE"): "└", frozenset("NW"): "┘",
+    frozenset("NES"): "├", frozenset("NSW"): "┤", frozenset("ESW"): "┬", frozenset("NEW"): "┴",
+    frozenset("NESW"): "┼",
+}
+_HEAVY = str.maketrans("─│┌┐└┘├┤┬┴┼/\\•", "━┃┏┓┗┛┣┫┳┻╋╱╲●")
+_DOOR_BY_DIR = {"N": "╨", "S": "╥", "E": "╞", "W": "╡"}
+
+
+@dataclass(frozen=True)
+class RenderedMap:
+    """A rendered map: `lines` of text and `styles` (same shape, one STYLES character per cell).
+
+    `cells` maps each node id to its (row, column) on screen, for the UI (clicks, cursors).
+    """
+
+    lines: tuple[str, ...]
+    styles: tuple[str, ...]
+    cells: Mapping[str, tuple[int, int]] = field(repr=False, compare=False, default_factory=dict)
+
+    @property
+    def width(self) -> int:
+        return len(self.lines[0]) if self.lines else 0
+
+    @property
+    def height(self) -> int:
+        return len(self.lines)
+
+    @property
+    def text(self) -> str:
+        return "\n".join(self.lines)
+
+    def style_at(self, row: int, col: int) -> str:
+        """The style name of one cell."""
+        return STYLES[self.styles[row][col]]
+
+    def runs(self, row: int) -> Iterator[tuple[str, str]]:
+        """(text, style name) runs of one line, for colouring it in a UI."""
+        line, style = self.lines[row], self.styles[row]
+        start = 0
+        for i in range(1, len(line) + 1):
+            if i == len(line) or style[i] != style[start]:
+                yield line[start:i], STYLES[style[start]]
+                start = i
+
+
+@dataclass
+class _Layer:
+    """The static drawing of one (graph, size): character and style grids plus geometry lookups."""
+
+    chars: list[list[str]]
+    styles: list[list[str]]
+    cells: dict[str, tuple[int, int]]
+    edge_cells: dict[tuple[str, str], list[tuple[int, int]]]
+    label_cells: dict[str, list[tuple[int, int]]]
+    labels: dict[str, str]
+    doors: dict[str, tuple[int, int]]  # room -> the cell of its door
+    sx: float
+    sy: float
+
+
+_CACHE: weakref.WeakKeyDictionary[nx.Graph, dict[tuple[int, int, int, int], _Layer]] = weakref.WeakKeyDictionary()
+
+
+def render_map(
+    graph: nx.Graph,
+    *,
+    width: int = 100,
+    height: int = 40,
+    pose: Pose | None = None,
+    route: Sequence[str] = (),
+    goal: str | None = None,
+    highlight: Iterable[str] = (),
+) -> RenderedMap:
+    """Draw `graph` in a `width` x `height` character box with the pose arrow, the route (node ids
+    walked, in order), the goal marker and highlighted nodes on top. Unknown node ids are an error."""
+    if width < MIN_WIDTH or height < MIN_HEIGHT:
+        raise WayframeError(f"map rendering needs at least {MIN_WIDTH}x{MIN_HEIGHT} characters, got {width}x{height}")
+    if width > MAX_WIDTH or height > MAX_HEIGHT:
+        raise WayframeError(f"map rendering takes at most {MAX_WIDTH}x{MAX_HEIGHT} characters, got {width}x{height}")
+    layer = _static_layer(graph, width, height)
+    for node in (*route, *highlight, *((pose.node,) if pose else ()), *((goal,) if goal else ())):
+        if node not in layer.cells:
+            raise WayframeError(f"map {graph.graph.get('name', '?')!r}: no node {node!r}")
+    chars = [row[:] for row in layer.chars]
+    styles = [row[:] for row in layer.styles]
+
+    def put(cell: tuple[int, int], ch: str | None, style: str) -> None:
+        r, c = cell
+        if ch is not None:
+            chars[r][c] = ch
+        styles[r][c] = style
+
+    for node in highlight:
+        put(layer.cells[node], None, "x")
+    for a, b in zip(route, route[1:]):
+        if a == b:
+            continue
+        seg = _segment_char(layer.cells[a], layer.cells[b]).translate(_HEAVY)
+        for r, c in layer.edge_cells.get((a, b)) or _line(layer.cells[a], layer.cells[b]):
+            if styles[r][c] not in ("l", "r"):
+                put((r, c), seg if chars[r][c] == " " else chars[r][c].translate(_HEAVY), "t")
+    for node in route:
+        r, c = layer.cells[node]
+        if styles[r][c] in ("h", "d", "x"):
+            put((r, c), chars[r][c].translate(_HEAVY), "t")
+    if goal is not None:
+        label = layer.label_cells.get(goal) or _force_label(layer, goal, chars, styles)
+        for cell in label:
+            put(cell, None, "g")
+        mark = _beside(layer.cells[goal], label, chars, styles)
+        if mark is not None:
+            put(mark, GOAL_MARK, "g")
+    if pose is not None:
+        cell = layer.cells[pose.node]
+        if graph.nodes[pose.node].get("kind") == "room":
+            door = next((m for m in graph[pose.node] if graph.nodes[m].get("kind") == "door"), None)
+            between = [(r, c) for r, c in layer.edge_cells.get((door, pose.node), []) if styles[r][c] not in ("l", "g")]
+            if between:
+                cell = between[len(between) // 2]
+            else:
+                beside = _beside(cell, layer.label_cells.get(pose.node, []), chars, styles)
+                cell = beside if beside is not None else layer.cells[door] if door else cell
+        put(cell, _arrow(pose.heading, layer.sx, layer.sy), "p")
+    return RenderedMap(
+        tuple("".join(row) for row in chars),
+        tuple("".join(row) for row in styles),
+        MappingProxyType(layer.cells),
+    )
+
+
+# ---------------------------------------------------------------- the static layer
+
+
+def _static_layer(graph: nx.Graph, width: int, height: int) -> _Layer:
+    key = (width, height, graph.number_of_nodes(), graph.number_of_edges())
+    per_graph = _CACHE.setdefault(graph, {})
+    layer = per_graph.get(key)
+    if layer is None:
+        layer = per_graph[key] = _build_layer(graph, width, height)
+    return layer
+
+
+def _build_layer(graph: nx.Graph, width: int, height: int) -> _Layer:
+    if graph.number_of_nodes() == 0:
+        raise WayframeError(f"map {graph.graph.get('name', '?')!r} has no nodes to draw")
+    try:
+        xy = {n: (float(d["x"]), float(d["y"])) for n, d in graph.nodes(data=True)}
+    except (KeyError, TypeError, ValueError):
+        raise WayframeError(f"map {graph.graph.get('name', '?')!r}: a node lacks numeric coordinates") from None
+    xs, ys = [p[0] for p in xy.values()], [p[1] for p in xy.values()]
+    x0, y1 = min(xs), max(ys)
+    sx = (width - 1) / max(max(xs) - x0, 1e-9)
+    sy = (height - 1) / max(y1 - min(ys), 1e-9)
+    cells = {n: (round((y1 - y) * sy), round((x - x0) * sx)) for n, (x, y) in xy.items()}
+    chars = [[" "] * width for _ in range(height)]
+    styles = [[" "] * width for _ in range(height)]
+    kind = {n: graph.nodes[n].get("kind") for n in graph}
+    edge_cells: dict[tuple[str, str], list[tuple[int, int]]] = {}
+
+    # hall lines
+    for u, v, ekind in graph.edges(data="kind"):
+        inner = _line(cells[u], cells[v])
+        edge_cells[(u, v)] = inner
+        edge_cells[(v, u)] = inner[::-1]
+        if ekind != "hall":
+            continue
+        ch = _segment_char(cells[u], cells[v])
+        for cell in inner:
+            r, c = cell
+            chars[r][c], styles[r][c] = _merge(chars[r][c], ch), "h"
+
+    # hallway points: junction shapes and doors (drawn after lines so they win their cell)
+    for n in graph:
+        if kind[n] not in HALL_KINDS:
+            continue
+        r, c = cells[n]
+        arms = set()
+        room_dir = None
+        for m in graph[n]:
+            arm = _arm(cells[n], cells[m], sx, sy)
+            if kind[m] == "room":
+                room_dir = arm
+            elif arm:
+                arms.add(arm[0] if len(arm) == 2 else arm)  # a diagonal arm counts by its vertical part
+        if kind[n] == "door" and room_dir is not None:
+            chars[r][c] = _DOOR_BY_DIR.get(room_dir, "o")
+            styles[r][c] = "d"
+        else:
+            chars[r][c] = _BOX[frozenset(a for a in arms if a in "NESW")]
+            styles[r][c] = "h"
+
+    # room labels where they fit, else a room mark
+    labels = {n: str(graph.nodes[n].get("label", "")) for n in graph if kind[n] == "room"}
+    label_cells: dict[str, list[tuple[int, int]]] = {}
+    doors: dict[str, tuple[int, int]] = {}
+    for n, text in labels.items():
+        door = next((m for m in graph[n] if kind[m] == "door"), None)
+        if door is not None:
+            doors[n] = cells[door]
+        placed = _place_label(chars, text, cells[n], doors.get(n))
+        if placed:
+            for (r, c), ch in zip(placed, text):
+                chars[r][c], styles[r][c] = ch, "l"
+            label_cells[n] = placed
+        else:
+            r, c = cells[n]
+            if chars[r][c] == " ":
+                chars[r][c], styles[r][c] = ROOM_MARK, "r"
+            label_cells[n] = []
+    return _Layer(chars, styles, cells, edge_cells, label_cells, labels, doors, sx, sy)
+
+
+def _line(a: tuple[int, int], b: tuple[int, int]) -> list[tuple[int, int]]:
+    """Cells strictly between `a` and `b` (Bresenham)."""
+    (r0, c0), (r1, c1) = a, b
+    dr, dc = abs(r1 - r0), abs(c1 - c0)
+    sr, sc = (1 if r1 > r0 else -1), (1 if c1 > c0 else -1)
+    err = dc - dr
+    out = []
+    r, c = r0, c0
+    while (r, c) != (r1, c1):
+        e2 = 2 * err
+        if e2 > -dr:
+            err -= dr
+            c += sc
+        if e2 < dc:
+            err += dc
+            r += sr
+        out.append((r, c))
+    return out[:-1]
+
+
+def _segment_char(a: tuple[int, int], b: tuple[int, int]) -> str:
+    """The line character for a straight segment between two cells."""
+    dr, dc = b[0] - a[0], b[1] - a[1]
+    if dr == 0:
+        return "─"
+    if dc == 0:
+        return "│"
+    slope = abs(dr) * CELL_ASPECT / abs(dc)
+    if slope < 0.4:
+        return "─"
+    if slope > 2.5:
+        return "│"
+    return "/" if (dr < 0) == (dc > 0) else "\\"
+
+
+def _merge(old: str, new: str) -> str:
+    """Two hall lines crossing in one cell."""
+    if old in (" ", new):
+        return new
+    if {old, new} == {"─", "│"}:
+        return "┼"
+    return old
+
+
+def _arm(a: tuple[int, int], b: tuple[int, int], sx: float, sy: float) -> str:
+    """Compass direction on screen from cell a to cell b: N, NE, E, ... (8 directions)."""
+    dr, dc = b[0] - a[0], b[1] - a[1]
+    if dr == 0 and dc == 0:
+        return ""
+    angle = math.degrees(math.atan2(-dr * CELL_ASPECT, dc)) % 360.0
+    return ("E", "NE", "N", "NW", "W", "SW", "S", "SE")[round(angle / 45.0) % 8]
+
+
+def _arrow(heading: float, sx: float, sy: float) -> str:
+    """The pose arrow for a world heading, chosen by the direction it has on screen."""
+    h = math.radians(heading)
+    angle = math.degrees(math.atan2(math.sin(h) * sy * CELL_ASPECT, math.cos(h) * sx)) % 360.0
+    return ARROWS[round(angle / 45.0) % 8]
+
+
+def _label_candidates(
+    text: str, room: tuple[int, int], door: tuple[int, int] | None
+) -> list[tuple[int, int]]:
+    """(row, first column) positions for a label near its room, best first."""
+    r, c = room
+    n = len(text)
+    if door is None or abs(room[0] - door[0]) * CELL_ASPECT >= abs(room[1] - door[1]):
+        # room above or below its door: centre the label on the room, then shift, then step rows
+        away = -1 if door is None or room[0] <= door[0] else 1
+        starts = [c - (n - 1) // 2, c - (n - 1) // 2 - 1, c - (n - 1) // 2 + 1, c - n + 1, c]
+        rows = [r, r - away, r + away]
+    else:
+        # room beside its door: the label runs away from the hall
+        east = room[1] > door[1]
+        starts = [c, c - 1, c + 1, c - n + 1] if east else [c - n + 1, c - n + 2, c - n, c]
+        rows = [r, r - 1, r + 1]
+    return [(row, start) for row in rows for start in starts]
+
+
+def _place_label(
+    chars: list[list[str]], text: str, room: tuple[int, int], door: tuple[int, int] | None
+) -> list[tuple[int, int]] | None:
+    """Cells for `text` near `room`: blank (or the room's own mark), inside the box and not
+    touching another label."""
+    height, width = len(chars), len(chars[0])
+    for row, start in _label_candidates(text, room, door):
+        if not (0 <= row < height and 0 <= start and start + len(text) <= width):
+            continue
+        span = range(start, start + len(text))
+        if any(chars[row][c] != " " and not ((row, c) == room and chars[row][c] == ROOM_MARK) for c in span):
+            continue
+        if any(
+            0 <= c < width and chars[row][c] not in " ─│┌┐└┘├┤┬┴┼/\\╨╥╞╡o•"
+            for c in (start - 1, start + len(text))
+        ):
+            continue
+        return [(row, c) for c in span]
+    return None
+
+
+def _beside(
+    cell: tuple[int, int], label: list[tuple[int, int]], chars: list[list[str]], styles: list[list[str]]
+) -> tuple[int, int] | None:
+    """Where the marker of a node goes: its own cell when that is free (blank, a room mark or a
+    hallway point), else a blank cell just before or after its label; None when all are taken,
+    so a marker never hides another room's label."""
+    r, c = cell
+    if cell not in label and (chars[r][c] == " " or styles[r][c] not in ("l", "g")):
+        return cell
+    if not label:
+        return None
+    row = label[0][0]
+    for col in (label[0][1] - 1, label[-1][1] + 1):
+        if 0 <= col < len(chars[0]) and chars[row][col] == " ":
+            return (row, col)
+    return None
+
+
+def _force_label(layer: _Layer, node: str, chars: list[list[str]], styles: list[list[str]]) -> list[tuple[int, int]]:
+    """Write the label of `node` (a room whose label did not fit the static layer) into this render:
+    beside its room if there is room, else in the nearest blank stretch within a few cells; never
+    over anything already drawn. Returns its cells (empty when there is no space at all)."""
+    text = layer.labels.get(node, "")
+    if not text:
+        return []
+    cells = _place_label(chars, text, layer.cells[node], layer.doors.get(node))
+    if cells is None:
+        height, width = len(chars), len(chars[0])
+        r0, c0 = layer.cells[node]
+        spans = [
+            (abs(r - r0) * CELL_ASPECT + abs(start + len(text) // 2 - c0), r, start)
+            for r in range(max(r0 - 2, 0), min(r0 + 3, height))
+            for start in range(max(c0 - 8, 0), min(c0 + 8, width - len(text)) + 1)
+            if all(chars[r][c] == " " for c in range(start, start + len(text)))
+            and all(styles[r][c] not in ("l", "g") for c in (start - 1, start + len(text)) if 0 <= c < width)
+        ]
+        if not spans:
+            return []
+        _, r, start = min(spans)
+        cells = [(r, c) for c in range(start, start + len(text))]
+    for (r, c), ch in zip(cells, text):
+        chars[r][c] = ch
+        styles[r][c] = "l"
+    return cells

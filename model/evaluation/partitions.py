@@ -1,0 +1,69 @@
+"""Train/test partitions for cross-validation (SPEC §5): mixed, giver, start area.
+
+Each function gives one fold number per example, so every instruction is tested exactly once
+per partition. `mixed` deals a seeded permutation round-robin (fold sizes differ by at most one).
+`giver` and `start` keep every giver (resp. start area) inside one fold: groups are placed
+largest first into the currently smallest fold (ties broken by a seeded order), which with as
+many areas as folds puts each start area in its own fold.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from wayframe.schema.errors import WayframeError
+
+if TYPE_CHECKING:
+    from wayframe.corpus.datasets.dataset import Example
+
+PARTITIONS: tuple[str, ...] = ("mixed", "giver", "start")
+
+
+def _check(n: int, folds: int, kind: str) -> None:
+    if folds < 2:
+        raise WayframeError(f"{kind} partition: --folds {folds}: need at least 2 folds")
+    if n < folds:
+        raise WayframeError(f"{kind} partition: {n} instructions cannot fill {folds} folds")
+
+
+def mixed_folds(n: int, folds: int = 4, seed: int = 0) -> np.ndarray:
+    """Each of `n` instructions to a fold at random (seeded), balanced."""
+    _check(n, folds, "mixed")
+    order = np.random.default_rng(seed).permutation(n)
+    out = np.empty(n, dtype=np.int64)
+    out[order] = np.arange(n) % folds
+    return out
+
+
+def grouped_folds(keys: Sequence[str], folds: int = 4, seed: int = 0, *, kind: str = "grouped") -> np.ndarray:
+    """Folds such that equal keys share one fold, balanced greedily by size."""
+    _check(len(keys), folds, kind)
+    groups = sorted(set(keys))
+    if len(groups) < folds:
+        raise WayframeError(f"{kind} partition: only {len(groups)} distinct value(s) ({', '.join(groups)}) "
+                            f"for {folds} folds; use --folds {len(groups)} or another partition")
+    sizes = {g: 0 for g in groups}
+    for k in keys:
+        sizes[k] += 1
+    tiebreak = {g: int(r) for g, r in zip(groups, np.random.default_rng(seed).permutation(len(groups)))}
+    fold_of: dict[str, int] = {}
+    load = [0] * folds
+    for g in sorted(groups, key=lambda g: (-sizes[g], tiebreak[g])):
+        f = min(range(folds), key=lambda i: (load[i], i))
+        fold_of[g] = f
+        load[f] += sizes[g]
+    return np.array([fold_of[k] for k in keys], dtype=np.int64)
+
+
+def assign_folds(examples: Sequence[Example], kind: str, folds: int = 4, seed: int = 0) -> np.ndarray:
+    """Fold number (0..folds-1) of each example under partition `kind`."""
+    makers: dict[str, Callable[[], np.ndarray]] = {
+        "mixed": lambda: mixed_folds(len(examples), folds, seed),
+        "giver": lambda: grouped_folds([e.instruction.giver for e in examples], folds, seed, kind="giver"),
+        "start": lambda: grouped_folds([e.instruction.area for e in examples], folds, seed, kind="start"),
+    }
+    if kind not in makers:
+        raise WayframeError(f"partition {kind!r}: unknown; choose from {', '.join(PARTITIONS)}")
+    return makers[kind]()

@@ -1,0 +1,374 @@
+"""Cross-validation runner: train each system on each fold of each partition, decode the test fold,
+and keep one result row per (partition, fold, system, instruction) in `results.parquet`.
+
+A job is one (partition, fold, system[, training fraction]); jobs run through joblib with
+`jobs` workers. Every job is a pure function of the dataset, the partition's fold assignment and
+the seed, and the rows are sorted before they are written, so the figures are identical whatever
+`jobs` is (only the measured times differ). The results file is self-contained: it stores the
+instruction text and tokens, the gold and predicted segments, and in its metadata the dataset
+spec, version, content hash, run settings and the maps, so that every table, significance test
+and error report can be recomputed later without retraining or the original dataset.
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from wayframe.model.evaluation.metrics import follow_through
+from wayframe.model.evaluation.partitions import PARTITIONS, assign_folds
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.frames import Frame
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
+from wayframe.schema.tables import SEGMENT
+
+if TYPE_CHECKING:
+    import networkx as nx
+
+    from wayframe.corpus.datasets.dataset import Dataset, Example
+
+RESULTS_FORMAT = "wayframe-results"
+RESULTS_VERSION = "1"
+META_KEY = b"wayframe.results"
+MAPS_KEY = b"wayframe.maps"
+LEARNING_FRACTIONS: tuple[float, ...] = (0.1, 0.25, 0.5, 1.0)
+
+RESULTS = pa.schema([
+    pa.field("partition", pa.string(), nullable=False),
+    pa.field("fold", pa.int32(), nullable=False),
+    pa.field("system", pa.string(), nullable=False),
+    pa.field("fraction", pa.float64(), nullable=False),  # share of the training fold used (learning curve)
+    pa.field("n_train", pa.int32(), nullable=False),
+    pa.field("instruction_id", pa.string(), nullable=False),
+    pa.field("giver", pa.string(), nullable=False),
+    pa.field("route", pa.string(), nullable=False),
+    pa.field("area", pa.string(), nullable=False),
+    pa.field("map_id", pa.string(), nullable=False),
+    pa.field("start", pa.string(), nullable=False),  # Pose as "J3@90"
+    pa.field("goal", pa.string(), nullable=True),
+    pa.field("text", pa.string(), nullable=False),
+    pa.field("tokens", pa.list_(pa.string()), nullable=False),
+    pa.field("gold_segments", pa.list_(SEGMENT), nullable=False),
+    pa.field("pred_segments", pa.list_(SEGMENT), nullable=False),
+    pa.field("gold_frames", pa.list_(pa.string()), nullable=False),
+    pa.field("pred_frames", pa.list_(pa.string()), nullable=False),
+    pa.field("pred_score", pa.float64(), nullable=True),  # null: the system returned no analysis
+    pa.field("pred_destination", pa.string(), nullable=True),  # null: following failed
+    pa.field("failed_at", pa.int32(), nullable=True),  # first infeasible predicted frame
+    pa.field("success", pa.bool_(), nullable=False),
+    pa.field("decode_seconds", pa.float64(), nullable=False),
+    pa.field("train_seconds", pa.float64(), nullable=False),  # of the job's model (same on each of its rows)
+])
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What to run. `epochs` None = each system's default. `learning_fractions` empty = no curve."""
+
+    systems: tuple[str, ...]
+    partitions: tuple[str, ...] = PARTITIONS
+    folds: int = 4
+    seed: int = 0
+    epochs: int | None = None
+    learning_fractions: tuple[float, ...] = ()
+    learning_partition: str = "mixed"
+
+    def check(self) -> None:
+        from wayframe.model.systems.registry import system_spec
+
+        if not self.systems:
+            raise WayframeError("--systems: no system chosen")
+        for s in self.systems:
+            system_spec(s)
+        for p in self.partitions:
+            if p not in PARTITIONS:
+                raise WayframeError(f"--partitions: {p!r} is not one of {', '.join(PARTITIONS)}")
+        if not self.partitions:
+            raise WayframeError("--partitions: no partition chosen")
+        if self.epochs is not None and self.epochs < 1:
+            raise WayframeError(f"--epochs {self.epochs}: must be at least 1")
+        for f in self.learning_fractions:
+            if not 0 < f <= 1:
+                raise WayframeError(f"learning-curve fraction {f}: must be in (0, 1]")
+
+
+@dataclass(frozen=True)
+class Job:
+    """One model to train and test: a system on one fold of one partition, on a share of its training fold."""
+
+    partition: str
+    fold: int
+    system: str
+    fraction: float = 1.0
+
+
+def plan_jobs(config: EvalConfig) -> list[Job]:
+    """The main jobs (systems x partitions x folds) then the learning-curve ones (fractions < 1)."""
+    jobs = [Job(p, f, s) for p in config.partitions for s in config.systems for f in range(config.folds)]
+    jobs += [Job(config.learning_partition, f, s, fr) for fr in sorted(set(config.learning_fractions)) if fr < 1
+             for s in config.systems for f in range(config.folds)]
+    return jobs
+
+
+def training_subset(indices: np.ndarray, fraction: float, seed: int, fold: int) -> np.ndarray:
+    """A seeded share of a training fold; smaller fractions are prefixes of larger ones (nested)."""
+    if fraction >= 1:
+        return indices
+    order = np.random.default_rng([seed, fold, 7]).permutation(indices.size)
+    keep = max(1, math.ceil(fraction * indices.size))
+    return np.sort(indices[order[:keep]])
+
+
+def _segments_value(segments: Sequence[Segment]) -> list[dict[str, Any]]:
+    return [{"start": s.start, "end": s.end, "frame": str(s.frame)} for s in segments]
+
+
+def run_job(job: Job, examples: Sequence[Example], folds: np.ndarray, maps: Mapping[str, nx.Graph],
+            *, seed: int = 0, epochs: int | None = None) -> list[dict[str, Any]]:
+    """Train `job.system` on the other folds (or a share of them), decode the test fold: one row each."""
+    from wayframe.corpus.world.simulator import Simulator
+    from wayframe.model.systems.registry import train_system
+
+    train_idx = training_subset(np.flatnonzero(folds != job.fold), job.fraction, seed, job.fold)
+    test_idx = np.flatnonzero(folds == job.fold)
+    train = [examples[i] for i in train_idx]
+    t0 = time.perf_counter()
+    model = train_system(job.system, train, maps, seed=seed, epochs=epochs)
+    train_seconds = time.perf_counter() - t0
+    sims: dict[str, Simulator] = {}
+    rows = []
+    for i in test_idx:
+        ex = examples[i]
+        inst = ex.instruction
+        sim = sims.get(inst.map_id) or sims.setdefault(inst.map_id, Simulator(maps[inst.map_id]))
+        t0 = time.perf_counter()
+        analyses = model.predict(inst.words, inst.start, sim, k=1)
+        decode = time.perf_counter() - t0
+        pred = tuple(sorted(analyses[0].segments)) if analyses else ()
+        gold = tuple(sorted(ex.segments))
+        outcome = follow_through(sim, inst.start, [s.frame for s in pred], inst.goal)
+        rows.append({
+            "partition": job.partition, "fold": job.fold, "system": job.system, "fraction": job.fraction,
+            "n_train": len(train), "instruction_id": inst.id, "giver": inst.giver, "route": inst.route,
+            "area": inst.area, "map_id": inst.map_id, "start": str(inst.start), "goal": inst.goal,
+            "text": inst.text, "tokens": list(inst.words),
+            "gold_segments": _segments_value(gold), "pred_segments": _segments_value(pred),
+            "gold_frames": [str(s.frame) for s in gold], "pred_frames": [str(s.frame) for s in pred],
+            "pred_score": float(analyses[0].score) if analyses else None,
+            "pred_destination": outcome.destination, "failed_at": outcome.failed_at,
+            "success": outcome.success, "decode_seconds": decode, "train_seconds": train_seconds,
+        })
+    return rows
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """The metadata stored with the results: what was evaluated on what, and how."""
+
+    dataset: str
+    dataset_version: str
+    dataset_hash: str
+    dataset_size: int
+    systems: tuple[str, ...]
+    partitions: tuple[str, ...]
+    folds: int
+    seed: int
+    epochs: int | None
+    learning_fractions: tuple[float, ...]
+    learning_partition: str
+    wayframe_version: str
+    created: str
+    jobs: int
+    seconds: float
+    format: str = RESULTS_FORMAT
+    format_version: str = RESULTS_VERSION
+    timings: dict[str, float] = field(default_factory=dict)  # "partition/system" -> train + decode seconds
+    command: str = ""  # the command line that made the run, when it came from the CLI
+    dataset_version_hash: str = ""  # the version manifest's content hash, when the dataset is NAME@vN
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str, where: str) -> RunInfo:
+        try:
+            data = json.loads(text)
+            data["systems"] = tuple(data["systems"])
+            data["partitions"] = tuple(data["partitions"])
+            data["learning_fractions"] = tuple(data["learning_fractions"])
+            return cls(**data)
+        except (ValueError, KeyError, TypeError) as err:
+            raise WayframeError(f"{where}: unreadable run metadata ({err})") from None
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    """Main rows (fraction 1), learning-curve rows (fraction < 1), run info and maps."""
+
+    results: pa.Table
+    learning: pa.Table
+    info: RunInfo
+    maps: Mapping[str, nx.Graph]
+
+
+def _table(rows: list[dict[str, Any]]) -> pa.Table:
+    rows = sorted(rows, key=lambda r: (r["partition"], r["fraction"], r["system"], r["fold"], r["instruction_id"]))
+    return pa.Table.from_pylist(rows, schema=RESULTS)
+
+
+def _dataset_version(spec: str | None) -> str:
+    from wayframe.corpus.datasets.versions import is_spec
+
+    return spec if spec and is_spec(spec) else ""
+
+
+def _dataset_version_hash(spec: str | None) -> str:
+    """The exported version's own content hash (`corpus.versions.table_hash`), so that a report can be
+    matched to its version by hash as well as by name."""
+    from wayframe.corpus.datasets.versions import version_info
+
+    return str(version_info(spec)["content_hash"]) if _dataset_version(spec) else ""
+
+
+def evaluate(dataset: Dataset, config: EvalConfig, *, jobs: int = 1, dataset_spec: str | None = None,
+             progress: Callable[[Job], None] | None = None) -> EvalResult:
+    """Cross-validate `config.systems` on `dataset`'s gold examples; `progress(job)` after each job."""
+    from joblib import Parallel, delayed
+
+    from wayframe.model.io.modelfile import wayframe_version
+
+    config.check()
+    examples = dataset.examples()
+    if not examples:
+        raise WayframeError("the dataset has no gold annotations to evaluate on")
+    folds = {p: assign_folds(examples, p, config.folds, config.seed)
+             for p in {*config.partitions, *([config.learning_partition] if config.learning_fractions else [])}}
+    maps = dict(dataset.maps)
+    planned = plan_jobs(config)
+    t0 = time.perf_counter()
+    rows: list[dict[str, Any]] = []
+    timings: dict[str, float] = {}
+    runner = Parallel(n_jobs=jobs, return_as="generator_unordered")
+    calls = (delayed(_run_job_timed)(job, examples, folds[job.partition], maps, config.seed, config.epochs)
+             for job in planned)
+    for job, job_rows, seconds in runner(calls):
+        rows.extend(job_rows)
+        if job.fraction == 1:
+            key = f"{job.partition}/{job.system}"
+            timings[key] = timings.get(key, 0.0) + seconds
+        if progress is not None:
+            progress(job)
+    info = RunInfo(
+        dataset=dataset_spec or "bundled", dataset_version=_dataset_version(dataset_spec),
+        dataset_version_hash=_dataset_version_hash(dataset_spec),
+        dataset_hash=dataset.content_hash(), dataset_size=len(examples), systems=config.systems,
+        partitions=config.partitions, folds=config.folds, seed=config.seed, epochs=config.epochs,
+        learning_fractions=config.learning_fractions, learning_partition=config.learning_partition,
+        wayframe_version=wayframe_version(), created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        jobs=jobs, seconds=time.perf_counter() - t0, timings=dict(sorted(timings.items())),
+    )
+    main = [r for r in rows if r["fraction"] == 1]
+    curve = [r for r in rows if r["fraction"] < 1]
+    return EvalResult(_table(main), _table(curve), info, maps)
+
+
+def _run_job_timed(job: Job, examples: Sequence[Example], folds: np.ndarray, maps: Mapping[str, nx.Graph],
+                   seed: int, epochs: int | None) -> tuple[Job, list[dict[str, Any]], float]:
+    t0 = time.perf_counter()
+    rows = run_job(job, examples, folds, maps, seed=seed, epochs=epochs)
+    return job, rows, time.perf_counter() - t0
+
+
+# ---- results files -----------------------------------------------------------------------------
+
+RESULTS_FILE = "results.parquet"
+LEARNING_FILE = "learning_curve.parquet"
+
+
+def write_results(table: pa.Table, info: RunInfo, maps: Mapping[str, nx.Graph], path: str | Path) -> Path:
+    """Write a results table (with run info and maps in its metadata) atomically."""
+    from wayframe.corpus.world.floor import map_to_json
+    from wayframe.corpus.store import atomic_write_bytes
+
+    meta = {META_KEY: info.to_json().encode(), MAPS_KEY: json.dumps({k: map_to_json(g) for k, g in sorted(maps.items())}).encode()}
+    table = table.replace_schema_metadata(meta)
+    sink = io.BytesIO()
+    pq.write_table(table, sink)
+    target = Path(path)
+    atomic_write_bytes(target, sink.getvalue())
+    return target
+
+
+def write_run(result: EvalResult, folder: str | Path) -> Path:
+    """`results.parquet` (and `learning_curve.parquet` when there is a curve) in `folder`."""
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    write_results(result.results, result.info, result.maps, out / RESULTS_FILE)
+    if result.learning.num_rows:
+        write_results(result.learning, result.info, result.maps, out / LEARNING_FILE)
+    return out
+
+
+@dataclass(frozen=True)
+class LoadedResults:
+    table: pa.Table
+    info: RunInfo
+    maps: Mapping[str, nx.Graph]
+
+
+def read_results(path: str | Path) -> LoadedResults:
+    """Read a results file written by `write_results`, refusing anything else with one line."""
+    import networkx as nx
+
+    from wayframe.corpus.world.floor import check_map
+
+    p = Path(path)
+    if p.is_dir():
+        p = p / RESULTS_FILE
+    if not p.exists():
+        raise WayframeError(f"{p}: no such results file")
+    try:
+        pf = pq.ParquetFile(p)
+        table = pf.read()
+    except (pa.ArrowException, OSError) as err:
+        raise WayframeError(f"{p}: not a readable Parquet file ({str(err).splitlines()[0]})") from None
+    meta = table.schema.metadata or {}
+    if META_KEY not in meta:
+        raise WayframeError(f"{p}: not a wayframe results file (no {META_KEY.decode()} metadata)")
+    info = RunInfo.from_json(meta[META_KEY].decode(), str(p))
+    if info.format != RESULTS_FORMAT or info.format_version != RESULTS_VERSION:
+        raise WayframeError(f"{p}: results format {info.format} v{info.format_version} is not "
+                            f"{RESULTS_FORMAT} v{RESULTS_VERSION}")
+    missing = [f.name for f in RESULTS if f.name not in table.column_names]
+    if missing:
+        raise WayframeError(f"{p}: missing column(s) {', '.join(missing)}")
+    wrong = [f.name for f in RESULTS if not table.schema.field(f.name).type.equals(f.type)]
+    if wrong:
+        raise WayframeError(f"{p}: column(s) {', '.join(wrong)} have the wrong type")
+    maps: dict[str, nx.Graph] = {}
+    try:
+        for map_id, text in json.loads(meta.get(MAPS_KEY, b"{}")).items():
+            maps[map_id] = check_map(nx.node_link_graph(json.loads(text), edges="edges"), f"{p}: map {map_id}")
+    except (ValueError, KeyError, TypeError) as err:
+        raise WayframeError(f"{p}: unreadable maps in the metadata ({err})") from None
+    return LoadedResults(table.select(RESULTS.names).cast(RESULTS), info, maps)
+
+
+def segments_of(value: Sequence[Mapping[str, Any]]) -> tuple[Segment, ...]:
+    """A stored segment list back to Segments."""
+    return tuple(Segment(int(v["start"]), int(v["end"]), Frame.parse(v["frame"])) for v in value)
+
+
+def pose_of(text: str) -> Pose:
+    return Pose.parse(text)

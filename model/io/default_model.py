@@ -1,0 +1,157 @@
+"""The model `wayframe follow` (and the annotation UI's warm start) uses without `--model`.
+
+The default system (`fs-backend`) is shipped trained (seed 0, default epochs) on the bundled
+corpus as `model/data/fs-backend.npz`, so a fresh install needs no training. The shipped file is
+used only while its recorded training-data hash equals the bundled corpus's content hash and its
+wayframe and format versions are this installation's; otherwise (and for the other systems) the
+model is trained on the bundled corpus the first time it is asked for, then cached as a model
+file under `$WAYFRAME_CACHE` (default `~/.cache/wayframe/models/`), keyed by system, the dataset's
+content hash and the wayframe version. A cached file that fails to load is retrained and replaced.
+
+Regenerate the shipped file after changing the corpus, the features or a model:
+`python -m model.default_model --write` (`--check` says whether it is current).
+"""
+from __future__ import annotations
+
+import os
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from wayframe.model.io.modelfile import FORMAT_VERSION, TrainingInfo, load_model, read_model, save_model, wayframe_version
+from wayframe.model.systems.registry import system_spec
+from wayframe.schema.errors import WayframeError
+
+DEFAULT_SYSTEM = "fs-backend"
+SHIPPED_DIR = Path(__file__).resolve().parent.parent / "data"
+SHIPPED_SYSTEMS = (DEFAULT_SYSTEM,)
+_LOCK = threading.Lock()
+
+
+def shipped_path(system: str = DEFAULT_SYSTEM) -> Path:
+    """Where the model trained on the bundled corpus is shipped (only `SHIPPED_SYSTEMS` are)."""
+    return SHIPPED_DIR / f"{system}.npz"
+
+
+def shipped_problem(meta: Any, system: str, dataset_hash: str) -> str:
+    """Why a shipped file's metadata do not fit this installation and corpus ("" when they do)."""
+    training = meta.get("training") or {}
+    if meta.get("system") != system:
+        return f"it holds a {meta.get('system')} model, not {system}"
+    if training.get("dataset_hash") != dataset_hash:
+        return (f"it was trained on data with hash {str(training.get('dataset_hash'))[:16]}, the bundled "
+                f"corpus hashes to {dataset_hash[:16]}")
+    if meta.get("wayframe_version") != wayframe_version():
+        return f"it was written by wayframe {meta.get('wayframe_version')}, this is {wayframe_version()}"
+    if meta.get("format_version") != FORMAT_VERSION:
+        return f"model file format {meta.get('format_version')}, this wayframe writes {FORMAT_VERSION}"
+    return ""
+
+
+def shipped_model(system: str, dataset_hash: str) -> Any | None:
+    """The shipped model of `system` when it is current for the bundled corpus, else None."""
+    path = shipped_path(system)
+    if system not in SHIPPED_SYSTEMS or not path.is_file():
+        return None
+    try:
+        loaded = read_model(path)
+    except WayframeError:
+        return None
+    return None if shipped_problem(loaded.meta, system, dataset_hash) else loaded.model
+
+
+def cache_dir() -> Path:
+    """`$WAYFRAME_CACHE/models` when set (the variable names the cache root), else `~/.cache/wayframe/models`."""
+    root = os.environ.get("WAYFRAME_CACHE")
+    base = Path(root).expanduser() if root else Path.home() / ".cache" / "wayframe"
+    return base / "models"
+
+
+def cache_path(system: str, dataset_hash: str) -> Path:
+    return cache_dir() / f"{system}-{dataset_hash[:16]}-{wayframe_version()}.npz"
+
+
+def default_model(system: str = DEFAULT_SYSTEM, *, on_train: Callable[[str], None] | None = None) -> Any:
+    """The `system` model trained (seed 0, default epochs) on the bundled corpus, from the cache when
+    possible. `on_train(message)` is called before training, so a caller can say why it waits."""
+    from wayframe.corpus.datasets.dataset import load_dataset
+
+    system_spec(system)
+    dataset = load_dataset(None, verify=False)
+    digest = dataset.content_hash()
+    with _LOCK:  # one training per process even when the UI and a worker ask at once
+        shipped = shipped_model(system, digest)
+        if shipped is not None:
+            return shipped
+        path = cache_path(system, digest)
+        if path.exists():
+            try:
+                return load_model(path)  # a fresh object each call: callers may `learn` on it
+            except WayframeError:
+                pass  # stale or damaged cache: retrain and replace it
+        return _train_and_cache(system, dataset, digest, path, on_train)
+
+
+def _train_and_cache(system: str, dataset: Any, digest: str, path: Path,
+                     on_train: Callable[[str], None] | None) -> Any:
+    from wayframe.model.systems.registry import train_system
+
+    if on_train is not None:
+        on_train(f"training the default {system} model on the bundled corpus (once; cached in {path.parent})")
+    examples = dataset.examples()
+    model = train_system(system, examples, dataset.maps, seed=0)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_model(model, path, TrainingInfo.of(examples, "bundled corpus", digest))
+    except (OSError, WayframeError):
+        pass  # a read-only cache only costs the training time next run
+    return model
+
+
+def train_default(system: str = DEFAULT_SYSTEM) -> tuple[Any, TrainingInfo]:
+    """Train `system` exactly as the shipped file is made: bundled corpus, seed 0, default epochs."""
+    from wayframe.corpus.datasets.dataset import load_dataset
+    from wayframe.model.systems.registry import train_system
+
+    dataset = load_dataset(None, verify=False)
+    examples = dataset.examples()
+    model = train_system(system, examples, dataset.maps, seed=0)
+    return model, TrainingInfo.of(examples, "bundled corpus", dataset.content_hash())
+
+
+def write_shipped(system: str = DEFAULT_SYSTEM) -> Path:
+    """Retrain `system` on the bundled corpus and write it as the shipped file (atomically)."""
+    model, training = train_default(system)
+    SHIPPED_DIR.mkdir(exist_ok=True)
+    return save_model(model, shipped_path(system), training)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m model.default_model --write | --check`."""
+    import argparse
+
+    from wayframe.corpus.datasets.dataset import load_dataset
+
+    parser = argparse.ArgumentParser(prog="python -m model.default_model",
+                                     description="Regenerate or check the shipped default model.")
+    group = parser.add_mutually_exclusive_group(required=True)
+    group.add_argument("--write", action="store_true", help=f"retrain and write {shipped_path()}")
+    group.add_argument("--check", action="store_true", help="say whether the shipped file is current")
+    args = parser.parse_args(argv)
+    path = shipped_path()
+    if args.write:
+        write_shipped()
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+        return 0
+    digest = load_dataset(None, verify=False).content_hash()
+    try:
+        problem = shipped_problem(read_model(path).meta, DEFAULT_SYSTEM, digest)
+    except WayframeError as err:
+        problem = str(err)
+    print(f"{path}: " + (f"stale: {problem}" if problem else "current for the bundled corpus"))
+    return 1 if problem else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,235 @@
+"""Model files: one `.npz` (numpy arrays, compressed) plus a JSON metadata entry; never pickle.
+
+Layout: `array.<name>` entries hold the model's arrays, `meta.json` (a uint8 array of UTF-8 JSON)
+holds: format tag and version, system, wayframe version, token feature version, training data
+(content hash, size, dataset), the model's own JSON metadata, and for every array its dtype, shape
+and SHA-256. Loading checks all of it (with `allow_pickle=False`) and refuses a corrupt, truncated,
+foreign or incompatible file with one line naming the file and the problem.
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import zipfile
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from wayframe.corpus.store import atomic_write_bytes
+from wayframe.model.features.tokens import FEATURE_VERSION
+from wayframe.model.systems.registry import SYSTEMS, model_from_arrays
+from wayframe.schema.errors import WayframeError
+
+if TYPE_CHECKING:
+    from wayframe.corpus.datasets.dataset import Example
+
+FORMAT = "wayframe-model"
+FORMAT_VERSION = 1
+META_KEY = "meta.json"
+ARRAY_PREFIX = "array."
+
+
+def wayframe_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("wayframe")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+@dataclass(frozen=True)
+class TrainingInfo:
+    """What a model was trained on: a content hash of the examples, their number, the dataset named."""
+
+    content_hash: str
+    size: int
+    dataset: str = ""
+    dataset_hash: str = ""
+
+    @classmethod
+    def of(cls, examples: Sequence[Example], dataset: str = "", dataset_hash: str = "") -> TrainingInfo:
+        return cls(examples_hash(examples), len(examples), dataset, dataset_hash)
+
+
+def examples_hash(examples: Sequence[Example]) -> str:
+    """SHA-256 of the training examples' content (words, start, map, gold segments), in order."""
+    h = hashlib.sha256()
+    for ex in examples:
+        inst = ex.instruction
+        record = [inst.id, [t.text for t in inst.tokens], str(inst.start), inst.map_id,
+                  [[s.start, s.end, str(s.frame)] for s in ex.segments]]
+        h.update(json.dumps(record, ensure_ascii=False, separators=(",", ":")).encode("utf-8"))
+        h.update(b"\n")
+    return h.hexdigest()
+
+
+def _digest(a: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
+
+
+def model_bytes(model: Any, training: TrainingInfo | None = None) -> bytes:
+    """The file content for `model` (what `save_model` writes)."""
+    arrays, model_meta = model.to_arrays()
+    arrays = {name: np.asarray(a) for name, a in arrays.items()}
+    for name, a in arrays.items():
+        if a.dtype == object:
+            raise ValueError(f"array {name!r} has dtype object: model files never hold Python objects")
+    meta = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "system": model.system,
+        "wayframe_version": wayframe_version(),
+        "feature_version": FEATURE_VERSION,
+        "training": asdict(training) if training is not None else None,
+        "model": model_meta,
+        "arrays": {name: {"dtype": a.dtype.str, "shape": list(a.shape), "sha256": _digest(a)}
+                   for name, a in arrays.items()},
+    }
+    payload = {ARRAY_PREFIX + name: a for name, a in arrays.items()}
+    payload[META_KEY] = np.frombuffer(json.dumps(meta, ensure_ascii=False).encode("utf-8"), dtype=np.uint8)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **payload)
+    return buf.getvalue()
+
+
+def save_model(model: Any, path: str | os.PathLike[str], training: TrainingInfo | None = None) -> Path:
+    """Write `model` to `path` atomically (temp file in the same folder, fsync, rename)."""
+    p = Path(path)
+    if p.is_dir():
+        raise WayframeError(f"{p}: is a folder; give a file name for the model, e.g. {p / 'model.npz'}")
+    if not p.parent.exists():
+        raise WayframeError(f"{p}: folder {p.parent} does not exist")
+    atomic_write_bytes(p, model_bytes(model, training))
+    return p
+
+
+@dataclass(frozen=True)
+class LoadedModel:
+    """A model with the metadata of its file."""
+
+    model: Any
+    meta: Mapping[str, Any]
+
+    @property
+    def training(self) -> TrainingInfo | None:
+        t = self.meta.get("training")
+        return TrainingInfo(**t) if t else None
+
+
+def load_model(path: str | os.PathLike[str]) -> Any:
+    """The model saved at `path` (see `read_model` for the checks)."""
+    return read_model(path).model
+
+
+def read_model(path: str | os.PathLike[str]) -> LoadedModel:
+    """Load and validate a model file; WayframeError naming the file and the problem otherwise."""
+    p = Path(path)
+    if not p.exists():
+        raise WayframeError(f"{p}: no such model file")
+    if p.is_dir():
+        raise WayframeError(f"{p}: is a folder, not a model file")
+    where = str(p)
+    _check_archive(p, where)
+    try:
+        with np.load(p, allow_pickle=False) as npz:
+            names = set(npz.files)
+            if META_KEY not in names:
+                raise WayframeError(f"{where}: not a Wayframe model file (no {META_KEY} entry)")
+            meta = _parse_meta(npz[META_KEY], where)
+            arrays = _read_arrays(npz, names, meta, where)
+    except WayframeError:
+        raise
+    except ValueError as err:
+        if "pickle" in str(err):  # numpy's message suggests loading it unsafely: never
+            raise WayframeError(f"{where}: holds pickled (object) data, which a Wayframe model file never "
+                                f"does; it is not loaded") from None
+        raise WayframeError(f"{where}: not a readable Wayframe model file (corrupt or truncated: "
+                            f"{type(err).__name__}: {_one_line(err)})") from None
+    except (zipfile.BadZipFile, EOFError, OSError, KeyError) as err:
+        raise WayframeError(f"{where}: not a readable Wayframe model file (corrupt or truncated: "
+                            f"{type(err).__name__}: {_one_line(err)})") from None
+    system = meta["system"]
+    try:
+        model = model_from_arrays(system, arrays, meta["model"])
+    except WayframeError:
+        raise
+    except (ValueError, KeyError, TypeError, IndexError) as err:
+        raise WayframeError(f"{where}: the data do not make a {system} model ({_one_line(err)})") from None
+    return LoadedModel(model, meta)
+
+
+def _check_archive(p: Path, where: str) -> None:
+    """Refuse an empty file or one that is not a zip (.npz) archive before numpy guesses at it
+    (numpy would try to unpickle it and answer with advice to load it unsafely)."""
+    try:
+        with p.open("rb") as handle:
+            head = handle.read(4)
+    except OSError as err:
+        raise WayframeError(f"{where}: cannot read the model file ({_one_line(err)})") from None
+    if not head:
+        raise WayframeError(f"{where}: empty file, not a Wayframe model file")
+    if head != b"PK\x03\x04":
+        raise WayframeError(f"{where}: not a Wayframe model file (not an .npz archive)")
+
+
+def _parse_meta(raw: np.ndarray, where: str) -> dict[str, Any]:
+    if raw.dtype != np.uint8 or raw.ndim != 1:
+        raise WayframeError(f"{where}: not a Wayframe model file ({META_KEY} is not UTF-8 bytes)")
+    try:
+        meta = json.loads(raw.tobytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise WayframeError(f"{where}: corrupt metadata ({_one_line(err)})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise WayframeError(f"{where}: not a Wayframe model file (format is not {FORMAT!r})")
+    version = meta.get("format_version")
+    if not isinstance(version, int) or version < 1:
+        raise WayframeError(f"{where}: format_version {version!r} is not a positive integer")
+    if version > FORMAT_VERSION:
+        raise WayframeError(f"{where}: written by a newer Wayframe (format {version}; this one reads "
+                            f"up to {FORMAT_VERSION}); upgrade wayframe or retrain the model")
+    system = meta.get("system")
+    if system not in SYSTEMS:
+        raise WayframeError(f"{where}: unknown system {system!r} (known: {', '.join(SYSTEMS)})")
+    if meta.get("feature_version") != FEATURE_VERSION:
+        raise WayframeError(f"{where}: token features version {meta.get('feature_version')!r}, this wayframe "
+                            f"computes version {FEATURE_VERSION}; retrain the model")
+    if not isinstance(meta.get("wayframe_version"), str):
+        raise WayframeError(f"{where}: metadata has no wayframe_version")
+    training = meta.get("training")
+    if training is not None:
+        if not isinstance(training, dict) or not isinstance(training.get("content_hash"), str) \
+                or not isinstance(training.get("size"), int) or set(training) - {
+                    "content_hash", "size", "dataset", "dataset_hash"}:
+            raise WayframeError(f"{where}: training metadata must hold content_hash (text) and size (integer)")
+    if not isinstance(meta.get("model"), dict) or not isinstance(meta.get("arrays"), dict):
+        raise WayframeError(f"{where}: metadata lacks the model description or the array list")
+    return meta
+
+
+def _read_arrays(npz: Any, names: set[str], meta: Mapping[str, Any], where: str) -> dict[str, np.ndarray]:
+    listed = meta["arrays"]
+    present = {n[len(ARRAY_PREFIX):] for n in names if n.startswith(ARRAY_PREFIX)}
+    extra = names - {META_KEY} - {ARRAY_PREFIX + n for n in present}
+    if present != set(listed) or extra:
+        odd = sorted((present ^ set(listed)) | extra)
+        raise WayframeError(f"{where}: corrupt model file (arrays {', '.join(odd)} missing or unexpected)")
+    arrays = {}
+    for name, info in listed.items():
+        a = npz[ARRAY_PREFIX + name]
+        if not isinstance(info, dict) or a.dtype.str != info.get("dtype") or list(a.shape) != info.get("shape"):
+            raise WayframeError(f"{where}: corrupt model file (array {name!r} is {a.dtype.str} {list(a.shape)}, "
+                                f"the metadata say {info})")
+        if _digest(a) != info.get("sha256"):
+            raise WayframeError(f"{where}: corrupt model file (array {name!r} fails its checksum)")
+        arrays[name] = a
+    return arrays
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or type(err).__name__

@@ -1,0 +1,131 @@
+"""A tiny document model for the reports: sections of paragraphs, tables, pre-formatted blocks and
+PNG figures, rendered both to Markdown (figures as files beside it) and to one self-contained
+HTML page (figures embedded as base64), so the two always say the same thing."""
+from __future__ import annotations
+
+import base64
+import html
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Table:
+    header: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    caption: str = ""
+
+
+@dataclass(frozen=True)
+class Figure:
+    name: str  # file name stem, e.g. "follow_through"
+    png: bytes
+    caption: str
+
+
+@dataclass(frozen=True)
+class Pre:
+    text: str
+
+
+@dataclass
+class Section:
+    title: str
+    blocks: list[str | Table | Figure | Pre] = field(default_factory=list)
+    level: int = 2
+
+    def add(self, *blocks: str | Table | Figure | Pre) -> Section:
+        self.blocks.extend(blocks)
+        return self
+
+
+def table(header: Sequence[str], rows: Sequence[Sequence[object]], caption: str = "") -> Table:
+    return Table(tuple(header), tuple(tuple(str(c) for c in r) for r in rows), caption)
+
+
+def _md_cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def to_markdown(title: str, sections: Sequence[Section], figure_folder: str = "plots") -> str:
+    out = [f"# {title}", ""]
+    for s in sections:
+        out += [f"{'#' * s.level} {s.title}", ""]
+        for b in s.blocks:
+            if isinstance(b, str):
+                out += [b, ""]
+            elif isinstance(b, Table):
+                if b.caption:
+                    out += [f"*{b.caption}*", ""]
+                out.append("| " + " | ".join(_md_cell(h) for h in b.header) + " |")
+                out.append("|" + "|".join(" --- " for _ in b.header) + "|")
+                out += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in b.rows]
+                out.append("")
+            elif isinstance(b, Figure):
+                out += [f"![{b.caption}]({figure_folder}/{b.name}.png)", "", f"*{b.caption}*", ""]
+            else:
+                out += ["```", b.text.rstrip("\n"), "```", ""]
+    return "\n".join(out).rstrip() + "\n"
+
+
+_CSS = """
+body{font-family:system-ui,sans-serif;max-width:72rem;margin:2rem auto;padding:0 1rem;color:#222}
+table{border-collapse:collapse;margin:.5rem 0 1.2rem;font-size:.9rem}
+th,td{border:1px solid #ccc;padding:.25rem .5rem;text-align:right}
+th{background:#f3f3f3} td:first-child,th:first-child{text-align:left}
+caption{caption-side:top;text-align:left;font-style:italic;padding:.2rem 0}
+pre{background:#f8f8f8;padding:.5rem;overflow-x:auto;font-size:.75rem;line-height:1.1}
+img{max-width:100%} figure{margin:1rem 0} figcaption{font-style:italic}
+"""
+
+
+def _inline(text: str) -> str:
+    """Markdown-ish inline text to HTML: escapes, `code` and **bold**."""
+    import re
+
+    t = html.escape(text)
+    t = re.sub(r"`([^`]+)`", r"<code>\1</code>", t)
+    return re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", t)
+
+
+def to_html(title: str, sections: Sequence[Section]) -> str:
+    out = ["<!DOCTYPE html>", "<html lang='en'><head><meta charset='utf-8'>",
+           f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>", f"<h1>{html.escape(title)}</h1>"]
+    for s in sections:
+        h = min(s.level, 6)
+        out.append(f"<h{h}>{html.escape(s.title)}</h{h}>")
+        for b in s.blocks:
+            if isinstance(b, str):
+                out.append(f"<p>{_inline(b)}</p>")
+            elif isinstance(b, Table):
+                out.append("<table>")
+                if b.caption:
+                    out.append(f"<caption>{_inline(b.caption)}</caption>")
+                out.append("<tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in b.header) + "</tr>")
+                out += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in b.rows]
+                out.append("</table>")
+            elif isinstance(b, Figure):
+                data = base64.b64encode(b.png).decode("ascii")
+                out.append(f"<figure><img alt='{html.escape(b.caption)}' src='data:image/png;base64,{data}'>"
+                           f"<figcaption>{html.escape(b.caption)}</figcaption></figure>")
+            else:
+                out.append(f"<pre>{html.escape(b.text)}</pre>")
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"
+
+
+def write_report(folder: Path, stem: str, title: str, sections: Sequence[Section]) -> tuple[Path, Path]:
+    """`<stem>.md` with its PNGs in `plots/`, and a self-contained `<stem>.html`, each written atomically."""
+    from wayframe.corpus.store import atomic_write_bytes, atomic_write_text
+
+    folder.mkdir(parents=True, exist_ok=True)
+    figures = [b for s in sections for b in s.blocks if isinstance(b, Figure)]
+    if figures:
+        (folder / "plots").mkdir(exist_ok=True)
+        for f in figures:
+            atomic_write_bytes(folder / "plots" / f"{f.name}.png", f.png)
+    md, page = folder / f"{stem}.md", folder / f"{stem}.html"
+    atomic_write_text(md, to_markdown(title, sections))
+    atomic_write_text(page, to_html(title, sections))
+    return md, page

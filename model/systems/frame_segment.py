@@ -1,0 +1,148 @@
+"""`fs` and `fs-backend`: the paper's frame-segment model (section 4), averaged perceptron.
+
+A structure is a semi-Markov chain of segments with, inside each action segment, one Markov chain
+per slot (action, entity, side, ordinal) whose filler stays the same over the segment. Its score is
+the sum of its parts:
+
+- `state<P>_t`: token t's features x slot filler P, for the four fillers of its segment's frame;
+- `trans<P -> P>`: one weight per filler, for each adjacent token pair inside a segment;
+- `seg_state<I, q, r>`: segment features (`model.segment_features`) of an action segment [q, r);
+- `seg_trans<c' -> c>` between neighbouring items, c in {O, I}, with START and END.
+
+Non-action text: each `O` token is a one-token item of class `O` with its own state features
+(token features x `O`) and the segment transitions O->I, I->O, O->O, I->I; action segments
+right next to each other are joined by I->I.
+
+So a segment's score for frame f is `seg_state(q, r) + sum over f's slots of V_P(q, r)` with
+`V_P(q, r) = sum_{t in [q, r)} state<P>_t + (r - q - 1) trans<P -> P>` (the paper's single-label
+chains), read off prefix sums. The paper's slot-wise maxima could combine fillers into an invalid
+frame (G with D, S with 1); here each segment maximises over the 18 valid frames only, which is
+the slot-wise maximum restricted to valid combinations, so an invalid frame is never produced.
+`fs-backend` runs the same scores through the map-aware decoder (pose in the state, exact).
+
+Weight layout (F token features, S segment features):
+`state[F, 12] | trans_fill[11] | seg_state[S] | seg_trans[3, 3]` (columns G E H D L R S 1 2 3 Z O;
+seg_trans rows O, I, START and columns O, I, END).
+"""
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+
+from wayframe.model.systems.perceptron import SparseVector
+from wayframe.model.decode.segments import Items
+from wayframe.model.features.segments import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
+from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel
+from wayframe.schema.frames import FILLERS, SLOTS, VALID_FRAMES
+
+FILLER_COLUMNS: tuple[str, ...] = tuple(f for slot in SLOTS for f in FILLERS[slot])
+"""G E H D L R S 1 2 3 Z; the `O` column follows."""
+N_FILLERS = len(FILLER_COLUMNS)
+O_COLUMN = N_FILLERS
+N_COLUMNS = N_FILLERS + 1
+FRAME_COLUMNS = np.array(
+    [[FILLER_COLUMNS.index(f.slot(slot)) for slot in SLOTS] for f in VALID_FRAMES], dtype=np.int64
+)
+"""(18, 4): the filler column of each frame's slots."""
+CLASSES = np.array([0] + [1] * len(VALID_FRAMES), dtype=np.int64)
+"""Label -> segment class: O -> 0, any frame -> I (1)."""
+
+
+@njit(cache=True)
+def frame_segment_scores(state: np.ndarray, trans_fill: np.ndarray, seg_state: np.ndarray,
+                         frame_columns: np.ndarray) -> np.ndarray:
+    """(n, D, 19) item scores from token state scores (n, 12), filler transitions (11,) and segment
+    scores (n, D): prefix sums per filler column, then each valid frame's four slot chains."""
+    n, dmax = seg_state.shape
+    nf = trans_fill.shape[0]
+    cum = np.zeros((n + 1, nf))
+    for t in range(n):
+        for c in range(nf):
+            cum[t + 1, c] = cum[t, c] + state[t, c]
+    out = np.full((n, dmax, 1 + frame_columns.shape[0]), -np.inf)
+    chain = np.zeros(nf)
+    for q in range(n):
+        out[q, 0, 0] = state[q, nf]
+        for d in range(1, min(dmax, n - q) + 1):
+            r = q + d
+            for c in range(nf):
+                chain[c] = cum[r, c] - cum[q, c] + (d - 1) * trans_fill[c]
+            base = seg_state[q, d - 1]
+            for f in range(frame_columns.shape[0]):
+                out[q, d - 1, 1 + f] = (base + chain[frame_columns[f, 0]] + chain[frame_columns[f, 1]]
+                                        + chain[frame_columns[f, 2]] + chain[frame_columns[f, 3]])
+    return out
+
+
+class FrameSegmentModel(SegmentModel):
+    """The frame-segment model; `backend=True` is `fs-backend`."""
+
+    name: ClassVar[str] = "fs"
+
+    @classmethod
+    def layout_dim(cls, n_token_features: int, n_segment_features: int) -> int:
+        return n_token_features * N_COLUMNS + N_FILLERS + n_segment_features + 9
+
+    def _offsets(self) -> tuple[int, int, int]:
+        a = len(self.token_vocab) * N_COLUMNS
+        b = a + N_FILLERS
+        return a, b, b + self.layout.size
+
+    def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a, b, c = self._offsets()
+        state = csr_rows_sum(*x.tokens, w[:a].reshape(-1, N_COLUMNS))
+        seg_state = segment_scores(x.segments, w[b:c].reshape(-1, 1), self.max_len)[:, :, 0]
+        seg = frame_segment_scores(state, w[a:b], np.ascontiguousarray(seg_state), FRAME_COLUMNS)
+        return seg, CLASSES, w[c:c + 9].reshape(3, 3)
+
+    def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
+        a, b, c = self._offsets()
+        arr = np.array(items, dtype=np.int64).reshape(-1, 3)
+        sx = x.segments
+        return _phi(arr, x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix,
+                    sx.n_boundary, a, b, c, FRAME_COLUMNS)
+
+
+@njit(cache=True)
+def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, nb, a, b, c, frame_columns):
+    """phi(x, y) of the structure `items` (m, 3) as (indices, values); see the weight layout."""
+    seg_max = max_segment_rows(bptr, has_prefix.shape[0])
+    size = 1
+    for i in range(items.shape[0]):
+        size += 1 + 4 * (indptr[items[i, 1]] - indptr[items[i, 0]]) + 4 + seg_max
+    idx = np.empty(size, np.int64)
+    val = np.ones(size)
+    m = 0
+    prev = 2  # START
+    for i in range(items.shape[0]):
+        q, r, lab = items[i, 0], items[i, 1], items[i, 2]
+        cls = 0 if lab == 0 else 1
+        idx[m] = c + prev * 3 + cls
+        m += 1
+        if lab == 0:
+            for t in range(indptr[q], indptr[r]):
+                idx[m] = indices[t] * N_COLUMNS + O_COLUMN
+                m += 1
+        else:
+            for t in range(indptr[q], indptr[r]):
+                for slot in range(4):
+                    idx[m] = indices[t] * N_COLUMNS + frame_columns[lab - 1, slot]
+                    m += 1
+            if r - q > 1:
+                for slot in range(4):
+                    idx[m] = a + frame_columns[lab - 1, slot]
+                    val[m] = r - q - 1.0
+                    m += 1
+            m0 = m
+            m = write_segment_rows(bptr, bidx, has_prefix, period_prefix, nb, q, r, idx, m)
+            for t in range(m0, m):
+                idx[t] += b
+        prev = cls
+    idx[m] = c + prev * 3 + 2
+    m += 1
+    return idx[:m].copy(), val[:m].copy()
+
+
+assert N_LABELS == 1 + FRAME_COLUMNS.shape[0]

@@ -1,0 +1,121 @@
+"""The registry of the eight systems (SPEC §6 order) and one entry point to train any of them.
+
+Classes are imported lazily so that importing the registry stays cheap (numba, CRFsuite).
+"""
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+
+from wayframe.schema.errors import WayframeError
+
+if TYPE_CHECKING:
+    import networkx as nx
+
+    from wayframe.corpus.datasets.dataset import Example
+    from wayframe.corpus.world.simulator import Simulator
+    from wayframe.model.decode.analysis import Analysis
+    from wayframe.schema.pose import Pose
+    from wayframe.schema.segments import Segment
+
+
+class Segmenter(Protocol):
+    """What every system offers (docs/architecture.md, "Models")."""
+
+    system: str
+
+    def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]: ...
+
+    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]: ...
+
+
+class OnlineSegmenter(Segmenter, Protocol):
+    """Perceptron-trained systems also learn from one accepted annotation at a time."""
+
+    def learn(self, tokens: Sequence[str], start: Pose, sim: Simulator, gold: Sequence[Segment]) -> bool: ...
+
+
+@dataclass(frozen=True)
+class SystemSpec:
+    """One system: where its class lives, whether it decodes with the map, whether it learns online."""
+
+    name: str
+    module: str
+    cls: str
+    backend: bool
+    online: bool
+    description: str
+
+    def load(self) -> Any:
+        return getattr(importlib.import_module(self.module), self.cls)
+
+
+SYSTEMS: dict[str, SystemSpec] = {s.name: s for s in (
+    SystemSpec("heuristic", "wayframe.model.systems.heuristic", "Heuristic", False, False,
+               "keyword rules and clause splitting, no learning"),
+    SystemSpec("crf", "wayframe.model.systems.crf", "CRFModel", False, False,
+               "linear-chain CRF over IOB2 tags (CRFsuite, L-BFGS + L2)"),
+    SystemSpec("crf-backend", "wayframe.model.systems.crf", "CRFModel", True, False,
+               "the CRF's weights, decoded only along paths feasible on the map"),
+    SystemSpec("perceptron", "wayframe.model.systems.chain_perceptron", "ChainPerceptron", False, True,
+               "the same linear chain trained with the averaged perceptron"),
+    SystemSpec("perceptron-backend", "wayframe.model.systems.chain_perceptron", "ChainPerceptron", True, True,
+               "linear-chain perceptron with the map-aware decoder in training and prediction"),
+    SystemSpec("semimarkov", "wayframe.model.systems.semimarkov", "SemiMarkovModel", False, True,
+               "semi-Markov model with segment features and atomic frames (Cohen & Sarawagi 2004)"),
+    SystemSpec("fs", "wayframe.model.systems.frame_segment", "FrameSegmentModel", False, True,
+               "frame-segment model: segments + one Markov chain per slot (the paper's section 4)"),
+    SystemSpec("fs-backend", "wayframe.model.systems.frame_segment", "FrameSegmentModel", True, True,
+               "frame-segment model searching only frame sequences feasible on the map"),
+)}
+
+
+def system_spec(name: str) -> SystemSpec:
+    """The registry entry, or a WayframeError listing the known systems."""
+    try:
+        return SYSTEMS[name]
+    except KeyError:
+        raise WayframeError(f"system {name!r}: unknown; choose one of {', '.join(SYSTEMS)}") from None
+
+
+def train_system(
+    name: str,
+    examples: Sequence[Example],
+    maps: Mapping[str, nx.Graph],
+    *,
+    seed: int = 0,
+    epochs: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Any:
+    """Train system `name` on `examples` (maps by id, for the backend systems).
+
+    `epochs`: perceptron epochs, or CRFsuite's L-BFGS iterations for `crf*`; None = the system's
+    default. `progress(epoch, mistakes)` is called after each perceptron epoch.
+    """
+    spec = system_spec(name)
+    if seed < 0:  # numpy's generators refuse it with a traceback deep in training
+        raise WayframeError(f"{name}: seed {seed} must be a non-negative integer")
+    if name != "heuristic" and not examples:
+        raise WayframeError(f"{name}: no training examples (no gold annotations in the data)")
+    if spec.backend:
+        missing = sorted({ex.instruction.map_id for ex in examples} - set(maps))
+        if missing:
+            raise WayframeError(f"{name}: the examples use map(s) {', '.join(missing)} that are not given")
+    cls = spec.load()
+    if name == "heuristic":
+        return cls.train(examples, maps, seed=seed, epochs=epochs)
+    if name.startswith("crf"):
+        return cls.train(examples, maps, seed=seed, epochs=epochs, backend=spec.backend)
+    return cls.train(examples, maps, seed=seed, epochs=epochs, backend=spec.backend, progress=progress)
+
+
+def model_from_arrays(name: str, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> Any:
+    """Rebuild a model of system `name` (raises ValueError/KeyError/TypeError on data that do not fit)."""
+    model = system_spec(name).load().from_arrays(arrays, meta)
+    if model.system != name:
+        raise ValueError(f"the data describe a {model.system} model")
+    return model

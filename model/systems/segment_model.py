@@ -1,0 +1,247 @@
+"""What the two segment systems share: encoded instructions, perceptron training, k-best analyses,
+online learning and model-file arrays. `semimarkov` and `frame_segment` differ only in how a flat
+weight vector turns into item scores (`_scores`) and into features of a structure (`_phi_items`).
+
+Structures are item tuples `(q, r, label)` covering every token (`model.segment_decoders`):
+label 0 is non-action text (`O`, one token per item), label `1 + frame.index` an action segment.
+So an analysis (its segments) and a structure determine each other.
+
+Segment length cap: the decoders consider segments of at most `max_len` tokens, fixed at training
+as the longest training segment plus a margin of a quarter (at least 4 tokens) and saved in the
+model file; longer segments cannot be predicted (gold ones are still learned from).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from wayframe.model.decode.analysis import Analysis
+from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary, token_features
+from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
+from wayframe.model.decode.segments import Items, decode
+from wayframe.model.features.segments import SEGMENT_FEATURE_VERSION, SegmentInputs, SegmentLayout, segment_inputs
+from wayframe.schema.frames import VALID_FRAMES
+from wayframe.schema.pose import Pose
+from wayframe.schema.segments import Segment
+
+if TYPE_CHECKING:
+    import networkx as nx
+
+    from wayframe.corpus.datasets.dataset import Example
+    from wayframe.corpus.world.simulator import Simulator
+
+N_LABELS = 1 + len(VALID_FRAMES)
+DEFAULT_EPOCHS = 10
+MAX_K = 5
+
+
+def default_max_len(longest: int) -> int:
+    return longest + max(4, longest // 4)
+
+
+@dataclass(frozen=True)
+class Encoded:
+    """One instruction as the segment models see it: token feature rows (CSR) and segment inputs."""
+
+    n: int
+    tokens: tuple[np.ndarray, np.ndarray]
+    segments: SegmentInputs
+
+
+@dataclass(frozen=True)
+class _Item:
+    """A training instruction: encoded once, gold structure, pose table (backend only)."""
+
+    x: Encoded
+    y: tuple[Segment, ...]
+    succ: np.ndarray | None
+
+
+def segments_to_items(segments: Sequence[Segment], n: int) -> Items:
+    """Segments -> the structure covering all n tokens (`O` items fill the gaps)."""
+    items: list[tuple[int, int, int]] = []
+    pos = 0
+    for s in sorted(segments):
+        if s.start < pos or s.end > n:
+            raise ValueError(f"segment [{s.start}, {s.end}) {s.frame} overlaps another or ends past {n} tokens")
+        items.extend((t, t + 1, 0) for t in range(pos, s.start))
+        items.append((s.start, s.end, 1 + s.frame.index))
+        pos = s.end
+    items.extend((t, t + 1, 0) for t in range(pos, n))
+    return tuple(items)
+
+
+def items_to_segments(items: Items) -> tuple[Segment, ...]:
+    return tuple(Segment(q, r, VALID_FRAMES[lab - 1]) for q, r, lab in items if lab)
+
+
+class SegmentModel:
+    """Base of the segment systems: weights, vocabularies, decoding, training, arrays."""
+
+    name: ClassVar[str]
+    """System name without `-backend`."""
+    has_backend: ClassVar[bool] = True
+
+    def __init__(self, token_vocab: Vocabulary, state: PerceptronState, max_len: int, backend: bool = False,
+                 epochs: int = DEFAULT_EPOCHS) -> None:
+        self.token_vocab = token_vocab
+        self.layout = SegmentLayout.of(token_vocab)
+        self.state = state
+        self.max_len = int(max_len)
+        self.backend = bool(backend)
+        self.epochs = int(epochs)
+        if self.max_len < 1:
+            raise ValueError(f"max_len {self.max_len} must be positive")
+        if self.backend and not self.has_backend:
+            raise ValueError(f"{self.name} has no map-aware variant")
+        if state.w.shape != (self.dim,):
+            raise ValueError(f"{self.system} weights: {state.w.shape[0]} values, the feature layout needs {self.dim}")
+        self._averaged: np.ndarray | None = None
+
+    @property
+    def system(self) -> str:
+        return f"{self.name}-backend" if self.backend else self.name
+
+    @property
+    def dim(self) -> int:
+        return self.layout_dim(len(self.token_vocab), self.layout.size)
+
+    # ---- what the subclasses define ------------------------------------------------------------
+
+    def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(seg (n, max_len, N_LABELS), cls, trans) for `segment_decoders.decode`."""
+        raise NotImplementedError
+
+    def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
+        raise NotImplementedError
+
+    # ---- encoding and decoding -----------------------------------------------------------------
+
+    def encode(self, tokens: Sequence[str]) -> Encoded:
+        """Through `Vocabulary.encode_tokens` (cached ids, no feature strings): the same as
+        `encode_features(token_features(tokens))`, faster."""
+        ids = self.token_vocab.encode_tokens(list(tokens))
+        return Encoded(len(ids[0]) - 1, ids, segment_inputs(ids, self.layout))
+
+    def encode_features(self, feature_lists: Sequence[Sequence[str]]) -> Encoded:
+        """From token feature strings (`model.features.token_features`), e.g. extracted once."""
+        tokens = self.token_vocab.encode(feature_lists)
+        return Encoded(len(feature_lists), tokens, segment_inputs(tokens, self.layout))
+
+    def decode_items(self, w: np.ndarray, x: Encoded, succ: np.ndarray | None, k: int = 1) -> list[tuple[float, Items]]:
+        seg, cls, trans = self._scores(w, x)
+        return decode(seg, cls, trans, succ, k)
+
+    def phi(self, x: Encoded, segments: Sequence[Segment]) -> SparseVector:
+        """phi(x, y) of the structure whose action segments are `segments`."""
+        return self._phi_items(x, segments_to_items(segments, x.n))
+
+    def score(self, w: np.ndarray, x: Encoded, segments: Sequence[Segment]) -> float:
+        idx, vals = self.phi(x, segments)
+        return float(w[idx] @ vals)
+
+    def _succ(self, start: Pose, sim: Simulator | None) -> np.ndarray | None:
+        if not self.backend:
+            return None
+        if sim is None:
+            raise ValueError(f"{self.system} needs the map (a Simulator) to decode")
+        return sim.pose_graph(start).succ
+
+    def averaged(self) -> np.ndarray:
+        if self._averaged is None:
+            self._averaged = self.state.averaged()
+        return self._averaged
+
+    def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
+        """The k best distinct analyses (k <= 5), best first; with the back end all feasible from `start`."""
+        return self.predict_encoded(self.encode(tokens), start, sim, k)
+
+    def predict_encoded(self, x: Encoded, start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
+        """`predict` from `encode_features` output (features extracted once, e.g. in a benchmark)."""
+        if not 1 <= k <= MAX_K:
+            raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
+        found = self.decode_items(self.averaged(), x, self._succ(start, sim), k)
+        return [Analysis(items_to_segments(items), score) for score, items in found]
+
+    def learn(self, tokens: Sequence[str], start: Pose, sim: Simulator, gold: Sequence[Segment]) -> bool:
+        """One online perceptron step on an accepted annotation; True if the weights changed."""
+        x = self.encode(tokens)
+        y = tuple(sorted(gold))
+        segments_to_items(y, x.n)  # checks the segments fit the tokens
+        self._averaged = None
+        pred = items_to_segments(self.decode_items(self.state.w, x, self._succ(start, sim), 1)[0][1])
+        if pred == y:
+            self.state.tick()
+            return False
+        return self.state.update(self.phi(x, y), self.phi(x, pred))
+
+    # ---- training --------------------------------------------------------------------------------
+
+    @classmethod
+    def train(cls, examples: Sequence[Example], maps: Mapping[str, nx.Graph], *, seed: int = 0,
+              epochs: int | None = None, backend: bool = False,
+              progress: Callable[[int, int], None] | None = None) -> SegmentModel:
+        """Averaged perceptron with the same decoder as prediction (the map in the loop for a backend)."""
+        from wayframe.model.systems.pose_tables import example_pose_tables
+
+        epochs = DEFAULT_EPOCHS if epochs is None else int(epochs)
+        words = [[t.text for t in ex.instruction.tokens] for ex in examples]
+        feats = [token_features(w) for w in words]
+        token_vocab = Vocabulary.fit(feats)
+        longest = max((len(s) for ex in examples for s in ex.segments), default=1)
+        model = cls._empty(token_vocab, default_max_len(longest), backend, epochs)
+        items = []
+        for ex, f, succ in zip(examples, feats, example_pose_tables(examples, maps, backend)):
+            items.append(_Item(model.encode_features(f), tuple(sorted(ex.segments)), succ))
+        train_perceptron(items, model.dim, model._decode_item, model._phi_item, epochs=epochs, seed=seed,
+                         state=model.state, progress=progress)
+        model._averaged = None
+        return model
+
+    @classmethod
+    def _empty(cls, token_vocab: Vocabulary, max_len: int, backend: bool, epochs: int) -> SegmentModel:
+        dim = cls.layout_dim(len(token_vocab), SegmentLayout.of(token_vocab).size)
+        return cls(token_vocab, PerceptronState.zeros(dim), max_len, backend, epochs)
+
+    @classmethod
+    def layout_dim(cls, n_token_features: int, n_segment_rows: int) -> int:
+        raise NotImplementedError
+
+    def _decode_item(self, w: np.ndarray, item: _Item) -> tuple[Segment, ...]:
+        return items_to_segments(self.decode_items(w, item.x, item.succ, 1)[0][1])
+
+    def _phi_item(self, item: _Item, y: tuple[Segment, ...]) -> SparseVector:
+        return self.phi(item.x, y)
+
+    # ---- model files -----------------------------------------------------------------------------
+
+    def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        return self.state.to_arrays(), {
+            "token_vocabulary": self.token_vocab.to_json(),
+            "max_len": self.max_len,
+            "backend": self.backend,
+            "epochs": self.epochs,
+            "token_feature_version": FEATURE_VERSION,
+            "segment_feature_version": SEGMENT_FEATURE_VERSION,
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> SegmentModel:
+        for key, want in (("token_feature_version", FEATURE_VERSION),
+                          ("segment_feature_version", SEGMENT_FEATURE_VERSION)):
+            if meta.get(key) != want:
+                raise ValueError(f"{key} is {meta.get(key)!r}, this wayframe reads {want}")
+        for key in ("token_vocabulary", "max_len", "backend"):
+            if key not in meta:
+                raise ValueError(f"metadata has no {key!r}")
+        epochs = meta.get("epochs", DEFAULT_EPOCHS)
+        for key, value in (("max_len", meta["max_len"]), ("epochs", epochs)):
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise ValueError(f"{key} must be an integer, not {value!r}")
+        if not isinstance(meta["backend"], bool):
+            raise ValueError(f"backend must be true or false, not {meta['backend']!r}")
+        return cls(Vocabulary.from_json(meta["token_vocabulary"]), PerceptronState.from_arrays(dict(arrays)),
+                   meta["max_len"], meta["backend"], epochs)

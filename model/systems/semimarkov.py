@@ -1,0 +1,90 @@
+"""`semimarkov`: the semi-Markov model of Cohen & Sarawagi (2004) with atomic frame labels, averaged
+perceptron, decoded with the paper's `V_sm` recursion (`model.segment_decoders`, no map).
+
+Labels are `O` (non-action text: one-token items) and the 18 frames as atomic labels. An item
+[q, r) with label L scores
+
+- `seg_state<L, q, r>`: the segment features (`model.segment_features`) x L;
+- `inside<L>`: the token features of every token in [q, r) x L (a bag over the segment; this is
+  the semi-Markov model's only view of the words inside, the frame-segment model factorizes it);
+- `seg_trans<L' -> L>` between neighbouring items, with START and END.
+
+Weight layout (F token features, S segment features, 19 labels):
+`inside[F, 19] | seg_state[S, 19] | seg_trans[20, 20]` (row 19 START, column 19 END).
+"""
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+
+from wayframe.model.systems.perceptron import SparseVector
+from wayframe.model.decode.segments import NEG, Items
+from wayframe.model.features.segments import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
+from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel
+
+CLASSES = np.arange(N_LABELS, dtype=np.int64)
+"""Each label is its own class for the segment transitions."""
+N_TRANS = N_LABELS + 1
+
+
+class SemiMarkovModel(SegmentModel):
+    """Semi-Markov chain of atomically labelled segments (no map variant)."""
+
+    name: ClassVar[str] = "semimarkov"
+    has_backend: ClassVar[bool] = False
+
+    @classmethod
+    def layout_dim(cls, n_token_features: int, n_segment_features: int) -> int:
+        return (n_token_features + n_segment_features) * N_LABELS + N_TRANS * N_TRANS
+
+    def _offsets(self) -> tuple[int, int]:
+        a = len(self.token_vocab) * N_LABELS
+        return a, a + self.layout.size * N_LABELS
+
+    def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a, b = self._offsets()
+        state = csr_rows_sum(*x.tokens, w[:a].reshape(-1, N_LABELS))
+        cum = np.vstack([np.zeros((1, N_LABELS)), np.cumsum(state, axis=0)])
+        seg = segment_scores(x.segments, w[a:b].reshape(-1, N_LABELS), self.max_len)
+        n, dmax = x.n, self.max_len
+        q = np.arange(n)[:, None]
+        r = np.minimum(q + np.arange(1, dmax + 1)[None, :], n)
+        seg = seg + (cum[r] - cum[q])  # -inf past the end stays -inf
+        seg[:, 1:, 0] = NEG
+        return seg, CLASSES, w[b:b + N_TRANS * N_TRANS].reshape(N_TRANS, N_TRANS)
+
+    def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
+        a, b = self._offsets()
+        arr = np.array(items, dtype=np.int64).reshape(-1, 3)
+        sx = x.segments
+        return _phi(arr, x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix,
+                    sx.n_boundary, a, b)
+
+
+@njit(cache=True)
+def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, nb, a, b):
+    """phi(x, y) of the structure `items` (m, 3) as (indices, values); see the weight layout."""
+    seg_max = max_segment_rows(bptr, has_prefix.shape[0])
+    size = 1
+    for i in range(items.shape[0]):
+        size += 1 + (indptr[items[i, 1]] - indptr[items[i, 0]]) + seg_max
+    idx = np.empty(size, np.int64)
+    m = 0
+    prev = N_LABELS  # START
+    for i in range(items.shape[0]):
+        q, r, lab = items[i, 0], items[i, 1], items[i, 2]
+        idx[m] = b + prev * N_TRANS + lab
+        m += 1
+        for t in range(indptr[q], indptr[r]):
+            idx[m] = indices[t] * N_LABELS + lab
+            m += 1
+        m0 = m
+        m = write_segment_rows(bptr, bidx, has_prefix, period_prefix, nb, q, r, idx, m)
+        for t in range(m0, m):
+            idx[t] = a + idx[t] * N_LABELS + lab
+        prev = lab
+    idx[m] = b + prev * N_TRANS + N_LABELS
+    m += 1
+    return idx[:m].copy(), np.ones(m)
