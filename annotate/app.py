@@ -7,6 +7,7 @@ journal (fsynced) before the title bar says "saved". The model runs in thread wo
 are requested per instruction and tagged with the instruction id and the editor's generation, so a
 result that arrives after the annotator moved on or edited is never applied.
 """
+
 from __future__ import annotations
 
 import time
@@ -25,13 +26,13 @@ from textual.screen import Screen
 from textual.widgets import Footer, Input
 from textual.worker import get_current_worker
 
-from wayframe.annotate.widgets.instruction_view import InstructionView
-from wayframe.annotate.widgets.map_view import MapView, verdict
-from wayframe.annotate.widgets.queue import QueuePanel, Row
 from wayframe.annotate.quiet import QuietStatic
 from wayframe.annotate.screens.dialogs import FrameScreen, GoalScreen, HelpScreen, PromptScreen
 from wayframe.annotate.state import Editor, EditRefused, Snapshot, Span
 from wayframe.annotate.suggest import Suggester, Suggestion
+from wayframe.annotate.widgets.instruction_view import InstructionView
+from wayframe.annotate.widgets.map_view import MapView, verdict
+from wayframe.annotate.widgets.queue import QueuePanel, Row
 from wayframe.annotate.widgets.suggestions_view import SuggestionsView
 from wayframe.corpus.annotation.workspace import Workspace
 from wayframe.schema.errors import WayframeError
@@ -88,7 +89,9 @@ class AnnotateApp(App[None]):
         _b("s", "split", "split the segment at the cursor", "edit.split"),
         _b("j", "merge", "merge the segment with the next", "edit.merge"),
         _b("left_square_bracket", "nudge('start', -1)", "segment start one token left", "edit.start_left", False, "["),
-        _b("right_square_bracket", "nudge('start', 1)", "segment start one token right", "edit.start_right", False, "]"),
+        _b(
+            "right_square_bracket", "nudge('start', 1)", "segment start one token right", "edit.start_right", False, "]"
+        ),
         _b("left_curly_bracket", "nudge('end', -1)", "segment end one token left", "edit.end_left", False, "{"),
         _b("right_curly_bracket", "nudge('end', 1)", "segment end one token right", "edit.end_right", False, "}"),
         _b("u,ctrl+z", "undo", "undo", "edit.undo", True),
@@ -424,7 +427,9 @@ class AnnotateApp(App[None]):
     def _learned(self, changed: bool) -> None:
         if self.suggester is None:
             return
-        self.suggestions_view.status = f"learned from {self.suggester.learned} accepted · model v{self.suggester.version}"
+        self.suggestions_view.status = (
+            f"learned from {self.suggester.learned} accepted · model v{self.suggester.version}"
+        )
         self.suggestions_view.refresh_view()
         if self.order == "uncertainty" and self.suggester.learned % self.RERANK_EVERY == 0:
             self.rank_by_uncertainty(fresh=True)
@@ -496,7 +501,9 @@ class AnnotateApp(App[None]):
         goal = self.ws.goal_of(inst)
         mv = self.map_view
         mv.goal = goal
-        mv.verdict = verdict(graph, self.ws.simulator(inst.map_id), inst.start, self.editor.frames_so_far(), goal, unframed=unframed)
+        mv.verdict = verdict(
+            graph, self.ws.simulator(inst.map_id), inst.start, self.editor.frames_so_far(), goal, unframed=unframed
+        )
         mv.refresh_view()
 
     def _refresh_suggestions(self) -> None:
@@ -587,7 +594,11 @@ class AnnotateApp(App[None]):
             if frame is not None:
                 self._edit(lambda e: e.set_frame(frame))
 
-        title = "Frame for the selection" if i is None or ed.anchor is not None else f"Frame for segment {i + 1} (now {current or 'none'})"
+        title = (
+            "Frame for the selection"
+            if i is None or ed.anchor is not None
+            else f"Frame for segment {i + 1} (now {current or 'none'})"
+        )
         self.push_screen(FrameScreen("", title), done)
 
     def action_cycle_slot(self, slot: int) -> None:
@@ -687,8 +698,10 @@ class AnnotateApp(App[None]):
             self._finish("flagged", self._framed_segments(), "edited", note.strip())
             self._go(self._first_unfinished(after=iid))
 
-        self.push_screen(PromptScreen(f"Flag {iid}: what is wrong?", "note (e.g. cannot reach the goal)",
-                                      old.note if old else ""), done)
+        self.push_screen(
+            PromptScreen(f"Flag {iid}: what is wrong?", "note (e.g. cannot reach the goal)", old.note if old else ""),
+            done,
+        )
 
     # -- moving between instructions --------------------------------------------------------------
     def _go(self, iid: str | None) -> None:
@@ -757,11 +770,15 @@ class AnnotateApp(App[None]):
         if inst is None:
             return
         if inst.goal is not None:
-            self._refuse(f"{inst.id} already has its goal ({inst.goal}); only instructions without one get a goal picked")
+            self._refuse(
+                f"{inst.id} already has its goal ({inst.goal}); only instructions without one get a goal picked"
+            )
             return
         graph = self.ws.dataset.maps[inst.map_id]
-        rooms = sorted(((n, str(a.get("label") or n)) for n, a in graph.nodes(data=True) if a.get("kind") == "room"),
-                       key=lambda r: (r[1], r[0]))
+        rooms = sorted(
+            ((n, str(a.get("label") or n)) for n, a in graph.nodes(data=True) if a.get("kind") == "room"),
+            key=lambda r: (r[1], r[0]),
+        )
 
         def done(node: str | None) -> None:
             self.map_view.highlight = None
@@ -812,7 +829,9 @@ class AnnotateApp(App[None]):
         yield from super().get_system_commands(screen)
         yield SystemCommand("Compact journal now", "Fold journals into annotations.parquet", self.action_compact)
         yield SystemCommand("Toggle queue order", "Corpus order / smallest margin first", self.action_toggle_order)
-        yield SystemCommand("Next unfinished instruction", "Skip to the next instruction not done", self.action_next_unfinished)
+        yield SystemCommand(
+            "Next unfinished instruction", "Skip to the next instruction not done", self.action_next_unfinished
+        )
         yield SystemCommand("Jump to instruction", "Open an instruction by id", self.action_jump)
         yield SystemCommand("Pick goal room", "Choose the goal of an instruction without one", self.action_pick_goal)
         yield SystemCommand("Flag instruction", "Flag the instruction with a note", self.action_flag)

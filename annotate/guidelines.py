@@ -2,6 +2,7 @@
 
 Plain data (no Textual) so the text can be checked on its own and reused in the README.
 """
+
 from __future__ import annotations
 
 from wayframe.schema.frames import VALID_FRAMES, Frame

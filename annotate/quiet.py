@@ -1,5 +1,6 @@
 """A Static that repaints only when what it shows changed: a repaint costs Textual a few
 milliseconds per line, and most refreshes after a keystroke leave most panels as they were."""
+
 from __future__ import annotations
 
 from rich.text import Text

@@ -4,6 +4,7 @@ Pure Python (no Textual) so that every editing rule is tested on its own; the ap
 `Editor` and forwards keys to it. A `Span` may lack a frame while the annotator is still building it;
 `Editor.segments()` turns the spans into `schema.segments.Segment`s once every span has one.
 """
+
 from __future__ import annotations
 
 import re
@@ -51,9 +52,7 @@ def spans_from_segments(segments: tuple[Segment, ...] | list[Segment]) -> tuple[
 
 # Cue words the cursor can jump between (`w`/`b`): the words that decide a frame's slots.
 _WORD_CLASSES: dict[str, frozenset[str]] = {
-    "ordinal": frozenset(
-        "first second third fourth 1st 2nd 3rd 4th last end final one two three next".split()
-    ),
+    "ordinal": frozenset("first second third fourth 1st 2nd 3rd 4th last end final one two three next".split()),
     "side": frozenset("left right straight ahead opposite".split()),
     "entity": frozenset("door doors doorway hall halls hallway hallways corridor corridors room office".split()),
     "action": frozenset("enter go turn take walk head continue proceed make follow pass".split()),
@@ -271,7 +270,9 @@ class Editor:
         i = self._focus("split")
         span = self.spans[i]
         if self.cursor == span.start:
-            raise EditRefused("split: the cursor is on the segment's first token; move it to where the second part starts")
+            raise EditRefused(
+                "split: the cursor is on the segment's first token; move it to where the second part starts"
+            )
         halves = (Span(span.start, self.cursor, span.frame), Span(self.cursor, span.end, span.frame))
         self._commit(self.spans[:i] + halves + self.spans[i + 1 :])
 

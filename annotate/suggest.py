@@ -6,6 +6,7 @@ instruction with the model version that made them; learning bumps the version, s
 version) misses and the next request recomputes, while `latest` still offers the previous answer to
 show at once until the fresh one arrives.
 """
+
 from __future__ import annotations
 
 import threading
@@ -81,8 +82,9 @@ class Suggester:
             else:
                 margin = analyses[0].score - a.score
             result = sim.follow(instruction.start, [s.frame for s in a.segments])
-            out.append(Suggestion(rank, tuple(a.segments), float(a.score), float(margin), result.destination,
-                                  result.failed_at))
+            out.append(
+                Suggestion(rank, tuple(a.segments), float(a.score), float(margin), result.destination, result.failed_at)
+            )
         suggestions = tuple(out)
         old = self._cache.get(instruction.id)
         if old is None or old[0] <= version:

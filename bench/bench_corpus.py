@@ -8,6 +8,7 @@
 
 Run: `.venv/bin/python bench/bench_corpus.py [--copies 120]`
 """
+
 from __future__ import annotations
 
 import argparse
@@ -81,7 +82,9 @@ def main() -> None:
     t_syn, syn = _best(lambda: synthesize(), args.repeat)
     t_load, _ = _best(lambda: load_dataset(), args.repeat)
     print(f"synthesize the default corpus ({len(syn.dataset.instructions)} instructions):")
-    print(f"  synthesize                 {t_syn:8.3f} s  ({1000 * t_syn / len(syn.dataset.instructions):.2f} ms/instruction)")
+    print(
+        f"  synthesize                 {t_syn:8.3f} s  ({1000 * t_syn / len(syn.dataset.instructions):.2f} ms/instruction)"
+    )
     print(f"  load_dataset (reference)   {t_load:8.3f} s")
     print(f"  ratio synthesize / load    {t_syn / t_load:8.1f} x")
 

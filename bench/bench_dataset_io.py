@@ -4,12 +4,13 @@ Prints wall and CPU seconds per step and each step's CPU ratio to a reference me
 run: reading the same two Parquet files with plain `pyarrow.parquet.read_table(...).to_pylist()`.
 Run: `.venv/bin/python bench/bench_dataset_io.py [N]`.
 """
+
 from __future__ import annotations
 
 import sys
 import tempfile
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -37,12 +38,20 @@ def build(n: int) -> Dataset:
         for frame, nxt in sim.successors(pose).items():
             if frame.action == "E":
                 plans.append((pose, frame, nxt.node))
-    created = datetime(2026, 1, 1, tzinfo=timezone.utc)
+    created = datetime(2026, 1, 1, tzinfo=UTC)
     instructions, annotations = [], []
     for k in range(n):
         pose, frame, goal = plans[k % len(plans)]
-        inst = Instruction.from_text(f"i{k:06d}", TEXTS[k % 3], giver=f"g{k % 40}", route=f"r{k % 45}",
-                                     map_id="default", start=pose, goal=goal, area="A")
+        inst = Instruction.from_text(
+            f"i{k:06d}",
+            TEXTS[k % 3],
+            giver=f"g{k % 40}",
+            route=f"r{k % 45}",
+            map_id="default",
+            start=pose,
+            goal=goal,
+            area="A",
+        )
         instructions.append(inst)
         annotations.append(Annotation(inst.id, "synth", (Segment(0, len(inst.tokens), frame),), created, True))
         if k % 4 == 0:
@@ -66,9 +75,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / "ds"
         timed("save_dataset (checks + follow)", lambda: save_dataset(ds, folder))
-        _, ref = timed("reference: pq.read_table+to_pylist", lambda: [
-            pq.read_table(folder / name).to_pylist() for name in ("instructions.parquet", "annotations.parquet")
-        ])
+        _, ref = timed(
+            "reference: pq.read_table+to_pylist",
+            lambda: [
+                pq.read_table(folder / name).to_pylist() for name in ("instructions.parquet", "annotations.parquet")
+            ],
+        )
         timed("load_dataset(verify=False)", lambda: load_dataset(folder, verify=False), ref)
         loaded, _ = timed("load_dataset (verify gold follow)", lambda: load_dataset(folder), ref)
         timed("content_hash", loaded.content_hash, ref)

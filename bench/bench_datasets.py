@@ -9,6 +9,7 @@ measured in the same run: reading the workspace's two Parquet files with
 
 Run: `.venv/bin/python bench/bench_datasets.py [--copies 120]`
 """
+
 from __future__ import annotations
 
 import argparse
@@ -63,8 +64,8 @@ def main() -> None:
     from wayframe.corpus.annotation.agreement import agreement, folder_maps
     from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER
     from wayframe.corpus.datasets.stats import table_stats
-    from wayframe.corpus.store import read_table, write_table
     from wayframe.corpus.datasets.versions import diff_datasets, export_version, verify_version
+    from wayframe.corpus.store import read_table, write_table
 
     inst = tile(read_table(DEFAULT_FOLDER / "instructions.parquet", "instructions"), "id", args.copies)
     gold = read_table(DEFAULT_FOLDER / "annotations.parquet", "annotations")
@@ -81,8 +82,13 @@ def main() -> None:
         size = sum(p.stat().st_size for p in ws.rglob("*") if p.is_file())
         print(f"{n:,} instructions, {ann.num_rows:,} annotations (2 annotators), {size / 1e6:.1f} MB on disk")
 
-        _, ref = timed("reference: read + to_pylist", lambda: (pq.read_table(ws / "instructions.parquet").to_pylist(),
-                                                              pq.read_table(ws / "annotations.parquet").to_pylist()))
+        _, ref = timed(
+            "reference: read + to_pylist",
+            lambda: (
+                pq.read_table(ws / "instructions.parquet").to_pylist(),
+                pq.read_table(ws / "annotations.parquet").to_pylist(),
+            ),
+        )
         r1, _ = timed("dataset export (v1)", lambda: export_version(ws, root=root), ref)
         assert r1.created
         r, _ = timed("dataset export (unchanged)", lambda: export_version(ws, root=root), ref)
@@ -92,8 +98,14 @@ def main() -> None:
 
         # re-annotate 1% of bob's annotations, export v2, diff
         bob_changed = second_annotator(gold, 1.0, seed=1).slice(0, n // 100)
-        rest = ann.filter(pc.invert(pc.and_(pc.equal(ann.column("annotator"), "bob"),
-                                            pc.is_in(ann.column("instruction_id"), value_set=bob_changed.column("instruction_id")))))
+        rest = ann.filter(
+            pc.invert(
+                pc.and_(
+                    pc.equal(ann.column("annotator"), "bob"),
+                    pc.is_in(ann.column("instruction_id"), value_set=bob_changed.column("instruction_id")),
+                )
+            )
+        )
         write_table(pa.concat_tables([rest, bob_changed]), ws / "annotations.parquet", "annotations")
         r2, _ = timed("dataset export (v2, 1% changed)", lambda: export_version(ws, root=root), ref)
         d, _ = timed("dataset diff v1 v2", lambda: diff_datasets(r1.spec, r2.spec, root), ref)
@@ -105,9 +117,13 @@ def main() -> None:
             return agreement(i, a, folder_maps(r2.path))
 
         rep, _ = timed("dataset agreement", agree, ref)
-        print(f"    -> {rep.multi_annotated:,} instructions, exact F1 {rep.overall.exact_f1:.3f}, "
-              f"kappa {rep.overall.kappa:.3f}, same destination {rep.overall.destination_agreement:.3f}")
-        (adj, _), _ = timed("dataset adjudicate --rule majority", lambda: adjudicate_workspace(ws, rule="majority"), ref)
+        print(
+            f"    -> {rep.multi_annotated:,} instructions, exact F1 {rep.overall.exact_f1:.3f}, "
+            f"kappa {rep.overall.kappa:.3f}, same destination {rep.overall.destination_agreement:.3f}"
+        )
+        (adj, _), _ = timed(
+            "dataset adjudicate --rule majority", lambda: adjudicate_workspace(ws, rule="majority"), ref
+        )
         print(f"    -> {len(adj.decisions):,} decided, {len(adj.disagreements):,} queued")
         from wayframe.corpus.formats.exporting import convert
         from wayframe.corpus.formats.importing import import_file
@@ -117,8 +133,14 @@ def main() -> None:
         print(f"    -> {c.instructions:,} instructions, {conll.stat().st_size / 1e6:.1f} MB")
         imp, _ = timed("corpus import all.conll (new ws)", lambda: import_file(conll, Path(tmp) / "back"), ref)
         print(f"    -> {imp.instructions:,} instructions, {imp.annotations:,} annotations")
-        timed("corpus stats (table_stats)", lambda: table_stats(read_table(r2.path / "instructions.parquet", "instructions"),
-                                                               read_table(r2.path / "annotations.parquet", "annotations")), ref)
+        timed(
+            "corpus stats (table_stats)",
+            lambda: table_stats(
+                read_table(r2.path / "instructions.parquet", "instructions"),
+                read_table(r2.path / "annotations.parquet", "annotations"),
+            ),
+            ref,
+        )
         from wayframe.corpus.datasets.dataset import load_dataset
         from wayframe.corpus.datasets.stats import corpus_stats
 
@@ -132,8 +154,10 @@ def main() -> None:
             after = os.times()
             cpu = (after.children_user - before.children_user) + (after.children_system - before.children_system)
             label = "wayframe corpus stats " + ("NAME@v2" if spec == r2.spec else "WORKSPACE")
-            print(f"  {label:<34} wall {time.perf_counter() - wall:7.2f} s   cpu {cpu:7.2f} s"
-                  f"   cpu x{cpu / ref:6.1f} reference   (whole command, new process)")
+            print(
+                f"  {label:<34} wall {time.perf_counter() - wall:7.2f} s   cpu {cpu:7.2f} s"
+                f"   cpu x{cpu / ref:6.1f} reference   (whole command, new process)"
+            )
 
 
 if __name__ == "__main__":

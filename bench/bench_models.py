@@ -11,6 +11,7 @@ end (token features extracted on both sides).
 
 Run: `.venv/bin/python bench/bench_models.py [--dataset PATH] [--systems a,b,...] [--repeat N]`
 """
+
 from __future__ import annotations
 
 import os
@@ -81,8 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     pin = _pin_one_core()
     import pycrfsuite
 
-    from wayframe.model.systems.crf import crf_sequences, train_crfsuite
     from wayframe.model.features.tokens import token_features
+    from wayframe.model.systems.crf import crf_sequences, train_crfsuite
     from wayframe.model.systems.registry import SYSTEMS, train_system
 
     systems = args.systems.split(",") if args.systems else list(SYSTEMS)
@@ -90,8 +91,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"one core: {pin}; load average at start {os.getloadavg()[0]:.1f} (2-core machine, shared)")
     dataset, train, test, sims = one_fold(args.dataset, args.seed)
     n_tokens = np.mean([len(e.words) for e in test])
-    print(f"data: {args.dataset or 'bundled corpus'}, {len(train) + len(test)} instructions; train on 3 folds "
-          f"({len(train)}), decode fold 1 ({len(test)}, {n_tokens:.1f} tokens on average)\n")
+    print(
+        f"data: {args.dataset or 'bundled corpus'}, {len(train) + len(test)} instructions; train on 3 folds "
+        f"({len(train)}), decode fold 1 ({len(test)}, {n_tokens:.1f} tokens on average)\n"
+    )
 
     # ---- the CRFsuite reference ----
     train_seqs, test_seqs = crf_sequences(train), crf_sequences(test)
@@ -110,14 +113,18 @@ def main(argv: list[str] | None = None) -> int:
     crf_tag_e2e = _rate(lambda e: tagger.tag(token_features(e.words)), test, args.repeat)
     tagger.close()
     print("CRFsuite reference (same token features)")
-    print(f"  L-BFGS training, 100 iterations, {len(train)} instructions: {crf_train:8.2f} s CPU "
-          f"({crf_train_wall:.2f} s wall)")
+    print(
+        f"  L-BFGS training, 100 iterations, {len(train)} instructions: {crf_train:8.2f} s CPU "
+        f"({crf_train_wall:.2f} s wall)"
+    )
     print(f"  tagging, features precomputed:  {crf_tag:10.0f} instructions/s")
     print(f"  tagging, with feature extraction: {crf_tag_e2e:8.0f} instructions/s\n")
 
     print("all figures in CPU seconds of this process (wall time is inflated by other load)")
-    print(f"{'system':20s} {'train s':>9s} {'x CRFsuite':>10s} {'decode/s':>10s} {'x CRFsuite':>10s} "
-          f"{'follow-through':>15s}")
+    print(
+        f"{'system':20s} {'train s':>9s} {'x CRFsuite':>10s} {'decode/s':>10s} {'x CRFsuite':>10s} "
+        f"{'follow-through':>15s}"
+    )
     results: dict[str, tuple[float, float, float]] = {}
     models = {}
     for name in systems:
@@ -129,34 +136,44 @@ def main(argv: list[str] | None = None) -> int:
 
         predict(test[0])  # load compiled decoders before timing
         rate = _rate(predict, test, args.repeat)
-        reached = sum(sims[e.instruction.map_id].follow(e.instruction.start, predict(e)[0].frames)
-                      .reaches(e.instruction.goal) for e in test)
+        reached = sum(
+            sims[e.instruction.map_id].follow(e.instruction.start, predict(e)[0].frames).reaches(e.instruction.goal)
+            for e in test
+        )
         results[name] = (t_train, rate, reached / len(test))
-        print(f"{name:20s} {t_train:9.2f} {t_train / crf_train:10.2f} {rate:10.0f} {rate / crf_tag_e2e:10.2f} "
-              f"{100 * reached / len(test):14.1f}%", flush=True)
+        print(
+            f"{name:20s} {t_train:9.2f} {t_train / crf_train:10.2f} {rate:10.0f} {rate / crf_tag_e2e:10.2f} "
+            f"{100 * reached / len(test):14.1f}%",
+            flush=True,
+        )
     print("(decode x CRFsuite: end to end, against CRFsuite tagging with feature extraction)\n")
 
     if "fs-backend" in models:
         fs = models["fs-backend"]
         w = fs.averaged()
-        prepared = [(fs.encode(e.words), sims[e.instruction.map_id].pose_graph(e.instruction.start).succ)
-                    for e in test]
+        prepared = [(fs.encode(e.words), sims[e.instruction.map_id].pose_graph(e.instruction.start).succ) for e in test]
         fs_decode = _rate(lambda item: fs.decode_items(w, item[0], item[1], 1), prepared, args.repeat)
         t_train = results["fs-backend"][0]
         again, again_wall = crfsuite_training()  # the reference once more, under today's load
         print(f"CRFsuite 100-iteration training measured again: {again:.2f} s CPU ({again_wall:.2f} s wall)")
         crf_train = (crf_train + again) / 2
         print("targets (issue 3)")
-        print(f"  fs-backend decoding, decoder + map search only: {fs_decode:8.0f} /s = "
-              f"{fs_decode / crf_tag:.2f} x CRFsuite tagging (precomputed features)   target >= 0.5: "
-              f"{'met' if fs_decode / crf_tag >= 0.5 else 'NOT met'}")
+        print(
+            f"  fs-backend decoding, decoder + map search only: {fs_decode:8.0f} /s = "
+            f"{fs_decode / crf_tag:.2f} x CRFsuite tagging (precomputed features)   target >= 0.5: "
+            f"{'met' if fs_decode / crf_tag >= 0.5 else 'NOT met'}"
+        )
         e2e = results["fs-backend"][1] / crf_tag_e2e
-        print(f"  fs-backend decoding, end to end:                {results['fs-backend'][1]:8.0f} /s = "
-              f"{e2e:.2f} x CRFsuite tagging with features          target >= 0.5: "
-              f"{'met' if e2e >= 0.5 else 'NOT met'}")
-        print(f"  fs-backend training on 3 folds: {t_train:.2f} s = {t_train / crf_train:.2f} x CRFsuite "
-              f"100-iteration L-BFGS (mean of both runs)   target <= 2: "
-              f"{'met' if t_train / crf_train <= 2 else 'NOT met'}")
+        print(
+            f"  fs-backend decoding, end to end:                {results['fs-backend'][1]:8.0f} /s = "
+            f"{e2e:.2f} x CRFsuite tagging with features          target >= 0.5: "
+            f"{'met' if e2e >= 0.5 else 'NOT met'}"
+        )
+        print(
+            f"  fs-backend training on 3 folds: {t_train:.2f} s = {t_train / crf_train:.2f} x CRFsuite "
+            f"100-iteration L-BFGS (mean of both runs)   target <= 2: "
+            f"{'met' if t_train / crf_train <= 2 else 'NOT met'}"
+        )
     print(f"load average at end {os.getloadavg()[0]:.1f}")
     tmp_dir.cleanup()
     return 0

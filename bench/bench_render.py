@@ -7,6 +7,7 @@ Figures, on the default floor, per size (100x40 and 60x24):
 Ratios are against the reference measured in the same run.
 Run: `.venv/bin/python bench/bench_render.py`.
 """
+
 from __future__ import annotations
 
 import time
@@ -39,14 +40,18 @@ def main() -> None:
     start = Pose("J2", 0)
     result = Simulator(graph).follow(start, [Frame.parse("GHL2"), Frame.parse("EDR2")])
     route = [n for i, path in enumerate(result.paths) for n in (path if i == 0 else path[1:])]
-    print(f"default floor: {graph.number_of_nodes()} nodes, {graph.number_of_edges()} edges; route of {len(route)} nodes")
+    print(
+        f"default floor: {graph.number_of_nodes()} nodes, {graph.number_of_edges()} edges; route of {len(route)} nodes"
+    )
     for width, height in ((100, 40), (60, 24)):
         fresh = [load_map(DEFAULT_MAP_PATH) for _ in range(5)]
         t0 = time.perf_counter()
         for g in fresh:
             render_map(g, width=width, height=height)
         cold = (time.perf_counter() - t0) / len(fresh)
-        warm = per_call(lambda: render_map(graph, width=width, height=height, pose=start, route=route, goal=result.destination))
+        warm = per_call(
+            lambda: render_map(graph, width=width, height=height, pose=start, route=route, goal=result.destination)
+        )
         lines = render_map(graph, width=width, height=height).lines
         reference = per_call(lambda: "\n".join(lines))
         print(

@@ -10,6 +10,7 @@ Trains `fs-backend` on three folds of a seeded four-fold split and decodes the f
 
 Run: `.venv/bin/python bench/bench_segment_models.py [--dataset PATH] [--repeat N]`
 """
+
 from __future__ import annotations
 
 import os
@@ -48,18 +49,24 @@ def main(argv: list[str] | None = None) -> int:
         pass
 
     from bench_models import one_fold
+
+    from wayframe.model.decode.segments import decode
     from wayframe.model.features.tokens import token_features
     from wayframe.model.systems.frame_segment import FrameSegmentModel
-    from wayframe.model.decode.segments import decode
 
-    print("command: .venv/bin/python bench/bench_segment_models.py " + " ".join(argv if argv is not None else sys.argv[1:]))
+    print(
+        "command: .venv/bin/python bench/bench_segment_models.py "
+        + " ".join(argv if argv is not None else sys.argv[1:])
+    )
     print(f"load average at start {os.getloadavg()[0]:.1f} (2-core machine, shared)")
     dataset, train, test, sims = one_fold(args.dataset, args.seed)
 
     t0 = time.process_time()
     model = FrameSegmentModel.train(train, dataset.maps, seed=0, backend=True)
-    print(f"fs-backend trained on {len(train)} instructions in {time.process_time() - t0:.2f} s CPU; "
-          f"segment length cap {model.max_len} tokens")
+    print(
+        f"fs-backend trained on {len(train)} instructions in {time.process_time() - t0:.2f} s CPU; "
+        f"segment length cap {model.max_len} tokens"
+    )
     w = model.averaged()
     feats = [token_features(list(e.words)) for e in test]
     xs = [model.encode_features(f) for f in feats]
@@ -67,8 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     scores = [model._scores(w, x) for x in xs]
     items = list(zip(scores, [pg.succ for pg in pgs]))
     lengths = [x.n for x in xs]
-    print(f"decoding {len(test)} instructions: {np.mean(lengths):.1f} tokens on average (max {max(lengths)}), "
-          f"{np.mean([len(pg.poses) for pg in pgs]):.0f} reachable poses on average\n")
+    print(
+        f"decoding {len(test)} instructions: {np.mean(lengths):.1f} tokens on average (max {max(lengths)}), "
+        f"{np.mean([len(pg.poses) for pg in pgs]):.0f} reachable poses on average\n"
+    )
 
     # the same answers, pruned or not
     for k in (1, 5):
@@ -87,20 +96,37 @@ def main(argv: list[str] | None = None) -> int:
 
     rows = []
     for k in (1, 5):
-        rows.append((f"map search, pruned, k={k}",
-                     _per_item_us(lambda it, k=k: decode(*it[0], it[1], k), items, args.repeat)))
-        rows.append((f"map search, exhaustive, k={k}",
-                     _per_item_us(lambda it, k=k: decode(*it[0], it[1], k, prune=False), items, args.repeat)))
-        rows.append((f"map-free search (fs), k={k}",
-                     _per_item_us(lambda it, k=k: decode(*it[0], None, k), items, args.repeat)))
+        rows.append(
+            (f"map search, pruned, k={k}", _per_item_us(lambda it, k=k: decode(*it[0], it[1], k), items, args.repeat))
+        )
+        rows.append(
+            (
+                f"map search, exhaustive, k={k}",
+                _per_item_us(lambda it, k=k: decode(*it[0], it[1], k, prune=False), items, args.repeat),
+            )
+        )
+        rows.append(
+            (f"map-free search (fs), k={k}", _per_item_us(lambda it, k=k: decode(*it[0], None, k), items, args.repeat))
+        )
     pairs = list(zip(test, feats, xs))
     rows += [
-        ("token features (shared with CRF)", _per_item_us(lambda p: token_features(list(p[0].words)), pairs, args.repeat)),
-        ("encode (feature ids, segment inputs)", _per_item_us(lambda p: model.encode_features(p[1]), pairs, args.repeat)),
+        (
+            "token features (shared with CRF)",
+            _per_item_us(lambda p: token_features(list(p[0].words)), pairs, args.repeat),
+        ),
+        (
+            "encode (feature ids, segment inputs)",
+            _per_item_us(lambda p: model.encode_features(p[1]), pairs, args.repeat),
+        ),
         ("item scores (prefix sums)", _per_item_us(lambda p: model._scores(w, p[2]), pairs, args.repeat)),
-        ("predict from tokens, k=1 (all of it)", _per_item_us(
-            lambda p: model.predict(p[0].words, p[0].instruction.start, sims[p[0].instruction.map_id], 1),
-            pairs, args.repeat)),
+        (
+            "predict from tokens, k=1 (all of it)",
+            _per_item_us(
+                lambda p: model.predict(p[0].words, p[0].instruction.start, sims[p[0].instruction.map_id], 1),
+                pairs,
+                args.repeat,
+            ),
+        ),
     ]
     print(f"{'CPU per instruction':40s} {'us':>9s} {'per s':>9s}")
     for name, us in rows:

@@ -7,6 +7,7 @@ measured in the same run: a plain `dict` lookup of the same poses (the floor for
 and cold successors() over the same poses (for the pose-graph build).
 Run: `.venv/bin/python bench/bench_simulator.py [GRID_WIDTH]`.
 """
+
 from __future__ import annotations
 
 import math
@@ -25,7 +26,11 @@ def grid_map(width: int, height: int, seed: int = 0) -> nx.Graph:
     """A jittered width x height grid of junctions, ~80% of grid halls, doors on both sides."""
     rng = np.random.default_rng(seed)
     g = nx.Graph(name=f"grid{width}x{height}")
-    pos = {(i, j): (20.0 * i + rng.uniform(-1, 1), 20.0 * j + rng.uniform(-1, 1)) for i in range(width) for j in range(height)}
+    pos = {
+        (i, j): (20.0 * i + rng.uniform(-1, 1), 20.0 * j + rng.uniform(-1, 1))
+        for i in range(width)
+        for j in range(height)
+    }
     for (i, j), (x, y) in pos.items():
         g.add_node(f"J{i}_{j}", kind="junction", x=x, y=y, label="", area="A")
     pairs = [((i, j), (i + 1, j)) for i in range(width - 1) for j in range(height)]
@@ -43,7 +48,9 @@ def grid_map(width: int, height: int, seed: int = 0) -> nx.Graph:
                 side = 1 if rng.random() < 0.5 else -1
                 door, room = f"D{k}_{int(t * 10)}", f"R{k}_{int(t * 10)}"
                 g.add_node(door, kind="door", x=x, y=y, label="", area="A")
-                g.add_node(room, kind="room", x=x - side * 3 * math.sin(d), y=y + side * 3 * math.cos(d), label=room, area="A")
+                g.add_node(
+                    room, kind="room", x=x - side * 3 * math.sin(d), y=y + side * 3 * math.cos(d), label=room, area="A"
+                )
                 g.add_edge(door, room, kind="doorway")
                 chain.append(door)
         chain.append(f"J{b[0]}_{b[1]}")
@@ -102,10 +109,16 @@ def measure(name: str, graph: nx.Graph) -> None:
     per_pose = build / sum(sizes)
     print(f"== {name}: {graph.number_of_nodes()} nodes, {len(starts)} start poses, {n} distinct poses in their closure")
     print(f"successors cold    {n / cold:12,.0f} calls/s")
-    print(f"successors cached  {n / cached:12,.0f} calls/s   ({cold / cached:,.0f}x cold; {cached / plain:.1f}x the time of a plain dict lookup)")
-    print(f"pose_graph build   {1000 * build / len(starts):12.2f} ms per start over all starts in turn (mean {np.mean(sizes):.0f} poses, max {max(sizes)}), "
-          f"{per_pose / cached * n:.1f}x a cached successors() call per pose")
-    print(f"pose_graph first   {1000 * first:12.2f} ms (fresh simulator, every successors() call cold); cached lookup {1e6 * again:.2f} us")
+    print(
+        f"successors cached  {n / cached:12,.0f} calls/s   ({cold / cached:,.0f}x cold; {cached / plain:.1f}x the time of a plain dict lookup)"
+    )
+    print(
+        f"pose_graph build   {1000 * build / len(starts):12.2f} ms per start over all starts in turn (mean {np.mean(sizes):.0f} poses, max {max(sizes)}), "
+        f"{per_pose / cached * n:.1f}x a cached successors() call per pose"
+    )
+    print(
+        f"pose_graph first   {1000 * first:12.2f} ms (fresh simulator, every successors() call cold); cached lookup {1e6 * again:.2f} us"
+    )
 
 
 def best_of(k: int, fn: Callable[[], float]) -> float:

@@ -13,6 +13,7 @@ once and cached by `model.default_model`), driven headless with Textual's Pilot 
 - reference: the model's `predict(k=1)` alone, the floor for any suggestion; ratios against it.
 Run: `.venv/bin/python bench/bench_suggest.py [N]` (N instructions per figure, default 120).
 """
+
 from __future__ import annotations
 
 import asyncio
@@ -32,8 +33,10 @@ def pct(values: list[float], q: float) -> float:
 
 def show(name: str, ms: list[float], ref: float) -> None:
     p50, p95 = statistics.median(ms), pct(ms, 0.95)
-    print(f"{name:<10} n={len(ms):<4} p50 {p50:7.1f} ms   p95 {p95:7.1f} ms   max {max(ms):7.1f} ms"
-          f"   p95/ref {p95 / ref:5.1f}x")
+    print(
+        f"{name:<10} n={len(ms):<4} p50 {p50:7.1f} ms   p95 {p95:7.1f} ms   max {max(ms):7.1f} ms"
+        f"   p95/ref {p95 / ref:5.1f}x"
+    )
 
 
 async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
@@ -91,12 +94,14 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
             await idle()
             jumps.append(await timed(lambda: app.load(iid)))
         for _ in range(n):
+
             def accept() -> None:
                 app.action_accept()
                 if app.message.startswith("the route does not reach"):
                     app.action_accept()
                 elif app.message.startswith("nothing to accept"):
                     app.action_skip()
+
             accepts.append(await timed(accept))
         await idle()
     ws.close(compact_now=False)
@@ -106,9 +111,9 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
 def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 120
     from wayframe.annotate.suggest import Suggester, load_suggestion_model
+    from wayframe.corpus.annotation.workspace import create_workspace
     from wayframe.corpus.datasets.dataset import load_dataset
     from wayframe.corpus.world.simulator import Simulator
-    from wayframe.corpus.annotation.workspace import create_workspace
 
     t = time.perf_counter()
     model, name = load_suggestion_model(None, print)

@@ -5,6 +5,7 @@ over the destination (and the folder is fsynced), so a crash leaves either the o
 one, never half of one. Parquet files carry `wayframe.schema` and `wayframe.schema_version`; reading
 refuses a missing or unknown version, a wrong layout or a corrupt file with one line naming the file.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -123,7 +124,9 @@ def conform(table: pa.Table, name: str, where: str = "") -> pa.Table:
     for field in schema:
         column = table.column(field.name)
         if not field.nullable and column.null_count:
-            raise ValidationError([Problem(f"{where}, field {field.name}", f"{column.null_count} missing (null) value(s)")])
+            raise ValidationError(
+                [Problem(f"{where}, field {field.name}", f"{column.null_count} missing (null) value(s)")]
+            )
         try:
             columns.append(column.cast(field.type))
         except (pa.ArrowException, ValueError) as err:

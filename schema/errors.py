@@ -1,4 +1,5 @@
 """Errors that reach the user as one clear line: where, and what is wrong."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

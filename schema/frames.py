@@ -1,4 +1,5 @@
 """Action frames (SPEC §1): four slots, 18 valid combinations, written as one string (`EDL2`)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -109,9 +110,7 @@ VALID_FRAMES: tuple[Frame, ...] = tuple(
 )
 FRAME_INDEX: dict[Frame, int] = {f: i for i, f in enumerate(VALID_FRAMES)}
 _BY_STRING: dict[str, Frame] = {str(f): f for f in VALID_FRAMES}
-PAPER_FRAMES: tuple[Frame, ...] = tuple(
-    f for f in VALID_FRAMES if str(f) not in {"GHL3", "GHR3", "GHSZ"}
-)
+PAPER_FRAMES: tuple[Frame, ...] = tuple(f for f in VALID_FRAMES if str(f) not in {"GHL3", "GHR3", "GHSZ"})
 """The 15 frames of the paper's Table 1 (the other three are valid but unseen there)."""
 
 

@@ -1,4 +1,5 @@
 """A pose (SPEC §3): a map node and a heading in degrees counter-clockwise from east."""
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """Segments and IOB2 tags (SPEC §1): `B-EDL2 I-EDL2 O` <-> `Segment(0, 2, EDL2)`."""
+
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
@@ -56,7 +57,9 @@ def bio_to_segments(tags: Sequence[str], where: str = "") -> list[Segment]:
                 segments.append(Segment(start, i, current))  # type: ignore[arg-type]
             start, current = i, frame
         elif current != frame:
-            after = "O" if current is None else f"an {current} segment" if current.action == "E" else f"a {current} segment"
+            after = (
+                "O" if current is None else f"an {current} segment" if current.action == "E" else f"a {current} segment"
+            )
             raise BIOError(f"{prefix}token {i}: {tag} follows {after}, not B-{frame} or I-{frame}")
     if current is not None:
         segments.append(Segment(start, len(tags), current))  # type: ignore[arg-type]

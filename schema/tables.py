@@ -4,6 +4,7 @@ Every Parquet file Wayframe writes carries two metadata keys, `wayframe.schema` 
 below) and `wayframe.schema_version`; readers refuse a file whose version is missing or unknown, so a
 later layout change can never be misread silently.
 """
+
 from __future__ import annotations
 
 import pyarrow as pa

@@ -3,6 +3,7 @@
 Rows are numbered from 0, as in `table.slice(row)` and `DataFrame.iloc[row]`. A place reads like
 `annotations.parquet row 17 (instruction i0042), field segments[1].frame`.
 """
+
 from __future__ import annotations
 
 import math
@@ -96,7 +97,9 @@ def check_instructions(table: pa.Table, where: str = "instructions.parquet") -> 
             problems.append(Problem(f"{where} row {row}, field id", "is empty"))
         if counts[iid] > 1:
             if iid in first_row:
-                problems.append(Problem(f"{where} row {row}{label[row]}, field id", f"duplicate id (first at row {first_row[iid]})"))
+                problems.append(
+                    Problem(f"{where} row {row}{label[row]}, field id", f"duplicate id (first at row {first_row[iid]})")
+                )
             else:
                 first_row[iid] = row
     texts = table.column("text").to_pylist()
@@ -119,7 +122,9 @@ def check_instructions(table: pa.Table, where: str = "instructions.parquet") -> 
             if not (0 <= s < e <= len(text)):
                 problems.append(Problem(place, f"token {k} offsets {s}..{e} are outside the text (length {len(text)})"))
             elif text[s:e] != tok:
-                problems.append(Problem(place, f"token {k} offsets {s}..{e} do not match the text ({text[s:e]!r} != {tok!r})"))
+                problems.append(
+                    Problem(place, f"token {k} offsets {s}..{e} do not match the text ({text[s:e]!r} != {tok!r})")
+                )
             elif s < previous_end:
                 problems.append(Problem(place, f"token {k} offsets {s}..{e} overlap or precede the token before"))
             if s is not None and e is not None:
@@ -127,7 +132,9 @@ def check_instructions(table: pa.Table, where: str = "instructions.parquet") -> 
     headings = table.column("start_heading").to_pylist()
     for row, h in enumerate(headings):
         if h is not None and not math.isfinite(h):
-            problems.append(Problem(f"{where} row {row}{label[row]}, field start_heading", f"{h} is not a finite number of degrees"))
+            problems.append(
+                Problem(f"{where} row {row}{label[row]}, field start_heading", f"{h} is not a finite number of degrees")
+            )
     for row, node in enumerate(table.column("start_node").to_pylist()):
         if node == "":
             problems.append(Problem(f"{where} row {row}{label[row]}, field start_node", "is empty"))
@@ -161,16 +168,28 @@ def check_annotations(
         if who == "":
             problems.append(Problem(f"{at}, field annotator", "is empty"))
         if status == "":
-            problems.append(Problem(f"{at}, field status", f"is empty (use one of {', '.join(repr(s) for s in STATUSES)})"))
+            problems.append(
+                Problem(f"{at}, field status", f"is empty (use one of {', '.join(repr(s) for s in STATUSES)})")
+            )
         if iid is not None and who is not None:
             key = (iid, who)
             if key in seen:
-                problems.append(Problem(f"{at}, field annotator", f"second annotation by {who!r} for this instruction (first at row {seen[key]})"))
+                problems.append(
+                    Problem(
+                        f"{at}, field annotator",
+                        f"second annotation by {who!r} for this instruction (first at row {seen[key]})",
+                    )
+                )
             else:
                 seen[key] = row
         if gold and iid is not None:
             if iid in gold_row:
-                problems.append(Problem(f"{at}, field gold", f"a second gold annotation for this instruction (first at row {gold_row[iid]})"))
+                problems.append(
+                    Problem(
+                        f"{at}, field gold",
+                        f"a second gold annotation for this instruction (first at row {gold_row[iid]})",
+                    )
+                )
             else:
                 gold_row[iid] = row
         if segs is None:
@@ -192,7 +211,12 @@ def check_annotations(
             elif n_tokens is not None and end > n_tokens:
                 problems.append(Problem(place, f"tokens {start}..{end} run past the instruction's {n_tokens} tokens"))
             if previous_end is not None and start < previous_end:
-                problems.append(Problem(place, f"tokens {start}..{end} overlap or come before the previous segment (ending at {previous_end})"))
+                problems.append(
+                    Problem(
+                        place,
+                        f"tokens {start}..{end} overlap or come before the previous segment (ending at {previous_end})",
+                    )
+                )
             previous_end = end if previous_end is None else max(previous_end, end)
     return problems
 
@@ -215,7 +239,9 @@ def check_map_nodes(table: pa.Table, where: str = "nodes.parquet") -> list[Probl
                 problems.append(Problem(f"{at}, field {axis}", f"{v} is not a finite coordinate"))
         if m is not None and i is not None:
             if (m, i) in seen:
-                problems.append(Problem(f"{at}, field id", f"duplicate node id in map {m!r} (first at row {seen[(m, i)]})"))
+                problems.append(
+                    Problem(f"{at}, field id", f"duplicate node id in map {m!r} (first at row {seen[(m, i)]})")
+                )
             else:
                 seen[(m, i)] = row
     return problems
@@ -245,7 +271,7 @@ def rows_with_problems(problems: list[Problem], where: str) -> set[int]:
     rows: set[int] = set()
     for p in problems:
         if p.where.startswith(prefix):
-            digits = p.where[len(prefix):].split(" ", 1)[0].split(",", 1)[0]
+            digits = p.where[len(prefix) :].split(" ", 1)[0].split(",", 1)[0]
             if digits.isdigit():
                 rows.add(int(digits))
     return rows

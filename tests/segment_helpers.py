@@ -1,17 +1,35 @@
 """Helpers for the segment model tests: random small maps, random-weight models, tiny training sets."""
+
 from __future__ import annotations
 
 import numpy as np
 
+from tests.sim_maps import make_map
 from wayframe.corpus.datasets.dataset import Example, Instruction
 from wayframe.model.features.tokens import Vocabulary, token_features
 from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
-from tests.sim_maps import make_map
 
-LEXICON = ("take", "the", "second", "door", "on", "left", ".", "turn", "right", "hall", "end", "then",
-           "go", "first", "and", "room", "straight")
+LEXICON = (
+    "take",
+    "the",
+    "second",
+    "door",
+    "on",
+    "left",
+    ".",
+    "turn",
+    "right",
+    "hall",
+    "end",
+    "then",
+    "go",
+    "first",
+    "and",
+    "room",
+    "straight",
+)
 
 
 def random_floor(rng: np.random.Generator, name: str = "rand"):
@@ -78,18 +96,18 @@ def enumerate_analyses(n: int, max_len: int, succ: np.ndarray | None):
     return out
 
 
-def example(text: str, spans: list[tuple[str, str]], *, start: Pose = START, map_id: str = "hand",
-            ident: str = "x") -> Example:
+def example(
+    text: str, spans: list[tuple[str, str]], *, start: Pose = START, map_id: str = "hand", ident: str = "x"
+) -> Example:
     """An instruction whose segments are given as (text of the segment, frame) in order."""
-    inst = Instruction.from_text(ident, text, giver="g1", route="r1", map_id=map_id, start=start,
-                                 goal=None, area="A")
+    inst = Instruction.from_text(ident, text, giver="g1", route="r1", map_id=map_id, start=start, goal=None, area="A")
     words = [t.text for t in inst.tokens]
     segs = []
     pos = 0
     for piece, frame in spans:
         pw = piece.split()
         for i in range(pos, len(words) - len(pw) + 1):
-            if [w.lower() for w in words[i:i + len(pw)]] == [w.lower() for w in pw]:
+            if [w.lower() for w in words[i : i + len(pw)]] == [w.lower() for w in pw]:
                 segs.append(Segment(i, i + len(pw), Frame.parse(frame)))
                 pos = i + len(pw)
                 break
@@ -110,10 +128,26 @@ def hand_floor():
         0       |5         10     15     20     25     30
                 V                 R2            R4
     """
-    coords = {"A": (0, 0), "J": (5, 0), "K": (5, 4), "U": (5, 8), "V": (5, -8), "D1": (10, 0),
-              "D2": (15, 0), "D3": (20, 0), "D4": (25, 0), "E": (30, 0)}
-    rooms = {"RK": ("K", 7, 4), "R1": ("D1", 10, 3), "R2": ("D2", 15, -3), "R3": ("D3", 20, 3),
-             "R4": ("D4", 25, -3), "RZ": ("E", 32, 0)}
+    coords = {
+        "A": (0, 0),
+        "J": (5, 0),
+        "K": (5, 4),
+        "U": (5, 8),
+        "V": (5, -8),
+        "D1": (10, 0),
+        "D2": (15, 0),
+        "D3": (20, 0),
+        "D4": (25, 0),
+        "E": (30, 0),
+    }
+    rooms = {
+        "RK": ("K", 7, 4),
+        "R1": ("D1", 10, 3),
+        "R2": ("D2", 15, -3),
+        "R3": ("D3", 20, 3),
+        "R4": ("D4", 25, -3),
+        "RZ": ("E", 32, 0),
+    }
     return make_map(coords, ["A-J-D1-D2-D3-D4-E", "V-J-K-U"], rooms, name="hand")
 
 
@@ -122,14 +156,22 @@ HAND_EXAMPLES = [
     ("enter the second door on the left", [("enter the second door on the left", "EDL2")]),
     ("go into the first room on the right", [("go into the first room on the right", "EDR1")]),
     ("turn left at the first hallway", [("turn left at the first hallway", "GHL1")]),
-    ("walk to the end of the hall and enter the door in front of you",
-     [("walk to the end of the hall and enter the door in front of you", "EDSZ")]),
-    ("turn left into the hall. take the first door on the right",
-     [("turn left into the hall .", "GHL1"), ("take the first door on the right", "EDR1")]),
-    ("go down the hall and take the last door on the left",
-     [("go down the hall and take the last door on the left", "EDLZ")]),
-    ("please go straight, then enter the second door on the left",
-     [("then enter the second door on the left", "EDL2")]),
+    (
+        "walk to the end of the hall and enter the door in front of you",
+        [("walk to the end of the hall and enter the door in front of you", "EDSZ")],
+    ),
+    (
+        "turn left into the hall. take the first door on the right",
+        [("turn left into the hall .", "GHL1"), ("take the first door on the right", "EDR1")],
+    ),
+    (
+        "go down the hall and take the last door on the left",
+        [("go down the hall and take the last door on the left", "EDLZ")],
+    ),
+    (
+        "please go straight, then enter the second door on the left",
+        [("then enter the second door on the left", "EDL2")],
+    ),
     ("turn right at the first hallway", [("turn right at the first hallway", "GHR1")]),
     ("take the second door on the right", [("take the second door on the right", "EDR2")]),
 ]

@@ -1,4 +1,5 @@
 """Small hand-drawn and generated maps for the simulator tests (map convention: docs/architecture.md)."""
+
 from __future__ import annotations
 
 import math

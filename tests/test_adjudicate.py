@@ -1,4 +1,5 @@
 """Adjudication: unanimous and majority rules, the adjudicator's word, the queue, gold on disk."""
+
 from __future__ import annotations
 
 import json
@@ -7,14 +8,14 @@ from pathlib import Path
 
 import pytest
 
+from tests.test_versions_helpers import make_dataset, write_dataset
 from wayframe.corpus.annotation.adjudicate import adjudicate, adjudicate_workspace, read_queue
+from wayframe.corpus.annotation.workspace import Workspace, compact
 from wayframe.corpus.datasets.dataset import Dataset, load_dataset
 from wayframe.corpus.store import read_table
-from wayframe.corpus.annotation.workspace import Workspace, compact
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.frames import Frame
 from wayframe.schema.segments import Segment
-from tests.test_versions_helpers import make_dataset, write_dataset
 
 
 def shorten(segs: tuple[Segment, ...]) -> tuple[Segment, ...]:
@@ -51,13 +52,17 @@ def test_unanimous_and_majority_rules() -> None:
     assert len({ds.annotation("i0002", w).segments for w in ("alice", "bob", "carol")}) == 3
     una = adjudicate(ds.instructions_table(), ds.annotations_table(), ds.maps, rule="unanimous")
     assert una.considered == 3  # i0003 has one annotator: left alone
-    assert [(d.instruction_id, d.annotator, d.how, d.votes, d.of) for d in una.decisions] == [("i0000", "alice", "unanimous", 3, 3)]
+    assert [(d.instruction_id, d.annotator, d.how, d.votes, d.of) for d in una.decisions] == [
+        ("i0000", "alice", "unanimous", 3, 3)
+    ]
     assert [d.instruction_id for d in una.disagreements] == ["i0001", "i0002"]
     assert gold_of(una.annotations) == {"i0000": "alice"}
 
     maj = adjudicate(ds.instructions_table(), ds.annotations_table(), ds.maps, rule="majority")
     assert [(d.instruction_id, d.annotator, d.how, d.votes) for d in maj.decisions] == [
-        ("i0000", "alice", "unanimous", 3), ("i0001", "alice", "majority", 2)]
+        ("i0000", "alice", "unanimous", 3),
+        ("i0001", "alice", "majority", 2),
+    ]
     (left,) = maj.disagreements
     assert left.instruction_id == "i0002" and left.reason == "annotators disagree (no majority: 1 vs 1 vs 1)"
     line = left.queue_line
@@ -85,8 +90,10 @@ def test_agreement_that_misses_the_goal_is_queued() -> None:
     ds = Dataset((wrong, replace(ds.instructions[1], goal=None)), ds.annotations, ds.maps)
     r = adjudicate(ds.instructions_table(), ds.annotations_table(), ds.maps)
     reasons = {d.instruction_id: d.reason for d in r.disagreements}
-    assert reasons == {"i0000": "the agreed annotation does not reach the goal",
-                       "i0001": "the instruction has no goal yet (pick it on the map)"}
+    assert reasons == {
+        "i0000": "the agreed annotation does not reach the goal",
+        "i0001": "the instruction has no goal yet (pick it on the map)",
+    }
     assert not r.decisions
 
 
@@ -112,7 +119,9 @@ def test_the_adjudicator_settles_a_queued_instruction_in_a_workspace(tmp_path: P
     judge.save_annotation("i0001", truth["i0001"])
     judge.close()
     result, queue = adjudicate_workspace(ws, rule="majority")
-    assert [(d.instruction_id, d.how) for d in result.decisions if d.instruction_id == "i0001"] == [("i0001", "adjudicator")]
+    assert [(d.instruction_id, d.how) for d in result.decisions if d.instruction_id == "i0001"] == [
+        ("i0001", "adjudicator")
+    ]
     assert read_queue(queue) == []
     compact(ws)  # the adjudicated gold survives a later compaction
     assert gold_of(read_table(ws / "annotations.parquet", "annotations"))["i0001"] == "adjudicator"

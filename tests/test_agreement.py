@@ -1,23 +1,24 @@
 """Agreement measures on hand-made annotations, checked against hand counts, sklearn and Fleiss' formula."""
+
 from __future__ import annotations
 
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import numpy as np
 import pytest
 from sklearn.metrics import cohen_kappa_score
 
+from tests.test_versions_helpers import make_dataset
 from wayframe.corpus.annotation.agreement import _ranges, agreement, fleiss_kappa
 from wayframe.corpus.datasets.dataset import Annotation, Instruction, annotations_to_table, instructions_to_table
+from wayframe.corpus.datasets.tokenizer import tokenize
 from wayframe.corpus.world.floor import default_map
 from wayframe.corpus.world.simulator import Simulator
-from wayframe.corpus.datasets.tokenizer import tokenize
 from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import TAGS, Segment, segments_to_bio
-from tests.test_versions_helpers import make_dataset
 
-T = datetime(2026, 12, 1, tzinfo=timezone.utc)
+T = datetime(2026, 12, 1, tzinfo=UTC)
 
 
 def inst(iid: str, n: int) -> Instruction:
@@ -35,8 +36,8 @@ ANNOTATIONS = [
     ann("i1", "bo", (0, 2, "GHR1"), (2, 6, "EDL1")),
     ann("i2", "al", (0, 4, "EDSZ")),
     ann("i2", "bo", (0, 4, "EDSZ")),
-    ann("i3", "al", (0, 5, "GHL1")),                       # bo did not finish i3:
-    ann("i3", "bo", (0, 5, "GHL1"), status="skipped"),    # not compared
+    ann("i3", "al", (0, 5, "GHL1")),  # bo did not finish i3:
+    ann("i3", "bo", (0, 5, "GHL1"), status="skipped"),  # not compared
 ]
 
 
@@ -67,27 +68,46 @@ def test_overlap_counts_partial_matches_of_the_same_frame() -> None:
 
 
 def test_frame_confusion_pairs_each_segment_with_its_largest_overlap() -> None:
-    anns = [ann("i1", "al", (0, 2, "GHR1"), (3, 6, "EDL2")),
-            ann("i1", "bo", (0, 1, "GHL1"), (1, 4, "GHR1"), (4, 6, "EDL1")),
-            ann("i2", "al", (0, 2, "EDSZ")),
-            ann("i2", "bo", (2, 4, "EDSZ"))]
+    anns = [
+        ann("i1", "al", (0, 2, "GHR1"), (3, 6, "EDL2")),
+        ann("i1", "bo", (0, 1, "GHL1"), (1, 4, "GHR1"), (4, 6, "EDL1")),
+        ann("i2", "al", (0, 2, "EDSZ")),
+        ann("i2", "bo", (2, 4, "EDSZ")),
+    ]
     conf = report(anns).confusion
-    assert conf.loc["GHR1", "GHR1"] == 1      # [0:2] overlaps GHL1[0:1] and GHR1[1:4] by 1: a tie goes to the same frame
-    assert conf.loc["EDL2", "EDL1"] == 1      # [3:6] overlaps GHR1[1:4] by 1 and EDL1[4:6] by 2
+    assert conf.loc["GHR1", "GHR1"] == 1  # [0:2] overlaps GHL1[0:1] and GHR1[1:4] by 1: a tie goes to the same frame
+    assert conf.loc["EDL2", "EDL1"] == 1  # [3:6] overlaps GHR1[1:4] by 1 and EDL1[4:6] by 2
     assert conf.loc["EDSZ", "-"] == 1 and conf.loc["-", "EDSZ"] == 1
     assert conf.loc["GHR1", "GHL1"] == 0 and conf.to_numpy().sum() == 4  # GHL1[0:1] overlaps a segment: not lone
 
 
 def test_fleiss_formula_on_the_textbook_example() -> None:
-    counts = np.array([[0, 0, 0, 0, 14], [0, 2, 6, 4, 2], [0, 0, 3, 5, 6], [0, 3, 9, 2, 0], [2, 2, 8, 1, 1],
-                       [7, 7, 0, 0, 0], [3, 2, 6, 3, 0], [2, 5, 3, 2, 2], [6, 5, 2, 1, 0], [0, 2, 2, 3, 7]])
+    counts = np.array(
+        [
+            [0, 0, 0, 0, 14],
+            [0, 2, 6, 4, 2],
+            [0, 0, 3, 5, 6],
+            [0, 3, 9, 2, 0],
+            [2, 2, 8, 1, 1],
+            [7, 7, 0, 0, 0],
+            [3, 2, 6, 3, 0],
+            [2, 5, 3, 2, 2],
+            [6, 5, 2, 1, 0],
+            [0, 2, 2, 3, 7],
+        ]
+    )
     assert fleiss_kappa(counts) == pytest.approx(0.20993, abs=1e-5)
     assert fleiss_kappa(np.array([[3, 0], [0, 3]])) == 1.0
 
 
 def test_fleiss_over_tokens_with_three_annotators_matches_the_dense_formula() -> None:
-    anns = [ann("i1", "al", (0, 2, "GHR1"), (3, 6, "EDL2")), ann("i1", "bo", (0, 2, "GHR1"), (2, 6, "EDL1")),
-            ann("i1", "cy", (0, 3, "GHR1")), ann("i2", "al", (0, 4, "EDSZ")), ann("i2", "bo", (1, 4, "EDSZ"))]
+    anns = [
+        ann("i1", "al", (0, 2, "GHR1"), (3, 6, "EDL2")),
+        ann("i1", "bo", (0, 2, "GHR1"), (2, 6, "EDL1")),
+        ann("i1", "cy", (0, 3, "GHR1")),
+        ann("i2", "al", (0, 4, "EDSZ")),
+        ann("i2", "bo", (1, 4, "EDSZ")),
+    ]
     r = report(anns)
     assert r.fleiss_instructions == 2 and len(r.pairs) == 3
     rows = []

@@ -1,5 +1,6 @@
 """Whole annotation sessions driven with Textual's Pilot: accept, build from scratch, undo/redo,
 quit, reopen, and find exactly what was done."""
+
 from __future__ import annotations
 
 import asyncio
@@ -9,11 +10,11 @@ from pathlib import Path
 
 import pytest
 
-from wayframe.annotate.app import AnnotateApp
-from wayframe.corpus.store import read_table
-from wayframe.corpus.annotation.workspace import Workspace, read_journal
-from wayframe.schema.errors import WayframeError
 from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
+from wayframe.annotate.app import AnnotateApp
+from wayframe.corpus.annotation.workspace import Workspace, read_journal
+from wayframe.corpus.store import read_table
+from wayframe.schema.errors import WayframeError
 
 SIZE = (120, 36)
 

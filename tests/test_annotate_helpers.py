@@ -1,4 +1,5 @@
 """A tiny hand-made workspace shared by the annotation UI and workspace tests."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,9 +7,9 @@ from pathlib import Path
 import networkx as nx
 import pyarrow as pa
 
-from wayframe.corpus.world.floor import save_map, validate_map
-from wayframe.corpus.store import write_table
 from wayframe.corpus.datasets.tokenizer import tokenize
+from wayframe.corpus.store import write_table
+from wayframe.corpus.world.floor import save_map, validate_map
 
 TEXTS = {
     "t1": ("enter the second door on the left", "R102"),
@@ -37,12 +38,22 @@ def instructions_table(texts: dict[str, tuple[str, str | None]] = TEXTS) -> pa.T
     rows = []
     for iid, (text, goal) in texts.items():
         toks = tokenize(text)
-        rows.append({
-            "id": iid, "text": text, "tokens": [t.text for t in toks],
-            "token_starts": [t.start for t in toks], "token_ends": [t.end for t in toks],
-            "giver": "g1", "route": "r1", "map_id": "tiny", "start_node": "J0", "start_heading": 0.0,
-            "goal": goal, "area": "A",
-        })
+        rows.append(
+            {
+                "id": iid,
+                "text": text,
+                "tokens": [t.text for t in toks],
+                "token_starts": [t.start for t in toks],
+                "token_ends": [t.end for t in toks],
+                "giver": "g1",
+                "route": "r1",
+                "map_id": "tiny",
+                "start_node": "J0",
+                "start_heading": 0.0,
+                "goal": goal,
+                "area": "A",
+            }
+        )
     from wayframe.schema.tables import INSTRUCTIONS
 
     return pa.Table.from_pylist(rows, schema=INSTRUCTIONS)

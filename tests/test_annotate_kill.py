@@ -1,5 +1,6 @@
 """Kill the annotation app mid-session (SIGKILL, a subprocess running it headless): the journal
 holds every change made before the kill, and reopening resumes at the same instruction and state."""
+
 from __future__ import annotations
 
 import asyncio
@@ -11,10 +12,10 @@ import textwrap
 from datetime import date
 from pathlib import Path
 
-from wayframe.annotate.app import AnnotateApp
-from wayframe.corpus.store import read_table
-from wayframe.corpus.annotation.workspace import Workspace, compact, read_journal
 from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
+from wayframe.annotate.app import AnnotateApp
+from wayframe.corpus.annotation.workspace import Workspace, compact, read_journal
+from wayframe.corpus.store import read_table
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -45,8 +46,14 @@ CHILD = textwrap.dedent(
 def test_sigkill_mid_session_loses_nothing_and_reopening_resumes(tmp_path: Path) -> None:
     folder = make_tiny_workspace(tmp_path / "ws")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    child = subprocess.Popen([sys.executable, "-c", CHILD, str(folder)], cwd=ROOT, env=env,
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [sys.executable, "-c", CHILD, str(folder)],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         line = child.stdout.readline()
         assert line.split() == ["READY", "t2"], line + child.stderr.read()
@@ -59,7 +66,9 @@ def test_sigkill_mid_session_loses_nothing_and_reopening_resumes(tmp_path: Path)
 
     entries = read_journal(folder / "journals" / "ana.jsonl")
     done = [e for e in entries if e.kind == "annotation"]
-    assert [(e.instruction, e.data["segments"], e.data["source"]) for e in done] == [("t1", [[0, 7, "EDL2"]], "suggestion")]
+    assert [(e.instruction, e.data["segments"], e.data["source"]) for e in done] == [
+        ("t1", [[0, 7, "EDL2"]], "suggestion")
+    ]
     last_draft = [e for e in entries if e.kind == "draft"][-1]
     assert last_draft.instruction == "t2" and last_draft.data["spans"] == [[5, 12, "EDR1"]]
     # nothing was compacted before the kill: the journal is the only record, and it is enough

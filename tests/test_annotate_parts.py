@@ -1,17 +1,17 @@
 """The UI's Textual-free parts on their own: suggestions with margins and caching, verdicts, queue
 filters, guidelines."""
+
 from __future__ import annotations
 
-from wayframe.schema.frames import VALID_FRAMES, Frame
-from wayframe.schema.pose import Pose
-
+from tests.test_annotate_helpers import StandInModel, tiny_map
 from wayframe.annotate.guidelines import frame_rows
+from wayframe.annotate.suggest import Suggester
 from wayframe.annotate.widgets.map_view import verdict
 from wayframe.annotate.widgets.queue import Row, matches
-from wayframe.annotate.suggest import Suggester
-from wayframe.corpus.world.simulator import Simulator
 from wayframe.corpus.datasets.tokenizer import tokenize
-from tests.test_annotate_helpers import StandInModel, tiny_map
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.schema.frames import VALID_FRAMES, Frame
+from wayframe.schema.pose import Pose
 
 
 class Inst:
@@ -28,7 +28,12 @@ def test_suggester_margins_cache_and_learning_bumps_the_version() -> None:
     inst = Inst("a", "enter the second door on the left")
     first = sug.suggest(inst)
     assert [s.rank for s in first] == [1, 2, 3]
-    assert str(first[0].segments[0].frame) == "EDL2" and first[0].reaches("R102") and not first[1].reaches("R102") and first[0].destination == "R102"
+    assert (
+        str(first[0].segments[0].frame) == "EDL2"
+        and first[0].reaches("R102")
+        and not first[1].reaches("R102")
+        and first[0].destination == "R102"
+    )
     assert first[0].margin == first[0].score - first[1].score > 0
     assert all(s.margin == first[0].score - s.score for s in first[1:])
     assert sug.suggest(inst) is first  # cached

@@ -2,6 +2,7 @@
 terminal: the goal dialog must leave the map it previews on visible, the first instruction's
 seconds must not include the model's loading time, the progress lines must not wrap away, and a
 refused `m` keeps its reason instead of opening the frame dialog."""
+
 from __future__ import annotations
 
 import asyncio
@@ -9,10 +10,10 @@ import functools
 from datetime import date
 from pathlib import Path
 
+from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 from wayframe.annotate.app import AnnotateApp
 from wayframe.annotate.screens.dialogs import FrameScreen, GoalScreen
 from wayframe.corpus.annotation.workspace import Workspace
-from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 
 def run_async(fn):
@@ -127,7 +128,9 @@ async def test_progress_keeps_three_whole_lines_with_a_filter_in_a_narrow_queue(
 
 @run_async
 async def test_refused_make_keeps_its_reason_and_opens_no_dialog(tmp_path: Path) -> None:
-    folder = make_tiny_workspace(tmp_path / "ws", {"e1": ("", "R101"), "t1": ("enter the second door on the left", "R102")})
+    folder = make_tiny_workspace(
+        tmp_path / "ws", {"e1": ("", "R101"), "t1": ("enter the second door on the left", "R102")}
+    )
     ws = Workspace.open(folder, "ana")
     app = AnnotateApp(ws, model_loader=None, monotonic=lambda: 100.0, today=lambda: date(2026, 1, 5))
     async with app.run_test(size=(120, 36)) as pilot:
@@ -152,8 +155,12 @@ async def test_reopening_resumes_with_the_cursor_where_it_was(tmp_path: Path) ->
     cursor there: they were lost before, the cursor came back at the last edit's position."""
     folder = make_tiny_workspace(tmp_path / "ws")
     ws = Workspace.open(folder, "ana")
-    app = AnnotateApp(ws, model_loader=lambda say: (StandInModel(), "stand-in"), monotonic=lambda: 100.0,
-                      today=lambda: date(2026, 1, 5))
+    app = AnnotateApp(
+        ws,
+        model_loader=lambda say: (StandInModel(), "stand-in"),
+        monotonic=lambda: 100.0,
+        today=lambda: date(2026, 1, 5),
+    )
     async with app.run_test(size=(120, 36)) as pilot:
         await settle(pilot)
         await pilot.press("right", "right", "right")  # untouched t1: only the cursor moves
@@ -166,8 +173,12 @@ async def test_reopening_resumes_with_the_cursor_where_it_was(tmp_path: Path) ->
 
     again = Workspace.open(folder, "ana")
     assert again.view.position == "t2" and again.view.cursor == 6
-    app2 = AnnotateApp(again, model_loader=lambda say: (StandInModel(), "stand-in"), monotonic=lambda: 100.0,
-                       today=lambda: date(2026, 1, 5))
+    app2 = AnnotateApp(
+        again,
+        model_loader=lambda say: (StandInModel(), "stand-in"),
+        monotonic=lambda: 100.0,
+        today=lambda: date(2026, 1, 5),
+    )
     async with app2.run_test(size=(120, 36)) as pilot:
         await settle(pilot)
         assert app2.current.id == "t2" and app2.editor.cursor == 6

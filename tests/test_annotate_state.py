@@ -1,4 +1,5 @@
 """The pure editing model behind the annotation UI: spans, cursor, selection, edits, undo/redo."""
+
 from __future__ import annotations
 
 import pytest
@@ -194,8 +195,24 @@ def test_spans_from_segments_round_trip() -> None:
 
 OPS = st.lists(
     st.tuples(
-        st.sampled_from(["move", "extend", "anchor", "make", "outside", "delete", "split", "merge",
-                         "nudge_s", "nudge_e", "frame", "undo", "redo", "cycle"]),
+        st.sampled_from(
+            [
+                "move",
+                "extend",
+                "anchor",
+                "make",
+                "outside",
+                "delete",
+                "split",
+                "merge",
+                "nudge_s",
+                "nudge_e",
+                "frame",
+                "undo",
+                "redo",
+                "cycle",
+            ]
+        ),
         st.integers(-3, 3),
     ),
     max_size=40,

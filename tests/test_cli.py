@@ -1,4 +1,5 @@
 """The CLI entry point: sub-command discovery, one-line errors, exit statuses."""
+
 import subprocess
 import sys
 
@@ -24,7 +25,9 @@ def test_no_command_prints_help_and_exits_2(capsys) -> None:
 def test_closed_pipe_is_not_reported_as_success() -> None:
     # `wayframe map show | head -1` with more output than a pipe holds: the status must say so.
     proc = subprocess.Popen(
-        [sys.executable, "-m", "wayframe.cli", "map", "show", "--width", "1000", "--height", "1000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        [sys.executable, "-m", "wayframe.cli", "map", "show", "--width", "1000", "--height", "1000"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
     )
     assert proc.stdout is not None
     proc.stdout.readline()

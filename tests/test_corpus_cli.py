@@ -1,13 +1,14 @@
 """`wayframe corpus synthesize | stats | validate | import` through the real entry point."""
+
 from __future__ import annotations
 
 import dataclasses
 
 import pytest
 
+from wayframe.cli import build_parser, main
 from wayframe.corpus.datasets.dataset import load_dataset, save_dataset
 from wayframe.schema.frames import Frame
-from wayframe.cli import build_parser, main
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -41,8 +42,9 @@ def test_synthesize_into_a_folder_is_deterministic(capsys, tmp_path) -> None:
 
 def test_synthesize_knobs_reach_the_config(capsys, tmp_path) -> None:
     out_dir = tmp_path / "noisy"
-    code, _, _ = run(capsys, "corpus", "synthesize", "--instructions", "80", "--period-inside-rate", "0",
-                     "--out", str(out_dir))
+    code, _, _ = run(
+        capsys, "corpus", "synthesize", "--instructions", "80", "--period-inside-rate", "0", "--out", str(out_dir)
+    )
     assert code == 0
     ds = load_dataset(out_dir)
     for i in ds.instructions:

@@ -1,17 +1,18 @@
 """CRF: weights read out of CRFsuite decode exactly like CRFsuite's own tagger."""
+
 from __future__ import annotations
 
 import numpy as np
 import pycrfsuite
 import pytest
 
+from tests.test_systems_toydata import START, toy_examples, toy_map
 from wayframe.corpus.datasets.dataset import load_dataset
 from wayframe.corpus.world.simulator import Simulator
-from wayframe.model.systems.crf import CRFModel, crf_sequences, scorer_from_crfsuite, train_crfsuite
-from wayframe.model.features.tokens import Vocabulary
 from wayframe.model.decode.chain import decode, ids_to_tags
+from wayframe.model.features.tokens import Vocabulary
+from wayframe.model.systems.crf import CRFModel, crf_sequences, scorer_from_crfsuite, train_crfsuite
 from wayframe.schema.segments import bio_to_segments
-from tests.test_systems_toydata import START, toy_examples, toy_map
 
 
 @pytest.fixture(scope="module")
@@ -34,9 +35,11 @@ def instructions(corpus_examples):
     from wayframe.model.features.tokens import token_features
 
     held_out = [f for f, _ in crf_sequences(corpus_examples[250:400])]
-    extra = ["go past the lobby , then take the 2nd door on the left . thanks",
-             "turn right turn left enter the door",
-             "left left left"]
+    extra = [
+        "go past the lobby , then take the 2nd door on the left . thanks",
+        "turn right turn left enter the door",
+        "left left left",
+    ]
     return held_out + [token_features(t.split()) for t in extra]
 
 
@@ -47,8 +50,7 @@ def test_unconstrained_viterbi_equals_crfsuite_tagger(trained, instructions) -> 
     for feats in instructions:
         theirs = tagger.tag(feats)
         encoded = scorer.vocabulary.encode(feats)
-        (s1, best), (s2, second) = decode(scorer.emit(encoded), scorer.trans, scorer.start, 2,
-                                          constrained=False)
+        (s1, best), (s2, second) = decode(scorer.emit(encoded), scorer.trans, scorer.start, 2, constrained=False)
         assert ids_to_tags(best) == theirs
         # log P(y) = score(y) - log Z in CRFsuite: score differences must match ours (weights are
         # printed with 6 decimals by CRFsuite's dump, hence the tolerance)

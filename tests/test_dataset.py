@@ -1,5 +1,5 @@
 import sys
-from datetime import datetime, timedelta, timezone
+from datetime import UTC, datetime, timedelta, timezone
 from pathlib import Path
 
 import networkx as nx
@@ -23,15 +23,21 @@ from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
 
-T0 = datetime(2026, 3, 1, 9, 30, 15, 250000, tzinfo=timezone.utc)
+T0 = datetime(2026, 3, 1, 9, 30, 15, 250000, tzinfo=UTC)
 
 
 def hall_map() -> nx.Graph:
     """J0 -- D1 -- D2 -- D3 -- E1 along x; rooms 101, 102 north (left heading east), 103 south."""
     g = nx.Graph(name="hall")
     for node, kind, x, y, label in [
-        ("J0", "end", 0, 0, ""), ("D1", "door", 2, 0, ""), ("D2", "door", 4, 0, ""), ("D3", "door", 6, 0, ""),
-        ("E1", "end", 8, 0, ""), ("R1", "room", 2, 2, "101"), ("R2", "room", 4, 2, "102"), ("R3", "room", 6, -2, "103"),
+        ("J0", "end", 0, 0, ""),
+        ("D1", "door", 2, 0, ""),
+        ("D2", "door", 4, 0, ""),
+        ("D3", "door", 6, 0, ""),
+        ("E1", "end", 8, 0, ""),
+        ("R1", "room", 2, 2, "101"),
+        ("R2", "room", 4, 2, "102"),
+        ("R3", "room", 6, -2, "103"),
     ]:
         g.add_node(node, kind=kind, x=float(x), y=float(y), label=label, area="A")
     for u, v in [("J0", "D1"), ("D1", "D2"), ("D2", "D3"), ("D3", "E1")]:
@@ -47,12 +53,22 @@ def seg(start: int, end: int, frame: str) -> Segment:
 
 def small_dataset() -> Dataset:
     start = Pose("J0", 0)
-    i1 = Instruction.from_text("i1", "Take the 2nd door on the left.", giver="g1", route="r1", map_id="hall",
-                               start=start, goal="R2", area="A")
-    i2 = Instruction.from_text("i2", "go to the room on your right-hand side", giver="g2", route="r2",
-                               map_id="hall", start=start, goal="R3", area="A")
-    i0 = Instruction.from_text("i0", "first door on the left", giver="g1", route="r3", map_id="hall",
-                               start=start, goal=None, area="A")
+    i1 = Instruction.from_text(
+        "i1", "Take the 2nd door on the left.", giver="g1", route="r1", map_id="hall", start=start, goal="R2", area="A"
+    )
+    i2 = Instruction.from_text(
+        "i2",
+        "go to the room on your right-hand side",
+        giver="g2",
+        route="r2",
+        map_id="hall",
+        start=start,
+        goal="R3",
+        area="A",
+    )
+    i0 = Instruction.from_text(
+        "i0", "first door on the left", giver="g1", route="r3", map_id="hall", start=start, goal=None, area="A"
+    )
     anns = (
         Annotation("i1", "ann", (seg(0, 6, "EDL2"),), T0, True),
         Annotation("i1", "bob", (seg(0, 6, "EDL1"),), T0 + timedelta(minutes=1), False, "flagged", "is it the 1st?"),
@@ -66,7 +82,11 @@ def small_dataset() -> Dataset:
 def test_round_trip_with_several_annotators(tmp_path: Path) -> None:
     ds = small_dataset()
     save_dataset(ds, tmp_path / "ds")
-    assert sorted(p.name for p in (tmp_path / "ds").iterdir()) == ["annotations.parquet", "instructions.parquet", "maps"]
+    assert sorted(p.name for p in (tmp_path / "ds").iterdir()) == [
+        "annotations.parquet",
+        "instructions.parquet",
+        "maps",
+    ]
     assert (tmp_path / "ds" / "maps" / "hall.json").exists()
     back = load_dataset(tmp_path / "ds")
     assert back.instructions == ds.instructions
@@ -113,8 +133,13 @@ def test_editing_helpers_keep_one_gold() -> None:
         ds.with_gold("i1", "zed")
     with pytest.raises(WayframeError, match="no instruction with id 'nope'"):
         ds.instruction("nope")
-    more = ds.with_instructions([Instruction.from_text("i3", "left", giver="g", route="r", map_id="hall",
-                                                       start=Pose("J0", 0), goal=None, area="A")])
+    more = ds.with_instructions(
+        [
+            Instruction.from_text(
+                "i3", "left", giver="g", route="r", map_id="hall", start=Pose("J0", 0), goal=None, area="A"
+            )
+        ]
+    )
     assert [i.id for i in more.instructions] == ["i1", "i2", "i0", "i3"]
 
 
@@ -143,7 +168,9 @@ def test_content_hash_changes_with_content() -> None:
     moved = hall_map()
     moved.nodes["E1"]["x"] = 9.0
     assert ds.with_maps({"hall": moved}).content_hash() != base
-    later = ds.with_annotation(Annotation("i1", "cat", (seg(1, 4, "EDLZ"),), T0 + timedelta(milliseconds=1), False, "suggested"))
+    later = ds.with_annotation(
+        Annotation("i1", "cat", (seg(1, 4, "EDLZ"),), T0 + timedelta(milliseconds=1), False, "suggested")
+    )
     assert later.content_hash() != base
     assert len(base) == 64 and int(base, 16) >= 0
 
@@ -156,7 +183,10 @@ def test_save_refuses_bad_dataset_and_keeps_what_was_there(tmp_path: Path) -> No
     not_followable = ds.with_annotation(Annotation("i2", "bob", (seg(0, 9, "EDL1"),), T0, True))
     with pytest.raises(ValidationError) as err:
         save_dataset(not_followable, folder)
-    assert "annotations.parquet row 3 (instruction i2), field segments: gold frames EDL1 from J0@0 reach R1 (room 101), not the goal R3 (room 103)" in str(err.value)
+    assert (
+        "annotations.parquet row 3 (instruction i2), field segments: gold frames EDL1 from J0@0 reach R1 (room 101), not the goal R3 (room 103)"
+        in str(err.value)
+    )
     out_of_range = ds.with_annotation(Annotation("i0", "ann", (seg(0, 40, "EDL1"),), T0, False))
     with pytest.raises(ValidationError, match="run past the instruction's 5 tokens"):
         save_dataset(out_of_range, folder)
@@ -186,8 +216,10 @@ def test_load_refuses_bad_version_naming_the_file(tmp_path: Path) -> None:
     folder = tmp_path / "ds"
     save_dataset(small_dataset(), folder)
     table = pq.read_table(folder / "annotations.parquet")
-    pq.write_table(table.replace_schema_metadata({b"wayframe.schema": b"annotations", b"wayframe.schema_version": b"9"}),
-                   folder / "annotations.parquet")
+    pq.write_table(
+        table.replace_schema_metadata({b"wayframe.schema": b"annotations", b"wayframe.schema_version": b"9"}),
+        folder / "annotations.parquet",
+    )
     with pytest.raises(ValidationError, match=r"annotations\.parquet: schema version '9' is unknown"):
         load_dataset(folder)
 

@@ -1,5 +1,6 @@
 """The `wayframe dataset` commands end to end: import a CoNLL file, annotate, export, change, export,
 diff, tamper and verify, two annotators and agreement, adjudication, show, versions, convert."""
+
 from __future__ import annotations
 
 import io
@@ -8,13 +9,13 @@ from pathlib import Path
 
 import pytest
 
-from wayframe.corpus.annotation.agreement import agreement
-from wayframe.corpus.formats.conll import write_conll
-from wayframe.corpus.datasets.dataset import load_dataset
-from wayframe.corpus.annotation.workspace import Workspace
-from wayframe.schema.segments import Segment
 from tests.test_versions_helpers import make_dataset
 from wayframe.cli import main
+from wayframe.corpus.annotation.agreement import agreement
+from wayframe.corpus.annotation.workspace import Workspace
+from wayframe.corpus.datasets.dataset import load_dataset
+from wayframe.corpus.formats.conll import write_conll
+from wayframe.schema.segments import Segment
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -23,7 +24,9 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
-def test_the_new_user_story(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_new_user_story(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     truth = make_dataset(8, seed=11)
     raw = io.StringIO()
@@ -100,7 +103,9 @@ def test_the_new_user_story(tmp_path: Path, capsys: pytest.CaptureFixture[str], 
     assert [q["id"] for q in queue] == ["i0001", "i0003", "i0005"]
 
 
-def test_show_versions_and_convert(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+def test_show_versions_and_convert(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     from wayframe.corpus.datasets.dataset import save_dataset
 
     monkeypatch.chdir(tmp_path)
@@ -134,7 +139,9 @@ def test_show_versions_and_convert(tmp_path: Path, capsys: pytest.CaptureFixture
     assert code == 0 and Path("d.jsonl").read_text() == Path("c.jsonl").read_text()
 
 
-def test_user_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+def test_user_errors_are_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     code, _, err = run(capsys, "dataset", "show", "nothing@v1", "--exports", "ex")
     assert code == 2 and err.count("\n") == 1 and "wayframe: error: nothing@v1: no dataset named 'nothing'" in err
@@ -146,8 +153,9 @@ def test_user_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert not any(p.name.endswith(".tmp") for p in tmp_path.iterdir())
 
 
-def test_diff_against_a_live_workspace_sees_uncompacted_edits(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+def test_diff_against_a_live_workspace_sees_uncompacted_edits(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     from wayframe.corpus.datasets.dataset import save_dataset
 
     monkeypatch.chdir(tmp_path)

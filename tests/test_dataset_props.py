@@ -1,8 +1,9 @@
 """Property tests: datasets survive the Arrow/Parquet round trip exactly, and the content hash
 does not depend on the order of rows."""
+
 import random
 import tempfile
-from datetime import datetime, timedelta, timezone
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 import pyarrow as pa
@@ -36,9 +37,14 @@ def datasets(draw: st.DrawFn) -> Dataset:
     annotations = []
     for k in range(n):
         inst = Instruction.from_text(
-            f"i{k}", draw(words), giver=draw(names), route=draw(names), map_id="m",
+            f"i{k}",
+            draw(words),
+            giver=draw(names),
+            route=draw(names),
+            map_id="m",
             start=Pose(draw(names), draw(st.floats(-720, 720, allow_nan=False))),
-            goal=draw(st.none() | names), area=draw(st.sampled_from(["A", "B", ""])),
+            goal=draw(st.none() | names),
+            area=draw(st.sampled_from(["A", "B", ""])),
         )
         instructions.append(inst)
         for who in draw(st.lists(names, unique=True, max_size=3)):
@@ -46,9 +52,10 @@ def datasets(draw: st.DrawFn) -> Dataset:
             segs = tuple(
                 Segment(a, b, draw(st.sampled_from(VALID_FRAMES))) for a, b in zip(cuts[::2], cuts[1::2]) if a < b
             )
-            created = datetime(2020, 1, 1, tzinfo=timezone.utc) + timedelta(milliseconds=draw(st.integers(0, 10**11)))
-            annotations.append(Annotation(inst.id, who, segs, created, False, draw(st.sampled_from(["done", "flagged"])),
-                                          draw(words)))
+            created = datetime(2020, 1, 1, tzinfo=UTC) + timedelta(milliseconds=draw(st.integers(0, 10**11)))
+            annotations.append(
+                Annotation(inst.id, who, segs, created, False, draw(st.sampled_from(["done", "flagged"])), draw(words))
+            )
     return Dataset(tuple(instructions), tuple(annotations), {})
 
 
@@ -81,9 +88,19 @@ def test_tables_round_trip_and_hash_ignores_order(ds: Dataset, rnd: random.Rando
 
 def test_plain_pyarrow_written_tables_read_back_identically(tmp_path: Path) -> None:
     ds = Dataset(
-        (Instruction.from_text("i1", "Go left.Then the 2nd door", giver="g", route="r", map_id="m",
-                               start=Pose("J1", 90), goal="R1", area="A"),),
-        (Annotation("i1", "a", (Segment(0, 2, VALID_FRAMES[0]),), datetime(2026, 1, 1, tzinfo=timezone.utc), True),),
+        (
+            Instruction.from_text(
+                "i1",
+                "Go left.Then the 2nd door",
+                giver="g",
+                route="r",
+                map_id="m",
+                start=Pose("J1", 90),
+                goal="R1",
+                area="A",
+            ),
+        ),
+        (Annotation("i1", "a", (Segment(0, 2, VALID_FRAMES[0]),), datetime(2026, 1, 1, tzinfo=UTC), True),),
         {},
     )
     pq.write_table(annotations_to_table(ds.annotations), tmp_path / "a.parquet", compression="none")

@@ -1,5 +1,6 @@
 """Acceptance review of issue 6 (dataset management): one test per defect found, each failing
 before its fix."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,11 +8,11 @@ from pathlib import Path
 import pytest
 
 import wayframe.corpus.datasets.dataset as dataset_module
+from tests.test_versions_helpers import make_dataset, write_dataset
+from wayframe.cli import main
 from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER, load_dataset
 from wayframe.corpus.datasets.stats import corpus_stats, format_stats
 from wayframe.corpus.datasets.versions import export_version
-from tests.test_versions_helpers import make_dataset, write_dataset
-from wayframe.cli import main
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -23,8 +24,10 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
 def _old_stats_output(folder: Path) -> str:
     """What `corpus stats` printed when it went through load_dataset (the reference output)."""
     ds = load_dataset(folder)
-    title = (f"dataset {folder}: {len(ds.instructions)} instructions\n"
-             "paper = Shimizu & Haas (2009), Table 1 and section 3, on their own corpus\n")
+    title = (
+        f"dataset {folder}: {len(ds.instructions)} instructions\n"
+        "paper = Shimizu & Haas (2009), Table 1 and section 3, on their own corpus\n"
+    )
     return format_stats(corpus_stats(ds), title=title) + "\n"
 
 
@@ -61,8 +64,11 @@ def test_corpus_stats_refuses_a_bad_table_layout_naming_the_file(capsys, tmp_pat
     write_table(inst, ws / "instructions.parquet", "instructions")
     ann = read_table(ws / "annotations.parquet", "annotations").to_pylist()
     ann[0]["segments"][0]["end"] = 999
-    write_table(pa.Table.from_pylist(ann, schema=read_table(ws / "annotations.parquet", "annotations").schema),
-                ws / "annotations.parquet", "annotations")
+    write_table(
+        pa.Table.from_pylist(ann, schema=read_table(ws / "annotations.parquet", "annotations").schema),
+        ws / "annotations.parquet",
+        "annotations",
+    )
     code, out, err = run(capsys, "corpus", "stats", str(ws))
     assert code == 2 and out == "" and "annotations.parquet row 0" in err and "Traceback" not in err
 
@@ -113,7 +119,9 @@ def test_read_queue_of_a_missing_file_is_one_line_error(tmp_path) -> None:
 
 def test_raw_csv_row_with_empty_text_is_a_bad_record(capsys, tmp_path) -> None:
     src = tmp_path / "raw.csv"
-    src.write_text('id,text,start\nr1,"turn left then enter the second door on the right",J5@0\nr2,"  ",J5@0\nr3,,BAD\n')
+    src.write_text(
+        'id,text,start\nr1,"turn left then enter the second door on the right",J5@0\nr2,"  ",J5@0\nr3,,BAD\n'
+    )
     ws = tmp_path / "ws"
     code, out, err = run(capsys, "corpus", "import", str(src), "--into", str(ws))
     assert code == 2 and not ws.exists()
@@ -140,7 +148,10 @@ def test_manifest_says_which_hash_content_hash_is(capsys, tmp_path) -> None:
     m = json.loads((r.path / "manifest.json").read_text())
     assert m["content_hash"] == versions.table_hash(ds.instructions_table(), ds.annotations_table(), ds.maps)
     assert m["content_hash"] != ds.content_hash()  # the two hashes differ: the manifest must say which it is
-    assert m["content_hash_method"].startswith("wayframe.corpus.datasets.versions.table_hash") and "Dataset.content_hash" in m["content_hash_method"]
+    assert (
+        m["content_hash_method"].startswith("wayframe.corpus.datasets.versions.table_hash")
+        and "Dataset.content_hash" in m["content_hash_method"]
+    )
     code, out, _ = run(capsys, "dataset", "show", "corpus@v1", "--exports", str(tmp_path / "exports"))
     assert code == 0 and f"content   {m['content_hash']}  (versions.table_hash, not Dataset.content_hash)" in out
 
@@ -177,8 +188,9 @@ def test_conll_header_after_tokens_says_the_blank_line_is_missing() -> None:
     items = _read_conll_text("# id = a\n# start = J5@0\nturn\nleft\n# id = b\n# start = J5@0\ngo\n")
     assert len(items) == 1 and isinstance(items[0], Rejected)
     messages = [str(p) for p in items[0].problems]
-    assert messages[0] == ("x.conll line 5: a header line after the tokens "
-                           "(is the blank line before this instruction missing?)")
+    assert messages[0] == (
+        "x.conll line 5: a header line after the tokens (is the blank line before this instruction missing?)"
+    )
     assert not any("tag column" in m for m in messages)
 
 
@@ -191,13 +203,15 @@ def test_skip_bad_with_a_rejects_path_that_is_a_folder_imports_nothing(capsys, t
     src.write_text("# id = good1\n# start = J5@0\nturn\nleft\n\n# id = bad1\n# start = NOWHERE@0\ngo\n")
     rejects = tmp_path / "rejects"
     rejects.mkdir()
-    code, out, err = run(capsys, "corpus", "import", str(src), "--into", str(ws), "--skip-bad",
-                         "--rejects", str(rejects))
+    code, out, err = run(
+        capsys, "corpus", "import", str(src), "--into", str(ws), "--skip-bad", "--rejects", str(rejects)
+    )
     assert code == 2 and out == "" and "Traceback" not in err
     assert err.strip().splitlines()[-1] == f"wayframe: error: {rejects}: cannot write the rejects file, is a folder"
     assert pq.read_metadata(ws / "instructions.parquet").num_rows == before  # good1 not imported either
-    code, out, err = run(capsys, "corpus", "import", str(src), "--into", str(ws), "--skip-bad",
-                         "--rejects", str(rejects / "r.conll"))
+    code, out, err = run(
+        capsys, "corpus", "import", str(src), "--into", str(ws), "--skip-bad", "--rejects", str(rejects / "r.conll")
+    )
     assert code == 0 and pq.read_metadata(ws / "instructions.parquet").num_rows == before + 1
     assert "bad1" in (rejects / "r.conll").read_text()
 

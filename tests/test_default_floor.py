@@ -1,4 +1,5 @@
 """The bundled default floor meets SPEC §2 and issue 2 item 5, and is regenerated exactly by its code."""
+
 from __future__ import annotations
 
 import math
@@ -110,7 +111,8 @@ def test_dead_ends_and_rooms_at_hall_ends(g: nx.Graph) -> None:
 
 def test_a_hall_that_is_not_axis_aligned(g: nx.Graph) -> None:
     diagonal = [
-        (u, v) for u, v, k in g.edges(data="kind")
+        (u, v)
+        for u, v, k in g.edges(data="kind")
         if k == "hall" and min(abs(turn(_dir(g, u, v), a)) for a in AXES) > 20.0
     ]
     assert len(diagonal) >= 3  # a connector with doors along it

@@ -1,4 +1,5 @@
 """The shipped default model (model/data/fs-backend.npz): current, used without training, reproducible."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,16 +1,17 @@
 """Error analysis on hand-made rows (causes, confusion, slot errors, breakdowns) and from a real
 results file through `wayframe report errors`."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wayframe.model.reports.errors import best_matches, breakdown, cause, confusion, length_bin, outcome, slot_errors
-from wayframe.model.evaluation.runs import read_results
-from wayframe.schema.frames import Frame
-from wayframe.schema.segments import Segment
 from tests.test_evaluation_helpers import written_run
 from wayframe.cli import main
+from wayframe.model.evaluation.runs import read_results
+from wayframe.model.reports.errors import best_matches, breakdown, cause, confusion, length_bin, outcome, slot_errors
+from wayframe.schema.frames import Frame
+from wayframe.schema.segments import Segment
 
 
 def seg(a: int, b: int, f: str) -> Segment:
@@ -19,26 +20,38 @@ def seg(a: int, b: int, f: str) -> Segment:
 
 def row(gold, pred, *, success=False, failed_at=None, **extra):
     enc = lambda segs: [{"start": s.start, "end": s.end, "frame": str(s.frame)} for s in segs]  # noqa: E731
-    base = {"instruction_id": "i1", "gold_segments": enc(gold), "pred_segments": enc(pred), "success": success,
-            "failed_at": failed_at, "giver": "g1", "route": "R1", "area": "A", "tokens": ["w"] * 12}
+    base = {
+        "instruction_id": "i1",
+        "gold_segments": enc(gold),
+        "pred_segments": enc(pred),
+        "success": success,
+        "failed_at": failed_at,
+        "giver": "g1",
+        "route": "R1",
+        "area": "A",
+        "tokens": ["w"] * 12,
+    }
     return {**base, **extra}
 
 
 GOLD = [seg(0, 4, "GHL1"), seg(5, 10, "EDR2")]
 
 
-@pytest.mark.parametrize("pred, expected", [
-    ([seg(0, 2, "GHL1"), seg(2, 4, "GHL1"), seg(5, 10, "EDR2")], "segmentation: split segment"),
-    ([seg(0, 10, "GHL1")], "segmentation: merged segments"),
-    ([seg(0, 4, "GHL1")], "segmentation: missing segment"),
-    ([], "segmentation: missing segment"),
-    ([seg(0, 4, "GHL1"), seg(5, 10, "EDR2"), seg(10, 12, "EDSZ")], "segmentation: extra segment"),
-    ([seg(0, 4, "GHL1"), seg(5, 9, "EDL2")], "one slot wrong: side"),
-    ([seg(0, 3, "GHL1"), seg(6, 10, "EDR1")], "one slot wrong: ordinal"),
-    ([seg(0, 4, "EDL1"), seg(5, 10, "EDR2")], "one frame wrong (several slots)"),
-    ([seg(0, 4, "GHR1"), seg(5, 10, "EDR3")], "several frames wrong"),
-    ([seg(1, 4, "GHL1"), seg(5, 10, "EDR2")], "frames right, still failed"),
-])
+@pytest.mark.parametrize(
+    "pred, expected",
+    [
+        ([seg(0, 2, "GHL1"), seg(2, 4, "GHL1"), seg(5, 10, "EDR2")], "segmentation: split segment"),
+        ([seg(0, 10, "GHL1")], "segmentation: merged segments"),
+        ([seg(0, 4, "GHL1")], "segmentation: missing segment"),
+        ([], "segmentation: missing segment"),
+        ([seg(0, 4, "GHL1"), seg(5, 10, "EDR2"), seg(10, 12, "EDSZ")], "segmentation: extra segment"),
+        ([seg(0, 4, "GHL1"), seg(5, 9, "EDL2")], "one slot wrong: side"),
+        ([seg(0, 3, "GHL1"), seg(6, 10, "EDR1")], "one slot wrong: ordinal"),
+        ([seg(0, 4, "EDL1"), seg(5, 10, "EDR2")], "one frame wrong (several slots)"),
+        ([seg(0, 4, "GHR1"), seg(5, 10, "EDR3")], "several frames wrong"),
+        ([seg(1, 4, "GHL1"), seg(5, 10, "EDR2")], "frames right, still failed"),
+    ],
+)
 def test_causes_by_hand(pred, expected):
     assert cause(GOLD, pred) == expected
 
@@ -50,8 +63,10 @@ def test_outcomes():
 
 
 def test_confusion_over_overlapping_segments():
-    rows = [row(GOLD, [seg(0, 2, "GHL1"), seg(2, 4, "GHR1"), seg(11, 12, "EDSZ")]),
-            row([seg(0, 3, "EDSZ")], [seg(0, 3, "EDSZ")])]
+    rows = [
+        row(GOLD, [seg(0, 2, "GHL1"), seg(2, 4, "GHR1"), seg(11, 12, "EDSZ")]),
+        row([seg(0, 3, "EDSZ")], [seg(0, 3, "EDSZ")]),
+    ]
     matrix, labels = confusion(rows)
     assert labels == ["GHL1", "GHR1", "EDR2", "EDSZ", "none"]
     at = lambda g, p: int(matrix[labels.index(g), labels.index(p)])  # noqa: E731
@@ -70,14 +85,19 @@ def test_slot_errors_use_the_best_overlapping_match():
 
 
 def test_breakdown_by_length_and_actions():
-    rows = [row(GOLD, GOLD, success=True, instruction_id="a", tokens=["w"] * 8),
-            row(GOLD, [], instruction_id="b", tokens=["w"] * 25),
-            row(GOLD[:1], [], instruction_id="c", tokens=["w"] * 9),
-            row(GOLD[:1], GOLD[:1], success=True, instruction_id="d", tokens=["w"] * 45)]
+    rows = [
+        row(GOLD, GOLD, success=True, instruction_id="a", tokens=["w"] * 8),
+        row(GOLD, [], instruction_id="b", tokens=["w"] * 25),
+        row(GOLD[:1], [], instruction_id="c", tokens=["w"] * 9),
+        row(GOLD[:1], GOLD[:1], success=True, instruction_id="d", tokens=["w"] * 45),
+    ]
     other = {r["instruction_id"]: {**r, "success": True} for r in rows}
     t = breakdown(rows, other, "length", "x", "y")
-    assert t.rows == (("1-10 tokens", "2", "50.0", "100.0"), ("21-30 tokens", "1", "0.0", "100.0"),
-                      ("41+ tokens", "1", "100.0", "100.0"))
+    assert t.rows == (
+        ("1-10 tokens", "2", "50.0", "100.0"),
+        ("21-30 tokens", "1", "0.0", "100.0"),
+        ("41+ tokens", "1", "100.0", "100.0"),
+    )
     t = breakdown(rows, other, "actions", "x", "y")
     assert [r[:3] for r in t.rows] == [("1 action(s)", "2", "50.0"), ("2 action(s)", "2", "50.0")]
     assert length_bin(41) == "41+ tokens" and length_bin(10) == "1-10 tokens"
@@ -90,8 +110,21 @@ def run_folder(tmp_path_factory):
 
 def test_cli_report_errors_from_results(run_folder, tmp_path, capsys):
     out = tmp_path / "errors"
-    code = main(["report", "errors", str(run_folder / "results.parquet"), "--system", "fs-backend",
-                 "--against", "heuristic", "--out", str(out), "--limit", "2"])
+    code = main(
+        [
+            "report",
+            "errors",
+            str(run_folder / "results.parquet"),
+            "--system",
+            "fs-backend",
+            "--against",
+            "heuristic",
+            "--out",
+            str(out),
+            "--limit",
+            "2",
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     md = (out / "errors.md").read_text()
     html = (out / "errors.html").read_text()
@@ -111,15 +144,20 @@ def test_cli_report_errors_from_results(run_folder, tmp_path, capsys):
     assert md.count("\nText: ") == shown
     assert "data:image/png;base64," in html and "<pre>" in html and "src='http" not in html
     failed = sum(not v for v in ours.values())
-    causes_rows = [line for line in md.splitlines() if line.startswith(("| segmentation", "| one ", "| several", "| frames right"))]
+    causes_rows = [
+        line for line in md.splitlines() if line.startswith(("| segmentation", "| one ", "| several", "| frames right"))
+    ]
     assert sum(int(line.split("|")[2]) for line in causes_rows) == failed  # one cause per failed instruction
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--system", "crf"], "--system crf: not in the results"),
-    (["--against", "fs-backend"], "both fs-backend"),
-    (["--partition", "weird"], "--partition weird"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--system", "crf"], "--system crf: not in the results"),
+        (["--against", "fs-backend"], "both fs-backend"),
+        (["--partition", "weird"], "--partition weird"),
+    ],
+)
 def test_cli_report_errors_user_errors(run_folder, tmp_path, capsys, argv, message):
     code = main(["report", "errors", str(run_folder), "--out", str(tmp_path / "e"), "--against", "heuristic", *argv])
     err = capsys.readouterr().err

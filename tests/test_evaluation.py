@@ -1,5 +1,6 @@
 """The cross-validation runner: one row per (partition, fold, system, instruction), reproducible
 whatever --jobs is, self-contained results files that refuse foreign input."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -7,15 +8,22 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from wayframe.corpus.datasets.dataset import save_dataset
-from wayframe.corpus.world.simulator import Simulator
-from wayframe.model.evaluation.runs import (
-    RESULTS, EvalConfig, evaluate, plan_jobs, pose_of, read_results, segments_of, training_subset, write_run,
-)
-from wayframe.model.evaluation.partitions import assign_folds
-from wayframe.schema.errors import WayframeError
 from tests.test_evaluation_helpers import small_dataset, small_run, written_run
 from wayframe.cli import main
+from wayframe.corpus.datasets.dataset import save_dataset
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.evaluation.partitions import assign_folds
+from wayframe.model.evaluation.runs import (
+    RESULTS,
+    EvalConfig,
+    evaluate,
+    plan_jobs,
+    pose_of,
+    read_results,
+    segments_of,
+    training_subset,
+)
+from wayframe.schema.errors import WayframeError
 
 TIMES = ("decode_seconds", "train_seconds")
 
@@ -63,16 +71,24 @@ def test_backend_predictions_are_always_feasible():
 
 def test_figures_identical_whatever_jobs_is():
     ds = small_dataset(48)
-    config = EvalConfig(("heuristic", "perceptron"), ("mixed", "giver"), folds=4, seed=3, epochs=1,
-                        learning_fractions=(0.5,))
+    config = EvalConfig(
+        ("heuristic", "perceptron"), ("mixed", "giver"), folds=4, seed=3, epochs=1, learning_fractions=(0.5,)
+    )
     one = evaluate(ds, config, jobs=1)
     two = evaluate(ds, config, jobs=2)
     assert _figures(one.results).equals(_figures(two.results))
     assert _figures(one.learning).equals(_figures(two.learning))
     other_seed = evaluate(ds, EvalConfig(("perceptron",), ("mixed",), epochs=1, seed=4), jobs=1)
     assert not _figures(other_seed.results).equals(
-        _figures(one.results.filter(pa.compute.and_(pa.compute.equal(one.results["system"], "perceptron"),
-                                                    pa.compute.equal(one.results["partition"], "mixed")))))
+        _figures(
+            one.results.filter(
+                pa.compute.and_(
+                    pa.compute.equal(one.results["system"], "perceptron"),
+                    pa.compute.equal(one.results["partition"], "mixed"),
+                )
+            )
+        )
+    )
 
 
 def test_learning_curve_uses_nested_growing_training_sets():
@@ -144,8 +160,23 @@ def tiny_dataset_folder(tmp_path_factory):
 
 def test_cli_evaluate_writes_results_and_reports(tiny_dataset_folder, tmp_path, capsys):
     out = tmp_path / "report"
-    code = main(["evaluate", "--dataset", str(tiny_dataset_folder), "--systems", "heuristic,perceptron",
-                 "--partitions", "mixed,start", "--epochs", "1", "--out", str(out), "--compare", "heuristic:perceptron"])
+    code = main(
+        [
+            "evaluate",
+            "--dataset",
+            str(tiny_dataset_folder),
+            "--systems",
+            "heuristic,perceptron",
+            "--partitions",
+            "mixed,start",
+            "--epochs",
+            "1",
+            "--out",
+            str(out),
+            "--compare",
+            "heuristic:perceptron",
+        ]
+    )
     assert code == 0
     printed = capsys.readouterr().out
     assert "Mixed partition" in printed and "Start position partition" in printed and "perceptron" in printed
@@ -159,12 +190,15 @@ def test_cli_evaluate_writes_results_and_reports(tiny_dataset_folder, tmp_path, 
     assert "heuristic → perceptron" in md and "--systems heuristic,perceptron" in md
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--systems", "heuristic,bogus"], "bogus"),
-    (["--partitions", "mixed,areas"], "areas"),
-    (["--compare", "crf-fs"], "A:B"),
-    (["--jobs", "0"], "--jobs 0"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--systems", "heuristic,bogus"], "bogus"),
+        (["--partitions", "mixed,areas"], "areas"),
+        (["--compare", "crf-fs"], "A:B"),
+        (["--jobs", "0"], "--jobs 0"),
+    ],
+)
 def test_cli_evaluate_user_errors(tiny_dataset_folder, tmp_path, capsys, argv, message):
     code = main(["evaluate", "--dataset", str(tiny_dataset_folder), "--out", str(tmp_path / "o"), *argv])
     err = capsys.readouterr().err
@@ -186,8 +220,9 @@ def test_cli_evaluate_on_a_version_records_its_spec_and_version_hash(tiny_datase
     monkeypatch.setenv("WAYFRAME_EXPORTS", str(tmp_path / "exports"))
     export_version(tiny_dataset_folder, name="tiny")
     out = tmp_path / "report"
-    code = main(["evaluate", "--dataset", "tiny@v1", "--systems", "heuristic", "--partitions", "mixed",
-                 "--out", str(out)])
+    code = main(
+        ["evaluate", "--dataset", "tiny@v1", "--systems", "heuristic", "--partitions", "mixed", "--out", str(out)]
+    )
     assert code == 0
     info = read_results(out).info
     manifest_hash = version_info("tiny@v1")["content_hash"]

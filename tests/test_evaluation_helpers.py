@@ -1,15 +1,16 @@
 """A small real cross-validation run on a slice of the bundled corpus, shared by the evaluation,
 report and error-analysis tests (cached per test session)."""
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from wayframe.corpus.datasets.dataset import Dataset, load_dataset
 from wayframe.model.evaluation.runs import EvalConfig, EvalResult, evaluate, write_run
 
 
-@lru_cache(maxsize=None)
+@cache
 def small_dataset(n: int = 96) -> Dataset:
     """The first `n` instructions of the bundled corpus with their annotations and maps."""
     ds = load_dataset()
@@ -18,10 +19,12 @@ def small_dataset(n: int = 96) -> Dataset:
     return Dataset(keep, [a for a in ds.annotations if a.instruction_id in ids], ds.maps)
 
 
-@lru_cache(maxsize=None)
-def small_run(systems: tuple[str, ...] = ("heuristic", "perceptron", "fs-backend"),
-              partitions: tuple[str, ...] = ("mixed", "giver", "start"),
-              fractions: tuple[float, ...] = (0.25,)) -> EvalResult:
+@cache
+def small_run(
+    systems: tuple[str, ...] = ("heuristic", "perceptron", "fs-backend"),
+    partitions: tuple[str, ...] = ("mixed", "giver", "start"),
+    fractions: tuple[float, ...] = (0.25,),
+) -> EvalResult:
     """Cross-validate a few systems (two perceptron epochs) on `small_dataset()`, with a 25% learning-curve point."""
     config = EvalConfig(systems, partitions, folds=4, seed=0, epochs=2, learning_fractions=fractions)
     return evaluate(small_dataset(), config, jobs=1)

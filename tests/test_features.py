@@ -1,4 +1,5 @@
 """Token features and the vocabulary."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -12,8 +13,20 @@ def test_feature_families_of_one_token() -> None:
     feats = token_features(tokens)
     assert len(feats) == len(tokens)
     f = feats[5]  # 2nd
-    for expected in ["bias", "w=2nd", "lw=2nd", "shape=dx", "pre1=2", "suf2=nd", "lw[-1]=the",
-                     "lw[+1]=door", "lw[-2]=take", "kw=ord:2", "kw[+1]=ent:door", "kwin=verb:take"]:
+    for expected in [
+        "bias",
+        "w=2nd",
+        "lw=2nd",
+        "shape=dx",
+        "pre1=2",
+        "suf2=nd",
+        "lw[-1]=the",
+        "lw[+1]=door",
+        "lw[-2]=take",
+        "kw=ord:2",
+        "kw[+1]=ent:door",
+        "kwin=verb:take",
+    ]:
         assert expected in f, expected
     assert "after_period" in feats[3] and "before_period" in feats[1]
     assert "BOS" in feats[0] and "EOS" in feats[-1] and "BOS" not in feats[1]
@@ -48,7 +61,8 @@ def test_vocabulary_min_count_and_bad_input() -> None:
         Vocabulary.from_json({"a": 1})
 
 
-from hypothesis import given, settings, strategies as st  # noqa: E402
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st
 
 _WORDS = ["left", "Right", "the", "2nd", "door", "hall", "end", ".", ",", "then", "Room", "x"]
 

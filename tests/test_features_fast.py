@@ -1,12 +1,13 @@
 """`Vocabulary.encode_tokens` (cached ids) must give exactly the CSR of `encode(token_features(...))`."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 from wayframe.corpus.datasets.dataset import load_dataset
-from wayframe.model.io.default_model import default_model
 from wayframe.model.features.tokens import Vocabulary, token_features
+from wayframe.model.io.default_model import default_model
 
 
 def _same(vocab: Vocabulary, tokens: list[str]) -> None:

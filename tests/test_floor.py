@@ -1,4 +1,5 @@
 """wayframe.corpus.world.floor: graph convention queries, validation of every problem kind, JSON and Parquet IO."""
+
 from __future__ import annotations
 
 import json
@@ -101,7 +102,11 @@ CASES = {
     "missing kind": (_drop("E2", "kind"), "node 'E2'", "missing field 'kind'"),
     "unknown edge kind": (_edge_kind("J0", "D1", "ramp"), "edge 'J0'-'D1'", "unknown edge kind 'ramp'"),
     "hall edge to a room": (_edge_kind("D1", "R1", "hall"), "edge 'D1'-'R1'", "hall edge touches room 'R1'"),
-    "doorway not door-room": (_doorway_between_halls, "edge 'J0'-'D1'", "doorway edge must join a door and a room, not junction and door"),
+    "doorway not door-room": (
+        _doorway_between_halls,
+        "edge 'J0'-'D1'",
+        "doorway edge must join a door and a room, not junction and door",
+    ),
     "room without label": (_set("R1", label=""), "node 'R1'", "room without a label"),
     "missing area": (_drop("D1", "area"), "node 'D1'", "missing field 'area'"),
 }
@@ -245,7 +250,9 @@ def test_parquet_null_coordinate_is_reported_by_row(tmp_path: Path) -> None:
     xs = table.column("x").to_pylist()
     xs[1] = None
     loose = pa.schema([f.with_nullable(True) for f in table.schema], metadata=table.schema.metadata)
-    pq.write_table(table.set_column(table.schema.get_field_index("x"), "x", pa.array(xs)).cast(loose), folder / "nodes.parquet")
+    pq.write_table(
+        table.set_column(table.schema.get_field_index("x"), "x", pa.array(xs)).cast(loose), folder / "nodes.parquet"
+    )
     with pytest.raises(ValidationError) as info:
         load_map(folder)
     assert any("node 'D1'" in str(p) and "missing coordinate 'x'" in str(p) for p in info.value.problems)

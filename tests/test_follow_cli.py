@@ -1,12 +1,13 @@
 """`wayframe follow` on the default floor with a model file, and its user errors."""
+
 from __future__ import annotations
 
 import pytest
 
-from wayframe.model.io.modelfile import save_model
-from wayframe.model.systems.registry import train_system
 from tests.test_systems_toydata import toy_examples, toy_map
 from wayframe.cli import main
+from wayframe.model.io.modelfile import save_model
+from wayframe.model.systems.registry import train_system
 
 
 @pytest.fixture(scope="module")
@@ -21,8 +22,9 @@ def models(tmp_path_factory):
 
 
 def test_follows_to_a_room_on_the_default_floor(models, capsys) -> None:
-    code = main(["follow", "head straight and take the second door on the left",
-                 "--model", str(models["perceptron-backend"])])
+    code = main(
+        ["follow", "head straight and take the second door on the left", "--model", str(models["perceptron-backend"])]
+    )
     out = capsys.readouterr().out
     assert code == 0
     assert "from J6@0 (default start" in out
@@ -33,8 +35,17 @@ def test_follows_to_a_room_on_the_default_floor(models, capsys) -> None:
 
 
 def test_says_where_following_fails_and_why(models, capsys) -> None:
-    code = main(["follow", "take the third door on the right", "--pose", "J2@90", "--no-map",
-                 "--model", str(models["perceptron"])])
+    code = main(
+        [
+            "follow",
+            "take the third door on the right",
+            "--pose",
+            "J2@90",
+            "--no-map",
+            "--model",
+            str(models["perceptron"]),
+        ]
+    )
     out = capsys.readouterr().out
     assert code == 1
     assert "EDR3" in out
@@ -43,8 +54,19 @@ def test_says_where_following_fails_and_why(models, capsys) -> None:
 
 
 def test_backend_model_avoids_the_infeasible_reading(models, capsys) -> None:
-    code = main(["follow", "take the third door on the right", "--pose", "J2@90", "--no-map", "-k", "3",
-                 "--model", str(models["perceptron-backend"])])
+    code = main(
+        [
+            "follow",
+            "take the third door on the right",
+            "--pose",
+            "J2@90",
+            "--no-map",
+            "-k",
+            "3",
+            "--model",
+            str(models["perceptron-backend"]),
+        ]
+    )
     out = capsys.readouterr().out
     assert code == 0 and "destination: room" in out
     lines = [l for l in out.splitlines() if l.lstrip()[:2] in ("1.", "2.", "3.")]
@@ -54,16 +76,19 @@ def test_backend_model_avoids_the_infeasible_reading(models, capsys) -> None:
     assert all("-> room" in l and "fails" not in l for l in lines)  # every alternative is feasible
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["turn left", "--pose", "J6"], "expected NODE@HEADING"),
-    (["turn left", "--pose", "NOPE@0"], "has no node 'NOPE'"),
-    (["turn left", "--pose", "R205@0"], "is a room"),
-    (["turn left", "-k", "9"], "-k 9"),
-    (["   "], "empty"),
-    (["turn left", "--map", "/nonexistent.json"], "--pose"),
-    (["turn left", "--model", "/nonexistent.npz"], "no such model file"),
-    (["turn left", "--system", "svm"], "unknown"),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["turn left", "--pose", "J6"], "expected NODE@HEADING"),
+        (["turn left", "--pose", "NOPE@0"], "has no node 'NOPE'"),
+        (["turn left", "--pose", "R205@0"], "is a room"),
+        (["turn left", "-k", "9"], "-k 9"),
+        (["   "], "empty"),
+        (["turn left", "--map", "/nonexistent.json"], "--pose"),
+        (["turn left", "--model", "/nonexistent.npz"], "no such model file"),
+        (["turn left", "--system", "svm"], "unknown"),
+    ],
+)
 def test_user_errors(argv, words, models, capsys) -> None:
     full = ["follow", *argv]
     if "--model" not in argv and "--system" not in argv:

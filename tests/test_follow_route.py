@@ -1,4 +1,5 @@
 """FollowResult.route: the walked nodes that the CLI, the UI and the error report draw."""
+
 from wayframe.corpus.world.floor import default_map
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.schema.frames import Frame

@@ -1,17 +1,18 @@
 """fs / fs-backend (and the shared segment-model machinery): training, O text, valid frames only,
 online learning, arrays round trip."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from tests.segment_helpers import HAND_START, hand_examples, hand_floor, random_model
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.systems.frame_segment import FILLER_COLUMNS, N_COLUMNS, FrameSegmentModel
 from wayframe.model.systems.segment_model import segments_to_items
 from wayframe.model.systems.semimarkov import SemiMarkovModel
 from wayframe.schema.frames import VALID_FRAMES, Frame
 from wayframe.schema.segments import Segment
-from tests.segment_helpers import HAND_START, hand_examples, hand_floor, random_model
 
 MAPS = {"hand": hand_floor()}
 SIM = Simulator(MAPS["hand"])
@@ -63,6 +64,7 @@ def test_arrays_round_trip_gives_identical_predictions(trained, cls, backend):
     arrays, meta = model.to_arrays()
     assert all(isinstance(v, np.ndarray) and v.dtype != object for v in arrays.values())
     import json
+
     meta = json.loads(json.dumps(meta))
     back = cls.from_arrays(arrays, meta)
     assert back.system == model.system and back.max_len == model.max_len

@@ -1,5 +1,6 @@
-from hypothesis import given, strategies as st
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from wayframe.schema.errors import BIOError, FrameError
 from wayframe.schema.frames import PAPER_FRAMES, VALID_FRAMES, Frame, complete, is_valid

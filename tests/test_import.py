@@ -1,4 +1,5 @@
 """`corpus import`: strict and skip-bad imports, rejects files, workspace checks, streaming memory."""
+
 from __future__ import annotations
 
 import io
@@ -7,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from wayframe.corpus.formats.conll import write_conll
+from tests.test_versions_helpers import make_dataset, write_dataset
 from wayframe.corpus.datasets.dataset import load_dataset
+from wayframe.corpus.formats.conll import write_conll
 from wayframe.corpus.formats.importing import import_file
 from wayframe.schema.errors import ValidationError, WayframeError
-from tests.test_versions_helpers import make_dataset, write_dataset
 
 GOOD_BLOCK = "# id = {id}\n# start = J2@0\n# annotator = alice\nTurn\tB-GHR1\nright\tI-GHR1\n.\tO\n\n"
 BAD_BLOCK = "# id = {id}\n# start = J2@0\ngo\tO\nleft\tI-GHL1\n\n"
@@ -41,8 +42,15 @@ def test_import_into_a_new_workspace(tmp_path: Path) -> None:
 def test_strict_import_reports_every_bad_record_and_changes_nothing(tmp_path: Path) -> None:
     ws = write_dataset(tmp_path / "ws", make_dataset(4))
     before = snapshot(ws)
-    src = conll_file(tmp_path, [GOOD_BLOCK.format(id="n1"), BAD_BLOCK.format(id="n2"), GOOD_BLOCK.format(id="i0001"),
-                                BAD_BLOCK.format(id="n4")])
+    src = conll_file(
+        tmp_path,
+        [
+            GOOD_BLOCK.format(id="n1"),
+            BAD_BLOCK.format(id="n2"),
+            GOOD_BLOCK.format(id="i0001"),
+            BAD_BLOCK.format(id="n4"),
+        ],
+    )
     seen = []
     with pytest.raises(ValidationError) as err:
         import_file(src, ws, report=seen.append)

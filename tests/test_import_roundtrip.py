@@ -1,4 +1,5 @@
 """Whole datasets survive export to CoNLL / JSONL and import back: the content hash is unchanged."""
+
 from __future__ import annotations
 
 import tempfile
@@ -8,18 +9,22 @@ from pathlib import Path
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.test_versions_helpers import make_dataset
 from wayframe.corpus.datasets.dataset import Dataset, load_dataset, save_dataset
 from wayframe.corpus.formats.exporting import convert
 from wayframe.corpus.formats.importing import import_file
-from tests.test_versions_helpers import make_dataset
 
 _notes = st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=10)
 
 
 @st.composite
 def corpora(draw: st.DrawFn) -> Dataset:
-    ds = make_dataset(draw(st.integers(1, 6)), draw(st.sampled_from([("alice",), ("alice", "bob"), ("a", "b", "c")])),
-                      seed=draw(st.integers(0, 10**6)), disagree=draw(st.sampled_from([0.0, 0.5, 1.0])))
+    ds = make_dataset(
+        draw(st.integers(1, 6)),
+        draw(st.sampled_from([("alice",), ("alice", "bob"), ("a", "b", "c")])),
+        seed=draw(st.integers(0, 10**6)),
+        disagree=draw(st.sampled_from([0.0, 0.5, 1.0])),
+    )
     anns = []
     for a in ds.annotations:
         status = "done" if a.gold else draw(st.sampled_from(["done", "flagged", "skipped"]))

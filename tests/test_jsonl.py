@@ -1,4 +1,5 @@
 """JSON Lines and raw-text records: offsets in tokens or characters, defaults, every problem named."""
+
 from __future__ import annotations
 
 import io
@@ -17,9 +18,18 @@ def one(line: dict | str) -> Record | Rejected:
 
 
 def test_character_offsets_become_token_spans() -> None:
-    rec = one({"id": "a", "text": "Go left, then the door.", "start": "J2@0", "annotator": "al",
-               "segments": [{"char_start": 0, "char_end": 7, "frame": "GHL1"},
-                            {"char_start": 9, "char_end": 22, "frame": "EDSZ"}]})
+    rec = one(
+        {
+            "id": "a",
+            "text": "Go left, then the door.",
+            "start": "J2@0",
+            "annotator": "al",
+            "segments": [
+                {"char_start": 0, "char_end": 7, "frame": "GHL1"},
+                {"char_start": 9, "char_end": 22, "frame": "EDSZ"},
+            ],
+        }
+    )
     assert isinstance(rec, Record)
     (ann,) = rec.annotations
     assert ann.annotator == "al" and not ann.gold
@@ -27,9 +37,22 @@ def test_character_offsets_become_token_spans() -> None:
 
 
 def test_token_offsets_and_given_tokens() -> None:
-    rec = one({"id": "a", "text": "go  left", "tokens": ["go", "left"], "start": "J2@0",
-               "annotations": [{"annotator": "bo", "segments": [[0, 2, "ghl1"]], "gold": True,
-                                "created": "2026-12-01T10:00:00.123+01:00"}]})
+    rec = one(
+        {
+            "id": "a",
+            "text": "go  left",
+            "tokens": ["go", "left"],
+            "start": "J2@0",
+            "annotations": [
+                {
+                    "annotator": "bo",
+                    "segments": [[0, 2, "ghl1"]],
+                    "gold": True,
+                    "created": "2026-12-01T10:00:00.123+01:00",
+                }
+            ],
+        }
+    )
     assert isinstance(rec, Record)
     assert [(t.start, t.end) for t in rec.instruction.tokens] == [(0, 2), (4, 8)]
     (ann,) = rec.annotations
@@ -41,8 +64,13 @@ def test_every_field_problem_is_listed_with_line_and_field() -> None:
     bad = one({"id": "", "text": 5, "start": "J2", "colour": 1, "goal": ""})
     assert isinstance(bad, Rejected)
     text = "\n".join(str(p) for p in bad.problems)
-    for piece in ("in.jsonl line 1: unknown key(s) colour", "field id: is empty", "field text: must be a string",
-                  "field goal", "field start"):
+    for piece in (
+        "in.jsonl line 1: unknown key(s) colour",
+        "field id: is empty",
+        "field text: must be a string",
+        "field goal",
+        "field start",
+    ):
         assert piece in text, text
 
 
@@ -58,8 +86,15 @@ def test_segment_problems() -> None:
         bad = one({**base, "segments": segments})
         assert isinstance(bad, Rejected), expected
         assert expected in str(bad.problems[0]), (expected, bad.problems)
-    two_gold = one({**base, "annotations": [{"annotator": "a", "segments": [], "gold": True},
-                                            {"annotator": "b", "segments": [], "gold": True}]})
+    two_gold = one(
+        {
+            **base,
+            "annotations": [
+                {"annotator": "a", "segments": [], "gold": True},
+                {"annotator": "b", "segments": [], "gold": True},
+            ],
+        }
+    )
     assert isinstance(two_gold, Rejected) and "more than one" in str(two_gold.problems[0])
 
 
@@ -91,6 +126,9 @@ def test_raw_csv_header_must_be_known() -> None:
 
 
 def test_raw_jsonl_gets_ids() -> None:
-    items = list(read_raw_jsonl(io.StringIO('{"text": "go", "start": "J2@0"}\n{"id": "x", "text": "in", "start": "J2@0"}\n'),
-                                "new.jsonl"))
+    items = list(
+        read_raw_jsonl(
+            io.StringIO('{"text": "go", "start": "J2@0"}\n{"id": "x", "text": "in", "start": "J2@0"}\n'), "new.jsonl"
+        )
+    )
     assert [i.instruction.id for i in items] == ["new-000001", "x"]

@@ -1,4 +1,5 @@
 """Linear-chain decoders against brute-force enumeration of every tag sequence."""
+
 from __future__ import annotations
 
 import itertools
@@ -7,7 +8,14 @@ import numpy as np
 import pytest
 
 from wayframe.model.decode.chain import (
-    N_FRAMES, N_TAGS, TAG_FRAME, TAG_KIND, decode, decode_backend, emissions, path_score,
+    N_FRAMES,
+    N_TAGS,
+    TAG_FRAME,
+    TAG_KIND,
+    decode,
+    decode_backend,
+    emissions,
+    path_score,
 )
 
 

@@ -5,6 +5,7 @@ Unlike `test_linear_chain.py` (the decoders on raw arrays and random pose tables
 through `predict` (features, emissions, the label mask, the simulator's pose graph), and the
 brute force decides feasibility with `Simulator.follow` itself, not with the pose table.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -12,15 +13,15 @@ import itertools
 import numpy as np
 import pytest
 
+from tests.segment_helpers import LEXICON, START, random_floor
 from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, ids_to_tags
+from wayframe.model.features.tokens import Vocabulary, token_features
 from wayframe.model.systems.chain_perceptron import ChainPerceptron, weight_dim
 from wayframe.model.systems.crf import CRFModel
-from wayframe.model.features.tokens import Vocabulary, token_features
-from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, ids_to_tags
 from wayframe.model.systems.perceptron import PerceptronState
 from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.segments import bio_to_segments
-from tests.segment_helpers import LEXICON, START, random_floor
 
 VOCAB = Vocabulary.fit([token_features(list(LEXICON))])
 
@@ -29,7 +30,7 @@ def _brute(scorer: ChainScorer, words: list[str], sim: Simulator, backend: bool)
     """Every well-formed tag sequence over the allowed tags (feasible on the map if `backend`),
     scored from the weights directly: (score, segments) best first."""
     indptr, indices = VOCAB.encode(token_features(words))
-    emit = np.array([scorer.state[indices[indptr[i]:indptr[i + 1]]].sum(axis=0) for i in range(len(words))])
+    emit = np.array([scorer.state[indices[indptr[i] : indptr[i + 1]]].sum(axis=0) for i in range(len(words))])
     allowed = np.flatnonzero(scorer.labels)
     feasible: dict[tuple, bool] = {}
     out = []
@@ -85,7 +86,7 @@ def test_system_kbest_equals_brute_force(seed: int, kind: str, backend: bool) ->
     truth = _brute(scorer, words, sim, backend)
     got = model.predict(words, START, sim, k)
     assert len(got) == min(k, len(truth))
-    np.testing.assert_allclose([a.score for a in got], [s for s, _ in truth[:len(got)]], atol=1e-9)
+    np.testing.assert_allclose([a.score for a in got], [s for s, _ in truth[: len(got)]], atol=1e-9)
     assert len({a.segments for a in got}) == len(got), "k-best analyses are distinct"
     scores = dict((segs, s) for s, segs in truth)
     for a in got:

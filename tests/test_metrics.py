@@ -1,4 +1,5 @@
 """Measures on hand-made cases, and exact match against seqeval (strict IOB2) on real outputs."""
+
 from __future__ import annotations
 
 import pytest
@@ -7,14 +8,20 @@ from hypothesis import strategies as st
 from seqeval.metrics import f1_score, precision_score, recall_score
 from seqeval.scheme import IOB2
 
+from tests.test_evaluation_helpers import small_dataset, small_run
 from wayframe.corpus.world.simulator import Simulator
-from wayframe.model.evaluation.runs import segments_of
 from wayframe.model.evaluation.metrics import (
-    Counts, exact_counts, follow_through, overlap_counts, per_frame_counts, pooled_per_frame, total,
+    Counts,
+    exact_counts,
+    follow_through,
+    overlap_counts,
+    per_frame_counts,
+    pooled_per_frame,
+    total,
 )
+from wayframe.model.evaluation.runs import segments_of
 from wayframe.schema.frames import VALID_FRAMES, Frame
 from wayframe.schema.segments import Segment, segments_to_bio
-from tests.test_evaluation_helpers import small_dataset, small_run
 
 F = Frame.parse
 

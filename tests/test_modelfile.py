@@ -1,4 +1,5 @@
 """Model files: every system reloads to identical predictions; bad files are refused clearly."""
+
 from __future__ import annotations
 
 import io
@@ -8,13 +9,13 @@ import zipfile
 import numpy as np
 import pytest
 
+from tests.test_systems_toydata import START, toy_examples, toy_map
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.io.modelfile import META_KEY, TrainingInfo, load_model, read_model, save_model
 from wayframe.model.systems.registry import SYSTEMS, train_system
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.frames import Frame
 from wayframe.schema.segments import Segment
-from tests.test_systems_toydata import START, toy_examples, toy_map
 
 MAPS = {"toy": toy_map()}
 
@@ -75,6 +76,7 @@ def _meta_change(fn):
         meta = json.loads(entries[META_KEY].tobytes())
         fn(meta)
         entries[META_KEY] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+
     return change
 
 
@@ -110,21 +112,24 @@ def test_refuses_a_flipped_byte(tmp_path, perceptron_file) -> None:
     _expect_refused(tmp_path / "flip.npz")
 
 
-@pytest.mark.parametrize("change, words", [
-    (_meta_change(lambda m: m.update(format="other")), ["not a Wayframe model file"]),
-    (_meta_change(lambda m: m.update(format_version=99)), ["newer Wayframe"]),
-    (_meta_change(lambda m: m.update(system="svm")), ["unknown system 'svm'"]),
-    (_meta_change(lambda m: m.update(system="crf")), ["do not make a crf model"]),
-    (_meta_change(lambda m: m.update(feature_version=0)), ["retrain"]),
-    (_meta_change(lambda m: m.update(training={"size": "many"})), ["training metadata"]),
-    (_meta_change(lambda m: m.pop("wayframe_version")), ["wayframe_version"]),
-    (_meta_change(lambda m: m["model"].update(vocabulary=m["model"]["vocabulary"][:-1])), ["perceptron"]),
-    (lambda e: e.update({"array.w": e["array.w"] + 1.0}), ["checksum"]),
-    (lambda e: e.pop("array.u"), ["missing or unexpected"]),
-    (lambda e: e.update({"array.w": e["array.w"][:-1]}), ["array 'w'"]),
-    (lambda e: e.update({"sneaky": np.zeros(1)}), ["unexpected"]),
-    (lambda e: e.update({META_KEY: np.frombuffer(b"{not json", dtype=np.uint8)}), ["corrupt metadata"]),
-])
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        (_meta_change(lambda m: m.update(format="other")), ["not a Wayframe model file"]),
+        (_meta_change(lambda m: m.update(format_version=99)), ["newer Wayframe"]),
+        (_meta_change(lambda m: m.update(system="svm")), ["unknown system 'svm'"]),
+        (_meta_change(lambda m: m.update(system="crf")), ["do not make a crf model"]),
+        (_meta_change(lambda m: m.update(feature_version=0)), ["retrain"]),
+        (_meta_change(lambda m: m.update(training={"size": "many"})), ["training metadata"]),
+        (_meta_change(lambda m: m.pop("wayframe_version")), ["wayframe_version"]),
+        (_meta_change(lambda m: m["model"].update(vocabulary=m["model"]["vocabulary"][:-1])), ["perceptron"]),
+        (lambda e: e.update({"array.w": e["array.w"] + 1.0}), ["checksum"]),
+        (lambda e: e.pop("array.u"), ["missing or unexpected"]),
+        (lambda e: e.update({"array.w": e["array.w"][:-1]}), ["array 'w'"]),
+        (lambda e: e.update({"sneaky": np.zeros(1)}), ["unexpected"]),
+        (lambda e: e.update({META_KEY: np.frombuffer(b"{not json", dtype=np.uint8)}), ["corrupt metadata"]),
+    ],
+)
 def test_refuses_inconsistent_content(tmp_path, perceptron_file, change, words) -> None:
     bad = tmp_path / "bad.npz"
     _rewrite(perceptron_file, bad, change)

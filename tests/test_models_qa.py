@@ -1,4 +1,5 @@
 """Acceptance-review regressions for issue 3 (models, model files, `wayframe follow`)."""
+
 from __future__ import annotations
 
 import io
@@ -7,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
+from wayframe.cli import main
 from wayframe.model.io.modelfile import read_model
 from wayframe.schema.errors import WayframeError
-from wayframe.cli import main
 
 
 def _refusal(path) -> str:
@@ -29,20 +30,36 @@ def test_a_text_file_is_not_an_archive_and_no_unsafe_advice(tmp_path) -> None:
 
 
 def test_pickled_arrays_are_refused_without_unpickling(tmp_path) -> None:
-    meta = {"format": "wayframe-model", "format_version": 1, "system": "heuristic", "wayframe_version": "0",
-            "feature_version": 1, "training": None, "model": {}, "arrays": {"x": {}}}
+    meta = {
+        "format": "wayframe-model",
+        "format_version": 1,
+        "system": "heuristic",
+        "wayframe_version": "0",
+        "feature_version": 1,
+        "training": None,
+        "model": {},
+        "arrays": {"x": {}},
+    }
     buf = io.BytesIO()
-    np.savez(buf, **{"array.x": np.array([{"a": 1}], dtype=object),
-                     "meta.json": np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)})
+    np.savez(
+        buf,
+        **{
+            "array.x": np.array([{"a": 1}], dtype=object),
+            "meta.json": np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8),
+        },
+    )
     (tmp_path / "pickled.npz").write_bytes(buf.getvalue())
     message = _refusal(tmp_path / "pickled.npz")
     assert "pickled" in message and "allow_pickle" not in message and "trust" not in message
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["--width", "0"], "at least 20x8"),
-    (["--height", "5000"], "at most 1000x1000"),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--width", "0"], "at least 20x8"),
+        (["--height", "5000"], "at most 1000x1000"),
+    ],
+)
 def test_follow_checks_the_map_size_before_any_work(argv, words, capsys) -> None:
     assert main(["follow", "turn left", "--system", "heuristic", *argv]) == 2
     out = capsys.readouterr()
@@ -51,8 +68,8 @@ def test_follow_checks_the_map_size_before_any_work(argv, words, capsys) -> None
 
 
 def test_train_system_refuses_a_negative_seed() -> None:
-    from wayframe.model.systems.registry import train_system
     from tests.test_systems_toydata import toy_examples, toy_map
+    from wayframe.model.systems.registry import train_system
 
     with pytest.raises(WayframeError, match="seed -1 must be a non-negative integer"):
         train_system("perceptron", toy_examples(5, seed=0), {"toy": toy_map()}, seed=-1, epochs=1)

@@ -1,4 +1,5 @@
 """Partitions: each instruction tested exactly once, no giver in two folds, one fold per start area."""
+
 from __future__ import annotations
 
 from collections import Counter

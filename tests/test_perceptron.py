@@ -1,15 +1,22 @@
 """The averaged perceptron: lazy averaging equals explicit averaging; training is deterministic."""
+
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wayframe.model.systems.perceptron import PerceptronState, train_perceptron
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.one_of(st.none(), st.lists(st.tuples(st.integers(0, 4), st.integers(-3, 3)), max_size=4)),
-                min_size=1, max_size=12))
+@given(
+    st.lists(
+        st.one_of(st.none(), st.lists(st.tuples(st.integers(0, 4), st.integers(-3, 3)), max_size=4)),
+        min_size=1,
+        max_size=12,
+    )
+)
 def test_lazy_average_equals_average_of_all_weight_vectors(steps) -> None:
     """`averaged()` is the mean of the weights in force after each example (Algorithm 4.1)."""
     state = PerceptronState.zeros(5)
@@ -78,7 +85,8 @@ def test_training_continues_from_a_saved_state() -> None:
     assert saved.c == first.c
     np.testing.assert_array_equal(saved.averaged(), first.averaged())
     progress: list[tuple[int, int]] = []
-    more = train_perceptron(examples, 12, decode, phi, epochs=1, seed=4, state=saved,
-                            progress=lambda e, m: progress.append((e, m)))
+    more = train_perceptron(
+        examples, 12, decode, phi, epochs=1, seed=4, state=saved, progress=lambda e, m: progress.append((e, m))
+    )
     assert more.c == first.c + len(examples)
     assert progress and progress[0][0] == 1

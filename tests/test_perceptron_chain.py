@@ -1,17 +1,17 @@
 """The linear-chain perceptron systems: training, map-aware training, online learning."""
+
 from __future__ import annotations
 
 import numpy as np
-
-from wayframe.corpus.world.simulator import Simulator
-from wayframe.model.systems.chain_perceptron import ChainPerceptron, chain_phi, split_weights, weight_dim
 import pytest
 
-from wayframe.model.features.tokens import token_features
+from tests.test_systems_toydata import START, toy_examples, toy_map
+from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.decode.chain import emissions, path_score, tags_to_ids
+from wayframe.model.features.tokens import token_features
+from wayframe.model.systems.chain_perceptron import ChainPerceptron, chain_phi, split_weights, weight_dim
 from wayframe.schema.frames import Frame
 from wayframe.schema.segments import Segment, segments_to_bio
-from tests.test_systems_toydata import START, toy_examples, toy_map
 
 MAPS = {"toy": toy_map()}
 
@@ -66,6 +66,7 @@ def _margin(model: ChainPerceptron, tokens, gold, sim) -> float:
 
 def _raw_prediction(model: ChainPerceptron, tokens) -> tuple[int, ...]:
     from wayframe.model.systems.chain_perceptron import _Item
+
     return model._decode_raw(model.state.w, _Item(model.vocabulary.encode(token_features(tokens)), (), None))
 
 

@@ -1,11 +1,14 @@
 """Acceptance fixes to the foundation (issue 2): each test failed before its fix."""
+
 from __future__ import annotations
+
+from datetime import UTC
 
 import pytest
 
+from wayframe.cli import main
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.pose import Pose
-from wayframe.cli import main
 
 
 @pytest.mark.parametrize("text", ["J2@nan", "J2@inf", "J2@-inf", "J2@1e400"])
@@ -22,7 +25,9 @@ def test_pose_refuses_a_nan_heading() -> None:
 def test_map_show_with_a_nan_heading_is_one_line_error(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["map", "show", "--pose", "J2@nan"]) == 2
     err = capsys.readouterr().err
-    assert err.strip().splitlines() == ["wayframe: error: pose 'J2@nan': heading 'nan' is not a finite number of degrees"]
+    assert err.strip().splitlines() == [
+        "wayframe: error: pose 'J2@nan': heading 'nan' is not a finite number of degrees"
+    ]
 
 
 def test_corpus_validate_without_a_path_checks_the_bundled_corpus(capsys: pytest.CaptureFixture[str]) -> None:
@@ -96,7 +101,9 @@ def test_a_failed_save_leaves_the_old_dataset_whole(tmp_path, monkeypatch: pytes
         real_fsync(fd)
 
     monkeypatch.setattr(os, "fsync", failing_fsync)
-    with pytest.raises(WayframeError, match=r"dataset not saved \(the old files are untouched\): No space left on device"):
+    with pytest.raises(
+        WayframeError, match=r"dataset not saved \(the old files are untouched\): No space left on device"
+    ):
         save_dataset(smaller, folder)
     monkeypatch.setattr(os, "fsync", real_fsync)
     after = {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
@@ -105,14 +112,14 @@ def test_a_failed_save_leaves_the_old_dataset_whole(tmp_path, monkeypatch: pytes
 
 
 def test_annotation_frames_are_in_text_order_however_segments_were_given() -> None:
-    from datetime import datetime, timezone
+    from datetime import datetime
 
     from wayframe.corpus.datasets.dataset import Annotation
     from wayframe.schema.frames import Frame
     from wayframe.schema.segments import Segment
 
     later, first = Segment(3, 5, Frame.parse("EDL2")), Segment(0, 2, Frame.parse("GHR1"))
-    ann = Annotation("i1", "alice", (later, first), datetime(2026, 1, 1, tzinfo=timezone.utc), gold=False)
+    ann = Annotation("i1", "alice", (later, first), datetime(2026, 1, 1, tzinfo=UTC), gold=False)
     assert [str(f) for f in ann.frames] == ["GHR1", "EDL2"]
 
 
@@ -145,13 +152,18 @@ def test_two_rooms_with_one_label_are_a_map_problem() -> None:
     g = _floor_copy()
     g.nodes["R102"]["label"] = g.nodes["R101"]["label"]
     problems = [str(p) for p in validate_map(g, "m.json")]
-    assert problems == ["m.json: nodes R101, R102: rooms share the label '101' (a goal named by its room number would be ambiguous)"]
+    assert problems == [
+        "m.json: nodes R101, R102: rooms share the label '101' (a goal named by its room number would be ambiguous)"
+    ]
 
 
-@pytest.mark.parametrize("node, message", [
-    ("R101", "'R101' is a room node; a start pose stands on a hallway"),
-    ("NOPE", "'NOPE' is not a node of this map"),
-])
+@pytest.mark.parametrize(
+    "node, message",
+    [
+        ("R101", "'R101' is a room node; a start pose stands on a hallway"),
+        ("NOPE", "'NOPE' is not a node of this map"),
+    ],
+)
 def test_start_nodes_must_be_hallway_nodes_of_the_map(node: str, message: str) -> None:
     from wayframe.corpus.world.floor import validate_map
 
@@ -170,7 +182,9 @@ def test_stats_without_gold_show_no_actions_per_instruction() -> None:
     assert line.split()[-2:] == ["-", "1.96"]  # not "0.00": nothing is annotated
 
 
-def test_synthesize_into_a_folder_that_cannot_be_created_is_one_line(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_synthesize_into_a_folder_that_cannot_be_created_is_one_line(
+    tmp_path, capsys: pytest.CaptureFixture[str]
+) -> None:
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder")
     assert main(["corpus", "synthesize", "--out", str(blocker / "sub"), "--instructions", "3"]) == 2
@@ -189,17 +203,21 @@ def test_validate_a_misnamed_table_file(tmp_path, capsys: pytest.CaptureFixture[
     shutil.copy(DEFAULT_FOLDER / "instructions.parquet", tmp_path / "my-copy.parquet")
     assert main(["corpus", "validate", str(tmp_path / "edges.parquet")]) == 1
     assert capsys.readouterr().out.splitlines() == [  # one line, not also every map_edges column as missing
-        f"{tmp_path / 'edges.parquet'}: holds a 'instructions' table, expected 'map_edges'"]
+        f"{tmp_path / 'edges.parquet'}: holds a 'instructions' table, expected 'map_edges'"
+    ]
     assert main(["corpus", "validate", str(tmp_path / "my-copy.parquet")]) == 0  # any other name: any table
 
 
 def test_map_show_refuses_a_huge_size_instead_of_filling_memory(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["map", "show", "--width", "1000000"]) == 2
     assert capsys.readouterr().err.strip() == (
-        "wayframe: error: map rendering takes at most 1000x1000 characters, got 1000000x40")
+        "wayframe: error: map rendering takes at most 1000x1000 characters, got 1000000x40"
+    )
 
 
-def test_synthesize_will_not_overwrite_the_bundled_corpus_with_another_config(capsys: pytest.CaptureFixture[str]) -> None:
+def test_synthesize_will_not_overwrite_the_bundled_corpus_with_another_config(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER
 
     before = (DEFAULT_FOLDER / "instructions.parquet").read_bytes()

@@ -1,4 +1,5 @@
 """wayframe.corpus.world.render on a tiny hand-drawn map (exact cells) and on the default floor (size, legibility)."""
+
 from __future__ import annotations
 
 import re

@@ -1,4 +1,5 @@
 """`wayframe map show`: the default floor, following frames, and errors on bad maps or arguments."""
+
 from __future__ import annotations
 
 import json
@@ -6,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from wayframe.corpus.world.floor import default_map, map_to_json
 from wayframe.cli import main
+from wayframe.corpus.world.floor import default_map, map_to_json
 
 
 def test_show_default_floor(capsys: pytest.CaptureFixture[str]) -> None:
@@ -50,7 +51,7 @@ def test_show_invalid_map_prints_every_problem(tmp_path: Path, capsys: pytest.Ca
 
 def test_show_malformed_json_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "broken.json"
-    path.write_text("{\n  \"nodes\": [,]\n}", encoding="utf-8")
+    path.write_text('{\n  "nodes": [,]\n}', encoding="utf-8")
     assert main(["map", "show", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bad JSON at line 2" in err[0] and str(path) in err[0]

@@ -1,5 +1,6 @@
 """The evaluation report: tables recomputed from the rows, the paper's figures beside ours, a
 self-contained HTML page, deterministic output, and `wayframe report build` from results alone."""
+
 from __future__ import annotations
 
 import re
@@ -8,15 +9,23 @@ from itertools import combinations
 import numpy as np
 import pytest
 
-from wayframe.model.evaluation.runs import read_results
-from wayframe.model.evaluation.metrics import exact_counts, overlap_counts, total
-from wayframe.model.reports.evaluation_report import (
-    PAPER_TABLE3, PAPER_TABLE4, build_sections, main_table_text, pct, rows_by, scores, table3, write_evaluation_report,
-)
-from wayframe.model.reports.document import Figure, Table, to_html, to_markdown
-from wayframe.model.evaluation.significance import compare
 from tests.test_evaluation_helpers import small_run, written_run
 from wayframe.cli import main
+from wayframe.model.evaluation.metrics import exact_counts, overlap_counts, total
+from wayframe.model.evaluation.runs import read_results
+from wayframe.model.evaluation.significance import compare
+from wayframe.model.reports.document import Figure, Table, to_html, to_markdown
+from wayframe.model.reports.evaluation_report import (
+    PAPER_TABLE3,
+    PAPER_TABLE4,
+    build_sections,
+    main_table_text,
+    pct,
+    rows_by,
+    scores,
+    table3,
+    write_evaluation_report,
+)
 
 
 @pytest.fixture(scope="module")
@@ -38,6 +47,7 @@ def test_table3_rows_are_the_pooled_figures_with_the_paper_beside(run):
         gold = [[(s["start"], s["end"], s["frame"]) for s in r["gold_segments"]] for r in rows]
         assert len(gold) == 96
         from wayframe.model.evaluation.runs import segments_of
+
         ex = total(exact_counts(segments_of(r["gold_segments"]), segments_of(r["pred_segments"])) for r in rows)
         ov = total(overlap_counts(segments_of(r["gold_segments"]), segments_of(r["pred_segments"])) for r in rows)
         ok = sum(r["success"] for r in rows)
@@ -56,8 +66,15 @@ def test_report_sections_cover_the_issue(run):
     titles = [s.title for s in sections]
     for part in ("Mixed", "giver", "Start position"):
         assert any(part in t and t.startswith("Overall results") for t in titles), part
-    for t in ("Frame-Segment w/ Backend across partitions", "Results by frame", "Significance", "Spread over folds",
-              "Plots", "Learning curve", "Timings"):
+    for t in (
+        "Frame-Segment w/ Backend across partitions",
+        "Results by frame",
+        "Significance",
+        "Spread over folds",
+        "Plots",
+        "Learning curve",
+        "Timings",
+    ):
         assert t in titles
     md = to_markdown("r", sections)
     assert "The corpus is synthetic" in md and "paper's own corpus" in md
@@ -82,7 +99,11 @@ def test_significance_rows_match_the_tests(run):
 
 def test_spread_over_folds(run):
     sc = scores(run.results)
-    sp = [t for t in _tables(build_sections(run.results, run.info)) if t.caption.startswith("Follow-through per test fold, Mixed")][0]
+    sp = [
+        t
+        for t in _tables(build_sections(run.results, run.info))
+        if t.caption.startswith("Follow-through per test fold, Mixed")
+    ][0]
     row = {r[0]: r for r in sp.rows}["perceptron"]
     rates = np.array(sc[("mixed", "perceptron")].fold_rates)
     assert len(rates) == 4
@@ -106,7 +127,11 @@ def test_html_is_self_contained_and_output_is_deterministic(run, tmp_path):
     assert not re.search(r"""(src|href)=['"](?!data:)""", page)  # nothing fetched from elsewhere
     assert "<table>" in page and "The corpus is synthetic" in page
     assert sorted(p.name for p in (tmp_path / "a" / "plots").iterdir()) == [
-        "confusion.png", "follow_through.png", "learning_curve.png", "per_frame_f1.png"]
+        "confusion.png",
+        "follow_through.png",
+        "learning_curve.png",
+        "per_frame_f1.png",
+    ]
 
 
 def test_html_escapes_text():
@@ -127,8 +152,9 @@ def test_main_table_text(run):
 def test_cli_report_build_reproduces_the_report(tmp_path, capsys):
     folder = written_run(tmp_path / "run")
     loaded = read_results(folder)
-    write_evaluation_report(tmp_path / "direct", loaded.table, loaded.info,
-                            learning=read_results(folder / "learning_curve.parquet").table)
+    write_evaluation_report(
+        tmp_path / "direct", loaded.table, loaded.info, learning=read_results(folder / "learning_curve.parquet").table
+    )
     assert main(["report", "build", str(folder), "--out", str(tmp_path / "rebuilt")]) == 0
     assert "Mixed partition" in capsys.readouterr().out
     assert (tmp_path / "rebuilt" / "report.md").read_text() == (tmp_path / "direct" / "report.md").read_text()

@@ -5,22 +5,24 @@ Every structure is enumerated (O tokens and action segments up to the length cap
 for fs-backend only frame sequences feasible on the map from the start pose) and scored by the
 model's own feature vector, w . phi(x, y). The decoder must find the same best and k-best scores.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from tests.segment_helpers import LEXICON, START, enumerate_analyses, random_floor, random_model
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.systems.frame_segment import FrameSegmentModel
 from wayframe.model.systems.semimarkov import SemiMarkovModel
-from tests.segment_helpers import LEXICON, START, enumerate_analyses, random_floor, random_model
 
 
 def check(model, words, sim, succ, k):
     x = model.encode(words)
     w = model.state.w
-    truth = sorted((model.score(w, x, segs) for segs in enumerate_analyses(len(words), model.max_len, succ)),
-                   reverse=True)
+    truth = sorted(
+        (model.score(w, x, segs) for segs in enumerate_analyses(len(words), model.max_len, succ)), reverse=True
+    )
     model._averaged = w  # predict with the raw random weights
     got = model.predict(words, START, sim, k)
     assert len(got) == min(k, len(truth))

@@ -1,4 +1,5 @@
 """The segment decoder kernel against brute-force enumeration of every structure."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,10 +1,10 @@
 """Segment features: the prefix-sum scores equal the sum of each segment's own feature weights."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wayframe.model.features.tokens import Vocabulary, token_features
 from wayframe.model.features.segments import (
     FIXED,
     LENGTH_BUCKETS,
@@ -14,6 +14,7 @@ from wayframe.model.features.segments import (
     segment_inputs,
     segment_scores,
 )
+from wayframe.model.features.tokens import Vocabulary, token_features
 
 WORDS = "Take the second door on the left . Then turn right at the end of the hall".split()
 

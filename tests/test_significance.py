@@ -1,4 +1,5 @@
 """Paired t-test and McNemar's exact test against hand-computed values."""
+
 from __future__ import annotations
 
 import math

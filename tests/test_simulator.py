@@ -1,4 +1,5 @@
 """The simulator (SPEC §3) on small hand-drawn maps: every frame kind and the awkward geometry."""
+
 from __future__ import annotations
 
 import itertools
@@ -7,11 +8,11 @@ import math
 import networkx as nx
 import pytest
 
+from tests.sim_maps import make_map, polar, transformed
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.frames import VALID_FRAMES, Frame
 from wayframe.schema.pose import Pose
-from tests.sim_maps import make_map, polar, transformed
 
 F = Frame.parse
 
@@ -42,8 +43,13 @@ def straight_hall() -> nx.Graph:
 def test_straight_hall_doors_on_both_sides() -> None:
     sim = Simulator(straight_hall())
     assert outcomes(sim, Pose("A", 0)) == {
-        "EDL1": "R1@90", "EDL2": "R2@90", "EDL3": "R3@90", "EDLZ": "R3@90",
-        "EDR1": "R4@270", "EDR2": "R5@270", "EDRZ": "R5@270",
+        "EDL1": "R1@90",
+        "EDL2": "R2@90",
+        "EDL3": "R3@90",
+        "EDLZ": "R3@90",
+        "EDR1": "R4@270",
+        "EDR2": "R5@270",
+        "EDRZ": "R5@270",
         "GHSZ": "B@0",
     }
     assert sim.step(Pose("A", 0), F("EDL2")).path == ("A", "D1", "D2", "R2")
@@ -55,7 +61,11 @@ def test_walking_the_other_way_swaps_sides_and_skips_the_start_node() -> None:
     sim = Simulator(straight_hall())
     # from D4 heading west: D4 itself is not counted; R3, R2, R1 are now on the right
     assert outcomes(sim, Pose("D4", 180)) == {
-        "EDR1": "R3@90", "EDR2": "R2@90", "EDR3": "R1@90", "EDRZ": "R1@90", "GHSZ": "A@180",
+        "EDR1": "R3@90",
+        "EDR2": "R2@90",
+        "EDR3": "R1@90",
+        "EDRZ": "R1@90",
+        "GHSZ": "A@180",
     }
     assert sim.why_infeasible(Pose("D4", 180), F("EDL1")) == "no door on the left along the hall to A"
 
@@ -128,7 +138,11 @@ def test_t_junction_at_the_end() -> None:
     sim = Simulator(make_map({"A": (0, 0), "J": (10, 0), "B": (10, 6), "C": (10, -6)}, ["A-J", "B-J-C"]))
     a = Pose("A", 0)
     assert outcomes(sim, a) == {
-        "GHL1": "J@90", "GHLZ": "J@90", "GHR1": "J@270", "GHRZ": "J@270", "GHSZ": "J@0",
+        "GHL1": "J@90",
+        "GHLZ": "J@90",
+        "GHR1": "J@270",
+        "GHRZ": "J@270",
+        "GHSZ": "J@0",
     }
     w = sim.walk(a)
     assert [n.node for n in w.nodes] == ["J"] and w.stop == "end"
@@ -171,9 +185,9 @@ def test_l_corner_90_ends_the_walk() -> None:
 #  A-------J1                 0 deg
 def test_gentle_bends_are_followed_and_steep_ones_end_the_walk() -> None:
     j1 = (10.0, 0.0)
-    j2 = polar(*j1, 8, 20)        # bend of 20 degrees at J1
-    j3 = polar(*j2, 8, 50)        # bend of exactly 30 degrees at J2
-    c = polar(*j3, 6, 81)         # bend of 31 degrees at J3: not followed, not a side hall either
+    j2 = polar(*j1, 8, 20)  # bend of 20 degrees at J1
+    j3 = polar(*j2, 8, 50)  # bend of exactly 30 degrees at J2
+    c = polar(*j3, 6, 81)  # bend of 31 degrees at J3: not followed, not a side hall either
     sim = Simulator(make_map({"A": (0, 0), "J1": j1, "J2": j2, "J3": j3, "C": c}, ["A-J1-J2-J3-C"]))
     a = Pose("A", 0)
     w = sim.walk(a)
@@ -207,12 +221,22 @@ def test_35_degree_branch_is_neither_continuation_nor_side_hall() -> None:
 #          |
 #          S
 def test_cross_junction() -> None:
-    sim = Simulator(make_map({"W": (0, 0), "X": (10, 0), "E": (20, 0), "N": (10, 6), "S": (10, -6)}, ["W-X-E", "N-X-S"]))
+    sim = Simulator(
+        make_map({"W": (0, 0), "X": (10, 0), "E": (20, 0), "N": (10, 6), "S": (10, -6)}, ["W-X-E", "N-X-S"])
+    )
     assert outcomes(sim, Pose("W", 0)) == {
-        "GHL1": "X@90", "GHLZ": "X@90", "GHR1": "X@270", "GHRZ": "X@270", "GHSZ": "E@0",
+        "GHL1": "X@90",
+        "GHLZ": "X@90",
+        "GHR1": "X@270",
+        "GHRZ": "X@270",
+        "GHSZ": "E@0",
     }
     assert outcomes(sim, Pose("N", 270)) == {
-        "GHL1": "X@0", "GHLZ": "X@0", "GHR1": "X@180", "GHRZ": "X@180", "GHSZ": "S@270",
+        "GHL1": "X@0",
+        "GHLZ": "X@0",
+        "GHR1": "X@180",
+        "GHRZ": "X@180",
+        "GHSZ": "S@270",
     }
 
 
@@ -220,7 +244,9 @@ def test_cross_junction() -> None:
 # counts as straight ahead, one 40 degrees off is neither ahead (> 30) nor to a side (< 45).
 #
 #  A-------D-------X ==R (room 3 m beyond the end X)        A-------E   (plain dead end)
-@pytest.mark.parametrize("angle, ahead", [(0, True), (25, True), (-25, True), (30, True), (33, False), (40, False), (-40, False)])
+@pytest.mark.parametrize(
+    "angle, ahead", [(0, True), (25, True), (-25, True), (30, True), (33, False), (40, False), (-40, False)]
+)
 def test_dead_end_door_straight_ahead(angle: float, ahead: bool) -> None:
     r = polar(20, 0, 3, angle)
     sim = Simulator(make_map({"A": (0, 0), "D": (10, 0), "X": (20, 0)}, ["A-D-X"], {"R": ("X", *r), "Q": ("D", 10, 3)}))
@@ -272,7 +298,12 @@ def test_non_axis_aligned_hall_rotated_37_degrees() -> None:
 # At J the hall to Q turns 90 degrees, the one to P turns 120: they count by increasing turn.
 def test_two_side_halls_on_one_side_of_a_node() -> None:
     coords = {
-        "A": (0, 0), "J": (10, 0), "Q": (10, 6), "P": polar(10, 0, 6, 120), "J2": (20, 0), "K": (20, 6),
+        "A": (0, 0),
+        "J": (10, 0),
+        "Q": (10, 6),
+        "P": polar(10, 0, 6, 120),
+        "J2": (20, 0),
+        "K": (20, 6),
         "E": (30, 0),
     }
     sim = Simulator(make_map(coords, ["A-J-J2-E", "J-Q", "J-P", "J2-K"]))
@@ -320,9 +351,15 @@ def test_door_node_that_is_also_a_junction() -> None:
     #  A-------D-------E      D has a side hall to the north and a room to the south
     #          |
     #          R
-    sim = Simulator(make_map({"A": (0, 0), "D": (10, 0), "B": (10, 6), "E": (20, 0)}, ["A-D-E", "D-B"], {"R": ("D", 10, -3)}))
+    sim = Simulator(
+        make_map({"A": (0, 0), "D": (10, 0), "B": (10, 6), "E": (20, 0)}, ["A-D-E", "D-B"], {"R": ("D", 10, -3)})
+    )
     assert outcomes(sim, Pose("A", 0)) == {
-        "GHL1": "D@90", "GHLZ": "D@90", "EDR1": "R@270", "EDRZ": "R@270", "GHSZ": "E@0",
+        "GHL1": "D@90",
+        "GHLZ": "D@90",
+        "EDR1": "R@270",
+        "EDRZ": "R@270",
+        "GHSZ": "E@0",
     }
 
 
@@ -339,12 +376,23 @@ def test_door_node_that_is_also_a_junction() -> None:
 #                          E1 ==R6 (room straight ahead, south)
 def building() -> nx.Graph:
     coords = {
-        "A": (0, 0), "D1": (5, 0), "D2": (10, 0), "J": (20, 0), "D5": (30, 0), "E2": (40, 0),
-        "D3": (20, -5), "D4": (20, -10), "E1": (20, -15),
+        "A": (0, 0),
+        "D1": (5, 0),
+        "D2": (10, 0),
+        "J": (20, 0),
+        "D5": (30, 0),
+        "E2": (40, 0),
+        "D3": (20, -5),
+        "D4": (20, -10),
+        "E1": (20, -15),
     }
     rooms = {
-        "R1": ("D1", 5, 3), "R2": ("D2", 10, 3), "R5": ("D5", 30, 3),
-        "R3": ("D3", 23, -5), "R4": ("D4", 17, -10), "R6": ("E1", 20, -18),
+        "R1": ("D1", 5, 3),
+        "R2": ("D2", 10, 3),
+        "R5": ("D5", 30, 3),
+        "R3": ("D3", 23, -5),
+        "R4": ("D4", 17, -10),
+        "R6": ("E1", 20, -18),
     }
     return make_map(coords, ["A-D1-D2-J-D5-E2", "J-D3-D4-E1"], rooms, name="building")
 

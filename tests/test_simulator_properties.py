@@ -1,16 +1,18 @@
 """Property tests of the simulator over generated grid-ish maps (random jitter, doors, rotations)."""
+
 from __future__ import annotations
 
 import itertools
 import math
 
 import networkx as nx
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from tests.sim_maps import polar, transformed
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.schema.frames import VALID_FRAMES, Frame
 from wayframe.schema.pose import Pose
-from tests.sim_maps import polar, transformed
 
 SETTINGS = settings(max_examples=100, deadline=None)
 SWAP = {"L": "R", "R": "L", "S": "S"}
@@ -105,6 +107,7 @@ def map_and_start(draw: st.DrawFn) -> tuple[nx.Graph, Pose]:
 
 # ---- an independent, naive reading of SPEC §3 (no precomputation, no caches) -------------------
 
+
 def _dir(g: nx.Graph, a: str, b: str) -> float:
     return math.degrees(math.atan2(g.nodes[b]["y"] - g.nodes[a]["y"], g.nodes[b]["x"] - g.nodes[a]["x"]))
 
@@ -114,8 +117,9 @@ def _dev(h: float, d: float) -> float:
 
 
 def _best(g: nx.Graph, node: str, h: float, kind: str, skip: str | None) -> str | None:
-    cands = sorted((abs(_dev(h, _dir(g, node, m))), m) for m in g.neighbors(node)
-                   if g.edges[node, m]["kind"] == kind and m != skip)
+    cands = sorted(
+        (abs(_dev(h, _dir(g, node, m))), m) for m in g.neighbors(node) if g.edges[node, m]["kind"] == kind and m != skip
+    )
     if not cands or cands[0][0] > 30 + 1e-6 or (len(cands) > 1 and cands[1][0] - cands[0][0] <= 1e-6):
         return None
     return cands[0][1]
@@ -140,9 +144,13 @@ def reference_step(g: nx.Graph, pose: Pose, frame: Frame) -> tuple[str, float, t
         seen.add(cur)
         nxt = _best(g, cur, travel, "hall", prev)
         if frame.entity == "H":
-            halls = [(abs(_dev(travel, _dir(g, cur, m))), m) for m in g.neighbors(cur)
-                     if g.edges[cur, m]["kind"] == "hall" and m not in (prev, nxt)
-                     and _side(_dev(travel, _dir(g, cur, m))) == frame.side]
+            halls = [
+                (abs(_dev(travel, _dir(g, cur, m))), m)
+                for m in g.neighbors(cur)
+                if g.edges[cur, m]["kind"] == "hall"
+                and m not in (prev, nxt)
+                and _side(_dev(travel, _dir(g, cur, m))) == frame.side
+            ]
             found += [(cur, _dir(g, cur, m), tuple(path)) for _, m in sorted(halls)]
         else:
             for m in g.neighbors(cur):
@@ -165,6 +173,7 @@ def same_heading(a: float, b: float, tol: float = 1e-4) -> bool:
 
 
 # ---- properties ------------------------------------------------------------------------------
+
 
 @SETTINGS
 @given(map_and_start())
@@ -220,7 +229,9 @@ def test_a_followed_sequence_is_among_the_planned_ones(case: tuple[nx.Graph, Pos
     for _ in range(data.draw(st.integers(1, 3))):
         options = sorted(sim.successors(pose))
         # mostly feasible frames (so that sequences get somewhere), sometimes any frame at all
-        f = data.draw(st.sampled_from(options) if options and data.draw(st.integers(0, 4)) else st.sampled_from(VALID_FRAMES))
+        f = data.draw(
+            st.sampled_from(options) if options and data.draw(st.integers(0, 4)) else st.sampled_from(VALID_FRAMES)
+        )
         seq.append(f)
         if f not in sim.successors(pose):
             break

@@ -1,8 +1,9 @@
 """Corpus statistics: hand-checked figures on a tiny dataset, and agreement with a plain loop on the bundled one."""
+
 from __future__ import annotations
 
 from collections import Counter, defaultdict
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import pytest
 
@@ -12,11 +13,13 @@ from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
 
-T = datetime(2026, 1, 1, tzinfo=timezone.utc)
+T = datetime(2026, 1, 1, tzinfo=UTC)
 
 
 def inst(i: str, text: str, start: str, goal: str | None, giver: str = "g1") -> Instruction:
-    return Instruction.from_text(i, text, giver=giver, route="r", map_id="m", start=Pose.parse(start), goal=goal, area="A")
+    return Instruction.from_text(
+        i, text, giver=giver, route="r", map_id="m", start=Pose.parse(start), goal=goal, area="A"
+    )
 
 
 def seg(a: int, b: int, frame: str) -> Segment:
@@ -80,8 +83,16 @@ def test_format_has_table_1_columns_and_the_figures(tiny: Dataset) -> None:
     assert lines[1].split() == ["frame", "count", "mean", "len", "paper", "count", "paper", "len"]
     edl1 = next(line for line in lines if line.startswith("EDL1"))
     assert edl1.split() == ["EDL1", "2", "3.0", "201", "10.1"]
-    for label in ("actions per instruction", "segments with a period inside", "routes", "instructions per route",
-                  "start poses", "destinations per start pose", "givers", "memorize start -> destination"):
+    for label in (
+        "actions per instruction",
+        "segments with a period inside",
+        "routes",
+        "instructions per route",
+        "start poses",
+        "destinations per start pose",
+        "givers",
+        "memorize start -> destination",
+    ):
         assert any(line.startswith(label) for line in lines), label
     assert any(line.startswith("memorize start -> destination") and "75.0%" in line for line in lines)
 

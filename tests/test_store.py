@@ -6,7 +6,14 @@ import pyarrow.parquet as pq
 import pytest
 
 from wayframe.corpus import store
-from wayframe.corpus.store import atomic_folder, atomic_write_bytes, atomic_write_text, open_table, read_table, write_table
+from wayframe.corpus.store import (
+    atomic_folder,
+    atomic_write_bytes,
+    atomic_write_text,
+    open_table,
+    read_table,
+    write_table,
+)
 from wayframe.schema.errors import ValidationError, WayframeError
 from wayframe.schema.tables import MAP_EDGES, SCHEMA_KEY, VERSION_KEY
 

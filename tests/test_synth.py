@@ -1,4 +1,5 @@
 """The default corpus synthesizer: determinism, the bundled corpus, shape, gold follow-ability, alignment."""
+
 from __future__ import annotations
 
 import re
@@ -8,9 +9,8 @@ import numpy as np
 import pytest
 
 from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER, load_dataset
-from wayframe.corpus.world.floor import default_map
-from wayframe.corpus.world.simulator import Simulator
 from wayframe.corpus.datasets.stats import corpus_stats
+from wayframe.corpus.datasets.tokenizer import tokenize
 from wayframe.corpus.synth.synthesize import (
     Synthesis,
     SynthesisConfig,
@@ -21,7 +21,8 @@ from wayframe.corpus.synth.synthesize import (
     start_poses,
     synthesize,
 )
-from wayframe.corpus.datasets.tokenizer import tokenize
+from wayframe.corpus.world.floor import default_map
+from wayframe.corpus.world.simulator import Simulator
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.frames import PAPER_FRAMES, Frame
 
@@ -204,8 +205,19 @@ def test_instruction_count_is_exact_for_other_sizes() -> None:
 
 def test_phenomena_are_reported_per_segment_and_instruction(default: Synthesis) -> None:
     rates = phenomenon_rates(default)
-    for name in ("period_inside", "typo", "verbose_inside", "distractor", "ambiguous_entity", "ambiguous_side",
-                 "counting_pass", "counting_after", "end_phrase", "non_action", "run_on"):
+    for name in (
+        "period_inside",
+        "typo",
+        "verbose_inside",
+        "distractor",
+        "ambiguous_entity",
+        "ambiguous_side",
+        "counting_pass",
+        "counting_after",
+        "end_phrase",
+        "non_action",
+        "run_on",
+    ):
         assert rates.get(name, 0) > 0, name
     assert default.segments == sum(len(a.segments) for a in default.dataset.annotations)
     assert np.isclose(rates["period_inside"] * default.segments, default.phenomena["period_inside"])

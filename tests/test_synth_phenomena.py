@@ -1,23 +1,36 @@
 """The synthesizer's knobs: each phenomenon appears at its configured rate, and switching it off removes it."""
+
 from __future__ import annotations
 
 import math
 import re
-from functools import lru_cache
+from functools import cache
 
 import pytest
 
-from wayframe.corpus.synth.givers import KEYWORD_TYPOS
 from wayframe.corpus.datasets.stats import corpus_stats
+from wayframe.corpus.synth.givers import KEYWORD_TYPOS
 from wayframe.corpus.synth.synthesize import Synthesis, SynthesisConfig, synthesize
 
 N = 400
 TYPO_WORDS = {t for options in KEYWORD_TYPOS.values() for t in options}
-DOOR_WORDS = {"door", "doors", "room", "rooms", "office", "offices", "doorway", "doorways", "classroom",
-              "classrooms", "one", "it"}
+DOOR_WORDS = {
+    "door",
+    "doors",
+    "room",
+    "rooms",
+    "office",
+    "offices",
+    "doorway",
+    "doorways",
+    "classroom",
+    "classrooms",
+    "one",
+    "it",
+}
 
 
-@lru_cache(maxsize=None)
+@cache
 def make(**knobs: float) -> Synthesis:
     return synthesize(SynthesisConfig(instructions=N, seed=5, **knobs))
 
@@ -156,16 +169,24 @@ def test_paraphrase_widens_the_vocabulary() -> None:
 def test_counting_is_said_many_ways() -> None:
     syn = make(paraphrase=1.0)
     text = "\n".join(" ".join(w) for _, s, w in segment_words(syn) if s.frame.ordinal in ("2", "3"))
-    for pattern in (r"\b2nd\b|\b3rd\b", r"\bsecond\b|\bthird\b", r"\bpass (one|two)\b", r"after the (first|second)",
-                    r"\bskip the first\b", r"\bone down\b|\bdoors down\b|\brooms down\b"):
+    for pattern in (
+        r"\b2nd\b|\b3rd\b",
+        r"\bsecond\b|\bthird\b",
+        r"\bpass (one|two)\b",
+        r"after the (first|second)",
+        r"\bskip the first\b",
+        r"\bone down\b|\bdoors down\b|\brooms down\b",
+    ):
         assert re.search(pattern, text), pattern
 
 
 def test_end_phrases_for_z_frames() -> None:
     syn = make()
     z = [" ".join(w) for _, s, w in segment_words(syn) if s.frame.ordinal == "Z"]
-    ends = sum(bool(re.search(r"\bend\b|\blast\b|\bfinal\b|all the way|can't go any further|facing you|straight ahead", t))
-               for t in z)
+    ends = sum(
+        bool(re.search(r"\bend\b|\blast\b|\bfinal\b|all the way|can't go any further|facing you|straight ahead", t))
+        for t in z
+    )
     assert ends / len(z) > 0.6
 
 

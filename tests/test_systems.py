@@ -1,22 +1,31 @@
 """The system registry: all eight systems train, predict k distinct analyses best first, and the
 backend systems only ever answer with frames feasible from the start pose."""
+
 from __future__ import annotations
 
 import pytest
 
+from tests.test_systems_toydata import START, toy_examples, toy_map
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.systems.registry import SYSTEMS, system_spec, train_system
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.pose import Pose
-from tests.test_systems_toydata import START, toy_examples, toy_map
 
 MAPS = {"toy": toy_map()}
 
 
 def test_registry_in_spec_order() -> None:
-    assert list(SYSTEMS) == ["heuristic", "crf", "crf-backend", "perceptron", "perceptron-backend",
-                             "semimarkov", "fs", "fs-backend"]
+    assert list(SYSTEMS) == [
+        "heuristic",
+        "crf",
+        "crf-backend",
+        "perceptron",
+        "perceptron-backend",
+        "semimarkov",
+        "fs",
+        "fs-backend",
+    ]
     assert [n for n, s in SYSTEMS.items() if s.backend] == ["crf-backend", "perceptron-backend", "fs-backend"]
     for name, spec in SYSTEMS.items():
         assert hasattr(spec.load(), "from_arrays")

@@ -1,13 +1,14 @@
 """The default model: trained once on the bundled corpus, then loaded from the cache."""
+
 from __future__ import annotations
 
 import pytest
 
 import wayframe.model.systems.registry as registry
+from wayframe.cli import main
 from wayframe.corpus.datasets.dataset import load_dataset
 from wayframe.model.io.default_model import cache_dir, cache_path, default_model
 from wayframe.model.io.modelfile import read_model, wayframe_version
-from wayframe.cli import main
 
 
 @pytest.fixture()
@@ -51,8 +52,7 @@ def test_a_damaged_cache_file_is_retrained_and_replaced(cache) -> None:
 
 
 def test_follow_without_model_uses_the_cached_default(cache, capsys) -> None:
-    code = main(["follow", "turn left then take the second door on the right", "--system", "heuristic",
-                 "--no-map"])
+    code = main(["follow", "turn left then take the second door on the right", "--system", "heuristic", "--no-map"])
     out = capsys.readouterr()
     assert code == 0, out
     assert "GHL1" in out.out and "EDR2" in out.out and "destination: room" in out.out

@@ -12,7 +12,13 @@ from wayframe.schema.tables import (
     table_name_of,
     version_of,
 )
-from wayframe.schema.validate import check_annotations, check_instructions, check_layout, check_map_edges, check_map_nodes
+from wayframe.schema.validate import (
+    check_annotations,
+    check_instructions,
+    check_layout,
+    check_map_edges,
+    check_map_nodes,
+)
 
 
 def instructions(**overrides: list) -> pa.Table:

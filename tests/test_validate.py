@@ -1,5 +1,5 @@
 import json
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import networkx as nx
@@ -8,22 +8,28 @@ import pyarrow.parquet as pq
 import pytest
 
 from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, save_dataset
-from wayframe.corpus.world.floor import map_to_json
 from wayframe.corpus.datasets.tokenizer import Token
 from wayframe.corpus.datasets.validate import follow_problems, validate_dataset, validate_path
+from wayframe.corpus.world.floor import map_to_json
 from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
 
-T0 = datetime(2026, 3, 1, 9, 0, tzinfo=timezone.utc)
+T0 = datetime(2026, 3, 1, 9, 0, tzinfo=UTC)
 
 
 def hall_map() -> nx.Graph:
     """J0 -- D1 -- D2 -- E1 along x, rooms 101/102 to the north (left heading east), then a T at E1."""
     g = nx.Graph(name="hall")
     for node, kind, x, y, label in [
-        ("J0", "end", 0, 0, ""), ("D1", "door", 2, 0, ""), ("D2", "door", 4, 0, ""), ("E1", "junction", 8, 0, ""),
-        ("N1", "end", 8, 4, ""), ("S1", "end", 8, -4, ""), ("R1", "room", 2, 2, "101"), ("R2", "room", 4, 2, "102"),
+        ("J0", "end", 0, 0, ""),
+        ("D1", "door", 2, 0, ""),
+        ("D2", "door", 4, 0, ""),
+        ("E1", "junction", 8, 0, ""),
+        ("N1", "end", 8, 4, ""),
+        ("S1", "end", 8, -4, ""),
+        ("R1", "room", 2, 2, "101"),
+        ("R2", "room", 4, 2, "102"),
     ]:
         g.add_node(node, kind=kind, x=float(x), y=float(y), label=label, area="A")
     for u, v in [("J0", "D1"), ("D1", "D2"), ("D2", "E1"), ("E1", "N1"), ("E1", "S1")]:
@@ -38,13 +44,18 @@ def seg(start: int, end: int, frame: str) -> Segment:
 
 
 def inst(iid: str, text: str, goal: str | None, start: str = "J0") -> Instruction:
-    return Instruction.from_text(iid, text, giver="g", route="r", map_id="hall", start=Pose(start, 0), goal=goal, area="A")
+    return Instruction.from_text(
+        iid, text, giver="g", route="r", map_id="hall", start=Pose(start, 0), goal=goal, area="A"
+    )
 
 
 def dataset() -> Dataset:
     return Dataset(
         (inst("i1", "second door on the left", "R2"), inst("i2", "turn left at the end", "E1")),
-        (Annotation("i1", "ann", (seg(0, 5, "EDL2"),), T0, True), Annotation("i2", "ann", (seg(0, 5, "GHLZ"),), T0, True)),
+        (
+            Annotation("i1", "ann", (seg(0, 5, "EDL2"),), T0, True),
+            Annotation("i2", "ann", (seg(0, 5, "GHLZ"),), T0, True),
+        ),
         {"hall": hall_map()},
     )
 
@@ -61,8 +72,12 @@ def test_clean_dataset_has_no_problems(tmp_path: Path) -> None:
 
 def test_every_non_followable_gold_is_reported() -> None:
     ds = Dataset(
-        (inst("i1", "second door on the left", "R2"), inst("i2", "turn left at the end", "N1"),
-         inst("i3", "the third door on the left", "R2"), inst("i4", "go", None)),
+        (
+            inst("i1", "second door on the left", "R2"),
+            inst("i2", "turn left at the end", "N1"),
+            inst("i3", "the third door on the left", "R2"),
+            inst("i4", "go", None),
+        ),
         (
             Annotation("i1", "ann", (seg(0, 5, "EDL1"),), T0, True),  # reaches another room
             Annotation("i1", "bob", (seg(0, 5, "EDL3"),), T0, False),  # not gold: not checked
@@ -77,16 +92,29 @@ def test_every_non_followable_gold_is_reported() -> None:
     assert problems[0] == (
         "a.parquet row 0 (instruction i1), field segments: gold frames EDL1 from J0@0 reach R1 (room 101), not the goal R2 (room 102)"
     )
-    assert problems[1] == "a.parquet row 2 (instruction i2), field segments: gold frames GHRZ from J0@0 reach E1, not the goal N1"
-    assert problems[2].startswith("a.parquet row 3 (instruction i3), field segments: gold frames EDL3 are not follow-able: frame 1 (EDL3) from J0@0")
-    assert problems[3] == "a.parquet row 4 (instruction i4), field segments: gold annotation, but the instruction has no goal to verify it against"
+    assert (
+        problems[1]
+        == "a.parquet row 2 (instruction i2), field segments: gold frames GHRZ from J0@0 reach E1, not the goal N1"
+    )
+    assert problems[2].startswith(
+        "a.parquet row 3 (instruction i3), field segments: gold frames EDL3 are not follow-able: frame 1 (EDL3) from J0@0"
+    )
+    assert (
+        problems[3]
+        == "a.parquet row 4 (instruction i4), field segments: gold annotation, but the instruction has no goal to verify it against"
+    )
     assert validate_dataset(ds, follow=False) == []
 
 
 def test_references_to_map_are_checked() -> None:
     bad = Dataset(
-        (inst("i1", "go", "R9", start="R1"), inst("i2", "go", None, start="Q"),
-         Instruction.from_text("i3", "go", giver="g", route="r", map_id="other", start=Pose("J0", 0), goal=None, area="A")),
+        (
+            inst("i1", "go", "R9", start="R1"),
+            inst("i2", "go", None, start="Q"),
+            Instruction.from_text(
+                "i3", "go", giver="g", route="r", map_id="other", start=Pose("J0", 0), goal=None, area="A"
+            ),
+        ),
         (),
         {"hall": hall_map()},
     )
@@ -100,7 +128,9 @@ def test_references_to_map_are_checked() -> None:
 
 
 def test_in_memory_rows_are_checked_like_stored_ones() -> None:
-    broken = Instruction("i1", "go left", (Token("go", 0, 2), Token("lift", 3, 7)), "g", "r", "hall", Pose("J0", 0), None, "A")
+    broken = Instruction(
+        "i1", "go left", (Token("go", 0, 2), Token("lift", 3, 7)), "g", "r", "hall", Pose("J0", 0), None, "A"
+    )
     ds = Dataset(
         (broken, inst("i1", "again", None)),
         (Annotation("i1", "ann", (seg(0, 9, "EDL1"),), T0, False),),
@@ -137,9 +167,18 @@ def test_folder_with_problems_in_every_file(tmp_path: Path) -> None:
     g.remove_node("R2")
     (folder / "maps" / "hall.json").write_text(map_to_json(g))
     problems = [str(p) for p in validate_path(folder)]
-    assert f"{folder}/instructions.parquet row 1 (id i2), field tokens: token 0 offsets 0..4 do not match the text ('turn' != 'trun')" in problems
-    assert f"{folder}/annotations.parquet row 0 (instruction i1), field segments[0].frame: 'EDS1' is not a valid frame" in problems
-    assert f"{folder}/annotations.parquet row 1 (instruction i9), field instruction_id: no instruction with id 'i9'" in problems
+    assert (
+        f"{folder}/instructions.parquet row 1 (id i2), field tokens: token 0 offsets 0..4 do not match the text ('turn' != 'trun')"
+        in problems
+    )
+    assert (
+        f"{folder}/annotations.parquet row 0 (instruction i1), field segments[0].frame: 'EDS1' is not a valid frame"
+        in problems
+    )
+    assert (
+        f"{folder}/annotations.parquet row 1 (instruction i9), field instruction_id: no instruction with id 'i9'"
+        in problems
+    )
     assert any(p.startswith(f"{folder}/maps/hall.json") and "D2" in p for p in problems)
     assert len(problems) >= 4
     # single files report the same problems on their own
@@ -160,18 +199,27 @@ def test_paths_that_are_not_wayframe_data(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("frame, ok", [("EDL2", True), ("EDLZ", True), ("EDL1", False), ("GHRZ", False)])
 def test_followability_of_single_gold(frame: str, ok: bool) -> None:
-    ds = Dataset((inst("i1", "second door on the left", "R2"),), (Annotation("i1", "a", (seg(0, 5, frame),), T0, True),),
-                 {"hall": hall_map()})
+    ds = Dataset(
+        (inst("i1", "second door on the left", "R2"),),
+        (Annotation("i1", "a", (seg(0, 5, frame),), T0, True),),
+        {"hall": hall_map()},
+    )
     assert (follow_problems(ds) == []) is ok
 
 
 def test_row_problems_and_follow_problems_are_reported_together(tmp_path: Path) -> None:
     folder = tmp_path / "ds"
     ds = Dataset(
-        (inst("i1", "second door on the left", "R2"), inst("i2", "turn left at the end", "E1"),
-         inst("i3", "first door on the left", "R1")),
-        (Annotation("i1", "ann", (seg(0, 5, "EDL2"),), T0, True), Annotation("i2", "ann", (seg(0, 5, "GHLZ"),), T0, True),
-         Annotation("i3", "ann", (seg(0, 5, "EDL2"),), T0, True)),
+        (
+            inst("i1", "second door on the left", "R2"),
+            inst("i2", "turn left at the end", "E1"),
+            inst("i3", "first door on the left", "R1"),
+        ),
+        (
+            Annotation("i1", "ann", (seg(0, 5, "EDL2"),), T0, True),
+            Annotation("i2", "ann", (seg(0, 5, "GHLZ"),), T0, True),
+            Annotation("i3", "ann", (seg(0, 5, "EDL2"),), T0, True),
+        ),
         {"hall": hall_map()},
     )
     save_dataset(ds, folder, verify=False)  # i3's gold reaches room 102, not 101

@@ -1,4 +1,5 @@
 """Dataset versions: export, immutability, atomicity, verify, resolve, diff."""
+
 from __future__ import annotations
 
 import json
@@ -9,13 +10,20 @@ from pathlib import Path
 
 import pytest
 
+from tests.test_versions_helpers import make_dataset, write_dataset
 from wayframe.corpus.datasets import versions
 from wayframe.corpus.datasets.dataset import load_dataset, save_dataset
-from wayframe.corpus.datasets.versions import diff_datasets, export_version, list_versions, resolve, verify_version, version_info
+from wayframe.corpus.datasets.versions import (
+    diff_datasets,
+    export_version,
+    list_versions,
+    resolve,
+    verify_version,
+    version_info,
+)
 from wayframe.schema.errors import ValidationError, WayframeError
 from wayframe.schema.frames import Frame
 from wayframe.schema.segments import Segment
-from tests.test_versions_helpers import make_dataset, write_dataset
 
 
 @pytest.fixture
@@ -30,8 +38,13 @@ def test_export_writes_tables_maps_and_manifest(ws: Path, tmp_path: Path) -> Non
     m = json.loads((r.path / "manifest.json").read_text())
     assert m["parent"] is None and m["message"] == "first cut" and m["schema_version"] == "1"
     assert m["wayframe_version"] and m["created"].endswith("+00:00")
-    assert m["rows"] == {"instructions": 12, "annotations": 24, "gold": 12,
-                         "gold_segments": sum(m["frames"].values()), "maps": 1}
+    assert m["rows"] == {
+        "instructions": 12,
+        "annotations": 24,
+        "gold": 12,
+        "gold_segments": sum(m["frames"].values()),
+        "maps": 1,
+    }
     assert m["annotators"] == {"alice": 12, "bob": 12}
     ds = load_dataset(r.path)
     assert load_dataset(ws).content_hash() == ds.content_hash()
@@ -139,7 +152,10 @@ def test_resolve_and_specs(ws: Path, tmp_path: Path, monkeypatch: pytest.MonkeyP
     monkeypatch.chdir(tmp_path)
     assert load_dataset("ws@v1").content_hash() == load_dataset(ws).content_hash()
     info = version_info("ws@v1")
-    assert info["spec"] == "ws@v1" and info["content_hash"] == json.loads((root / "ws/v1/manifest.json").read_text())["content_hash"]
+    assert (
+        info["spec"] == "ws@v1"
+        and info["content_hash"] == json.loads((root / "ws/v1/manifest.json").read_text())["content_hash"]
+    )
 
 
 def test_diff_lists_added_removed_edited_and_reannotated(ws: Path, tmp_path: Path) -> None:
@@ -170,8 +186,13 @@ def test_diff_lists_added_removed_edited_and_reannotated(ws: Path, tmp_path: Pat
     assert set(changes) == {("i0005", "alice"), ("i0006", "bob")}
     c = changes[("i0005", "alice")]
     assert c.kind == "changed" and c.gold == (True, False)
-    assert c.removed == (f"{seg.frame}[{seg.start}:{seg.end}]",) and c.added == (f"{seg.frame}[{seg.start}:{seg.end - 1}]",)
-    assert c.describe() == f"i0005 alice: -{seg.frame}[{seg.start}:{seg.end}] +{seg.frame}[{seg.start}:{seg.end - 1}] no longer gold"
+    assert c.removed == (f"{seg.frame}[{seg.start}:{seg.end}]",) and c.added == (
+        f"{seg.frame}[{seg.start}:{seg.end - 1}]",
+    )
+    assert (
+        c.describe()
+        == f"i0005 alice: -{seg.frame}[{seg.start}:{seg.end}] +{seg.frame}[{seg.start}:{seg.end - 1}] no longer gold"
+    )
     assert changes[("i0006", "bob")].kind == "removed"
     assert diff_datasets("ws@v2", "ws@v2", root).empty
     # a folder works as well as a spec
@@ -194,7 +215,9 @@ def test_table_hash_ignores_encoding_and_row_order_but_not_content(tmp_path: Pat
     ds = make_dataset(10, ("alice", "bob"), disagree=0.5)
     inst, ann = ds.instructions_table(), ds.annotations_table()
     h = versions.table_hash(inst, ann, ds.maps)
-    reversed_rows = versions.table_hash(inst.take(pa.array(range(9, -1, -1))), ann.take(pa.array(range(19, -1, -1))), ds.maps)
+    reversed_rows = versions.table_hash(
+        inst.take(pa.array(range(9, -1, -1))), ann.take(pa.array(range(19, -1, -1))), ds.maps
+    )
     pq.write_table(inst, tmp_path / "i.parquet", compression="snappy", row_group_size=3)
     reread = versions.table_hash(pq.read_table(tmp_path / "i.parquet"), ann.slice(0, 20), ds.maps)
     assert h == reversed_rows == reread
@@ -210,12 +233,17 @@ def test_check_tables_names_every_problem_with_its_row() -> None:
     i0, i1 = ds.instructions[0], ds.instructions[1]
     bad = type(ds)(
         ds.instructions + (replace(i1, start=replace(i1.start, node="nowhere")),),
-        ds.annotations + (replace(ds.annotations[0], instruction_id="ghost"),
-                          replace(ds.annotation(i0.id, "bob"), gold=True, annotator="carol"),
-                          replace(ds.annotation(i1.id, "bob"), annotator="dan",
-                                  segments=(Segment(0, 99, Frame.parse("EDL1")),))),
-        ds.maps)
-    problems = [str(p) for p in versions.check_tables(bad.instructions_table(), bad.annotations_table(), bad.maps, "ws")]
+        ds.annotations
+        + (
+            replace(ds.annotations[0], instruction_id="ghost"),
+            replace(ds.annotation(i0.id, "bob"), gold=True, annotator="carol"),
+            replace(ds.annotation(i1.id, "bob"), annotator="dan", segments=(Segment(0, 99, Frame.parse("EDL1")),)),
+        ),
+        ds.maps,
+    )
+    problems = [
+        str(p) for p in versions.check_tables(bad.instructions_table(), bad.annotations_table(), bad.maps, "ws")
+    ]
     expected = [
         "ws/instructions.parquet row 4 (id i0001), field id: duplicate id (first at row 1)",
         "ws/instructions.parquet row 4 (id i0001), field start_node: node 'nowhere' is not on map default",
@@ -224,6 +252,10 @@ def test_check_tables_names_every_problem_with_its_row() -> None:
     ]
     for line in expected:
         assert line in problems, problems
-    assert any(p.startswith("ws/annotations.parquet row 10 (instruction i0001), field segments[0]: tokens 0..99 are not inside")
-               for p in problems), problems
+    assert any(
+        p.startswith(
+            "ws/annotations.parquet row 10 (instruction i0001), field segments[0]: tokens 0..99 are not inside"
+        )
+        for p in problems
+    ), problems
     assert versions.check_tables(ds.instructions_table(), ds.annotations_table(), ds.maps) == []

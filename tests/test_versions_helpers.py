@@ -1,19 +1,20 @@
 """Small follow-able datasets on the default map for the dataset-management tests (no tests here)."""
+
 from __future__ import annotations
 
 import random
-from datetime import datetime, timedelta, timezone
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, save_dataset
+from wayframe.corpus.datasets.tokenizer import tokenize
 from wayframe.corpus.world.floor import default_map
 from wayframe.corpus.world.simulator import Simulator
-from wayframe.corpus.datasets.tokenizer import tokenize
 from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
 
-T0 = datetime(2026, 12, 1, 12, 0, tzinfo=timezone.utc)
+T0 = datetime(2026, 12, 1, 12, 0, tzinfo=UTC)
 _SIM: Simulator | None = None
 
 
@@ -55,8 +56,9 @@ def walk(rng: random.Random, start: Pose, n: int) -> tuple[Frame, ...]:
     return tuple(frames)
 
 
-def instruction_for(iid: str, start: Pose, frames: tuple[Frame, ...], rng: random.Random,
-                    **fields: str) -> tuple[Instruction, tuple[Segment, ...]]:
+def instruction_for(
+    iid: str, start: Pose, frames: tuple[Frame, ...], rng: random.Random, **fields: str
+) -> tuple[Instruction, tuple[Segment, ...]]:
     """English-ish text for `frames`, its tokens, and the gold segments (token spans)."""
     pieces = ["Hello."] if rng.random() < 0.3 else []
     spans = []
@@ -77,13 +79,23 @@ def instruction_for(iid: str, start: Pose, frames: tuple[Frame, ...], rng: rando
             e -= 1
         segments.append(Segment(s, e, frame))
     goal = sim().follow(start, frames).destination
-    inst = Instruction(iid, text, tokens, fields.get("giver", f"g{rng.randrange(5)}"),
-                       fields.get("route", "r0"), "default", start, goal, fields.get("area", "A"))
+    inst = Instruction(
+        iid,
+        text,
+        tokens,
+        fields.get("giver", f"g{rng.randrange(5)}"),
+        fields.get("route", "r0"),
+        "default",
+        start,
+        goal,
+        fields.get("area", "A"),
+    )
     return inst, tuple(segments)
 
 
-def make_dataset(n: int = 12, annotators: tuple[str, ...] = ("alice",), *, seed: int = 0,
-                 disagree: float = 0.0, gold: bool = True) -> Dataset:
+def make_dataset(
+    n: int = 12, annotators: tuple[str, ...] = ("alice",), *, seed: int = 0, disagree: float = 0.0, gold: bool = True
+) -> Dataset:
     """`n` instructions annotated by every annotator; the first annotator's annotation is gold
     (when `gold`), others differ from the truth (last segment's frame changed or shortened) with
     probability `disagree`."""
@@ -99,8 +111,9 @@ def make_dataset(n: int = 12, annotators: tuple[str, ...] = ("alice",), *, seed:
             segs = truth
             if j and rng.random() < disagree:
                 segs = perturb(truth, rng)
-            annotations.append(Annotation(inst.id, who, segs, T0 + timedelta(minutes=k, seconds=j),
-                                          gold=gold and j == 0))
+            annotations.append(
+                Annotation(inst.id, who, segs, T0 + timedelta(minutes=k, seconds=j), gold=gold and j == 0)
+            )
     return Dataset(tuple(instructions), tuple(annotations), {"default": default_map()})
 
 

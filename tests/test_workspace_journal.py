@@ -1,4 +1,5 @@
 """Workspace journals: fsynced appends, torn tails, one writer per annotator, views, compaction."""
+
 from __future__ import annotations
 
 import os
@@ -7,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from wayframe.corpus.store import read_table
+from tests.test_annotate_helpers import make_tiny_workspace
 from wayframe.corpus.annotation.workspace import (
     Journal,
     check_annotator,
@@ -17,8 +18,8 @@ from wayframe.corpus.annotation.workspace import (
     read_journal,
     view_of,
 )
+from wayframe.corpus.store import read_table
 from wayframe.schema.errors import WayframeError
-from tests.test_annotate_helpers import make_tiny_workspace
 
 
 def ticking(start: datetime = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)):
@@ -58,8 +59,10 @@ def test_torn_last_line_is_dropped_and_appending_continues(tmp_path: Path) -> No
 
 def test_bad_line_in_the_middle_names_file_and_line(tmp_path: Path) -> None:
     path = tmp_path / "j.jsonl"
-    path.write_text('{"v":1,"seq":1,"time":"2026-01-05T09:00:00Z","kind":"open","id":"t1"}\nnot json\n'
-                    '{"v":1,"seq":3,"time":"2026-01-05T09:00:00Z","kind":"open","id":"t1"}\n')
+    path.write_text(
+        '{"v":1,"seq":1,"time":"2026-01-05T09:00:00Z","kind":"open","id":"t1"}\nnot json\n'
+        '{"v":1,"seq":3,"time":"2026-01-05T09:00:00Z","kind":"open","id":"t1"}\n'
+    )
     with pytest.raises(WayframeError, match=r"j\.jsonl, line 2: not a JSON object"):
         read_journal(path)
     path.write_text('{"v":1,"seq":1,"time":"2026-01-05T09:00:00Z","kind":"nap","id":"t1"}\n')
@@ -108,19 +111,27 @@ def test_compact_folds_journals_and_keeps_other_rows(tmp_path: Path) -> None:
         j.append("annotation", "t2", status="done", segments=[[6, 12, "EDL1"]], note="", seconds=5.0)  # wrong
     result = compact(ws)
     assert result.rows == 5 and result.goals == 1 and result.annotators == ("ana", "bob")
-    rows = {(r["instruction_id"], r["annotator"]): r for r in read_table(ws / "annotations.parquet", "annotations").to_pylist()}
+    rows = {
+        (r["instruction_id"], r["annotator"]): r
+        for r in read_table(ws / "annotations.parquet", "annotations").to_pylist()
+    }
     assert rows[("t1", "ana")]["gold"] and not rows[("t1", "bob")]["gold"]  # agree: the earliest is gold
     assert rows[("t2", "ana")]["status"] == "flagged" and rows[("t2", "ana")]["note"] == "typo: rigth"
     assert not rows[("t2", "bob")]["gold"]  # EDL1 from J0 reaches R101, not the goal R103
     assert rows[("t3", "ana")]["gold"]  # reaches the goal picked on the map
-    goals = dict(zip(*read_table(ws / "instructions.parquet", "instructions").select(["id", "goal"]).to_pydict().values()))
+    goals = dict(
+        zip(*read_table(ws / "instructions.parquet", "instructions").select(["id", "goal"]).to_pydict().values())
+    )
     assert goals["t3"] == "R101"
     # idempotent, and a later change by one annotator replaces only that annotator's row
     assert compact(ws).rows == 5
     with Journal(journal_path(ws, "bob"), clock=ticking(datetime(2026, 1, 7, tzinfo=UTC))) as j:
         j.append("annotation", "t1", status="done", segments=[[0, 6, "EDL1"]], note="", seconds=1.0)
     compact(ws)
-    rows2 = {(r["instruction_id"], r["annotator"]): r for r in read_table(ws / "annotations.parquet", "annotations").to_pylist()}
+    rows2 = {
+        (r["instruction_id"], r["annotator"]): r
+        for r in read_table(ws / "annotations.parquet", "annotations").to_pylist()
+    }
     assert rows2[("t1", "ana")] == rows[("t1", "ana")]
     assert rows2[("t1", "bob")]["segments"] == [{"start": 0, "end": 6, "frame": "EDL1"}]
     assert not any(p.name.endswith(".tmp") for p in ws.iterdir())

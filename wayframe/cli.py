@@ -4,6 +4,7 @@ Each module in `wayframe.commands` adds its own sub-commands with `register(subp
 `parser.set_defaults(run=function)`; `run(args) -> int | None` does the work. Heavy imports
 happen inside `run` so that `wayframe --help` stays fast.
 """
+
 from __future__ import annotations
 
 import argparse

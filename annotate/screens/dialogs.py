@@ -1,4 +1,5 @@
 """Modal screens: typing a frame, a flag note, jumping by id, picking a goal room, and help."""
+
 from __future__ import annotations
 
 from collections.abc import Iterable
@@ -16,8 +17,8 @@ from textual.widgets import Input, OptionList, Static
 from textual.widgets.option_list import Option
 
 from wayframe.annotate.guidelines import RULES, frame_rows
-from wayframe.annotate.widgets.instruction_view import frame_colour
 from wayframe.annotate.state import FrameEntry
+from wayframe.annotate.widgets.instruction_view import frame_colour
 from wayframe.schema.frames import FILLER_MEANING, SLOTS, Frame
 
 
@@ -141,8 +142,11 @@ class GoalScreen(ModalScreen[str | None]):
 
     def _options(self, query: str) -> list[Option]:
         q = query.strip().lower()
-        return [Option(f"room {label}  ({node})", id=node) for node, label in self.rooms
-                if not q or q in label.lower() or q in node.lower()]
+        return [
+            Option(f"room {label}  ({node})", id=node)
+            for node, label in self.rooms
+            if not q or q in label.lower() or q in node.lower()
+        ]
 
     def on_mount(self) -> None:
         ol = self.query_one(OptionList)
@@ -208,11 +212,13 @@ class HelpScreen(ModalScreen[None]):
             yield Static("Guidelines", classes="dialog-title")
             yield Static(Text("\n".join(f"• {r}" for r in RULES)))
             yield Static("Queue", classes="dialog-title")
-            yield Static(Text(
-                "• / filters by status (done, todo, progress, suggested, flagged, skipped) and by words of the id or text.\n"
-                "• o switches the order: corpus, or uncertainty (smallest margin between the best two suggestions first).\n"
-                "• Every change is in journals/<you>.jsonl before the title bar says saved; q compacts into annotations.parquet."
-            ))
+            yield Static(
+                Text(
+                    "• / filters by status (done, todo, progress, suggested, flagged, skipped) and by words of the id or text.\n"
+                    "• o switches the order: corpus, or uncertainty (smallest margin between the best two suggestions first).\n"
+                    "• Every change is in journals/<you>.jsonl before the title bar says saved; q compacts into annotations.parquet."
+                )
+            )
 
     def _keys_table(self) -> Table:
         table = Table(show_header=False, box=None, padding=(0, 1), expand=True)
@@ -233,7 +239,9 @@ class HelpScreen(ModalScreen[None]):
         table.add_column("meaning")
         table.add_column("example")
         for frame, meaning, example in frame_rows():
-            table.add_row(Text(frame, Style(color=frame_colour(Frame.parse(frame)), bold=True)), meaning, f"“{example}”")
+            table.add_row(
+                Text(frame, Style(color=frame_colour(Frame.parse(frame)), bold=True)), meaning, f"“{example}”"
+            )
         return table
 
     def action_close(self) -> None:

@@ -1,5 +1,6 @@
 """The instruction panel: tokens wrapped, segments coloured by frame with the frame beside them,
 the token cursor and the selection, and the raw text when it differs from the tokens."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -12,12 +13,24 @@ from wayframe.annotate.state import Editor
 from wayframe.schema.frames import Frame
 
 FRAME_COLOURS: tuple[str, ...] = (
-    "#5fafff", "#5fd7ff", "#87afff", "#00afaf",   # GHL1..GHLZ
-    "#d787ff", "#af87ff", "#8787ff", "#d7afff",   # GHR1..GHRZ
-    "#87d7af",                                    # GHSZ
-    "#ffaf5f", "#ffd75f", "#ff875f", "#d7af00",   # EDL1..EDLZ
-    "#87d75f", "#afd700", "#5fd75f", "#d7ff87",   # EDR1..EDRZ
-    "#ff87af",                                    # EDSZ
+    "#5fafff",
+    "#5fd7ff",
+    "#87afff",
+    "#00afaf",  # GHL1..GHLZ
+    "#d787ff",
+    "#af87ff",
+    "#8787ff",
+    "#d7afff",  # GHR1..GHRZ
+    "#87d7af",  # GHSZ
+    "#ffaf5f",
+    "#ffd75f",
+    "#ff875f",
+    "#d7af00",  # EDL1..EDLZ
+    "#87d75f",
+    "#afd700",
+    "#5fd75f",
+    "#d7ff87",  # EDR1..EDRZ
+    "#ff87af",  # EDSZ
 )
 UNFRAMED = "#ff5f5f"
 
@@ -95,7 +108,11 @@ class InstructionView(QuietStatic, can_focus=True):
                 body.append(self.raw, Style(color="#bcbcbc"))
             body.append("\n")
             i = self.editor.span_index_at(self.editor.cursor)
-            where = f"token {self.editor.cursor + 1}/{self.editor.n} {self.editor.tokens[self.editor.cursor]!r}" if self.editor.n else "no tokens"
+            where = (
+                f"token {self.editor.cursor + 1}/{self.editor.n} {self.editor.tokens[self.editor.cursor]!r}"
+                if self.editor.n
+                else "no tokens"
+            )
             if i is not None:
                 span = self.editor.spans[i]
                 frame = "no frame" if span.frame is None else f"{span.frame} = {span.frame.describe()}"

@@ -1,5 +1,6 @@
 """The map panel: the floor drawn by `corpus.render.render_map`, coloured from its style grid,
 with the start pose, the route of the current segments, the goal, and the verdict line."""
+
 from __future__ import annotations
 
 import textwrap
@@ -47,7 +48,9 @@ def room_name(graph: Any, node: str | None) -> str:
     return f"the hall at {node}"
 
 
-def verdict(graph: Any, sim: Any, start: Pose, frames: tuple[Frame, ...], goal: str | None, *, unframed: int = 0) -> Verdict:
+def verdict(
+    graph: Any, sim: Any, start: Pose, frames: tuple[Frame, ...], goal: str | None, *, unframed: int = 0
+) -> Verdict:
     """The verdict line: reaches the goal / reaches room 214 instead / frame 2 (EDL3) is impossible here: ..."""
     if not frames:
         extra = f" ({unframed} segment(s) still without a frame)" if unframed else ""
@@ -63,10 +66,20 @@ def verdict(graph: Any, sim: Any, start: Pose, frames: tuple[Frame, ...], goal: 
         return Verdict("impossible", text, tuple(route), None)
     dest = result.destination
     if goal is None:
-        return Verdict("nogoal", f"ends at {room_name(graph, dest)}; this instruction has no goal yet: press G to pick it{pending}", tuple(route), dest)
+        return Verdict(
+            "nogoal",
+            f"ends at {room_name(graph, dest)}; this instruction has no goal yet: press G to pick it{pending}",
+            tuple(route),
+            dest,
+        )
     if dest == goal:
         return Verdict("ok", f"reaches the goal, {room_name(graph, goal)}{pending}", tuple(route), dest)
-    return Verdict("elsewhere", f"reaches {room_name(graph, dest)} instead of {room_name(graph, goal)}{pending}", tuple(route), dest)
+    return Verdict(
+        "elsewhere",
+        f"reaches {room_name(graph, dest)} instead of {room_name(graph, goal)}{pending}",
+        tuple(route),
+        dest,
+    )
 
 
 VERDICT_STYLE = {
@@ -82,17 +95,32 @@ VERDICT_MARK = {"ok": "✓ ", "elsewhere": "✗ ", "impossible": "✗ ", "nogoal
 Run = tuple[str, Style]
 
 
-def floor_runs(graph: Any, width: int, height: int, pose: Pose | None, route: tuple[str, ...],
-               goal: str | None, highlight: str | None = None) -> list[list[Run]]:
+def floor_runs(
+    graph: Any,
+    width: int,
+    height: int,
+    pose: Pose | None,
+    route: tuple[str, ...],
+    goal: str | None,
+    highlight: str | None = None,
+) -> list[list[Run]]:
     """The floor as (text, style) runs per line, coloured from the renderer's style grid (the
     renderer knows nothing of Textual or Rich)."""
     from wayframe.corpus.world.render import MIN_HEIGHT, MIN_WIDTH, render_map
 
-    rendered = render_map(graph, width=max(MIN_WIDTH, width), height=max(MIN_HEIGHT, height), pose=pose,
-                          route=route, goal=goal, highlight=(highlight,) if highlight else ())
+    rendered = render_map(
+        graph,
+        width=max(MIN_WIDTH, width),
+        height=max(MIN_HEIGHT, height),
+        pose=pose,
+        route=route,
+        goal=goal,
+        highlight=(highlight,) if highlight else (),
+    )
     plain = Style()
-    return [[(chunk, STYLE_OF.get(style, plain)) for chunk, style in rendered.runs(row)]
-            for row in range(rendered.height)]
+    return [
+        [(chunk, STYLE_OF.get(style, plain)) for chunk, style in rendered.runs(row)] for row in range(rendered.height)
+    ]
 
 
 class MapView(Widget):
@@ -121,8 +149,9 @@ class MapView(Widget):
         if v is not None:
             style = VERDICT_STYLE[v.kind]
             verdict_lines = [[(chunk, style)] for chunk in textwrap.wrap(VERDICT_MARK[v.kind] + v.text, width) or [""]]
-        floor = floor_runs(self.graph, width, height - len(verdict_lines), self.start,
-                           v.route if v else (), self.goal, self.highlight)
+        floor = floor_runs(
+            self.graph, width, height - len(verdict_lines), self.start, v.route if v else (), self.goal, self.highlight
+        )
         self._lines = floor[: max(0, height - len(verdict_lines))] + verdict_lines
         self.refresh()
 

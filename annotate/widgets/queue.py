@@ -4,6 +4,7 @@
 The list draws only the rows on screen, straight into Strips: with 840 instructions a generic
 option list re-measures every row on each change, which cost hundreds of milliseconds per move.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -59,11 +60,13 @@ def matches(row: Row, query: str) -> bool:
 def row_strip(row: Row, width: int, current: bool) -> Strip:
     mark, colour = STATUS_MARK.get(row.status, ("?", "#ffffff"))
     extra = _CURRENT if current else Style()
-    strip = Strip([
-        Segment(f"{mark} ", Style(color=colour, bold=True) + extra),
-        Segment(f"{row.id} ", _ID + extra),
-        Segment(" ".join(row.text.split()), _TEXT + extra),
-    ])
+    strip = Strip(
+        [
+            Segment(f"{mark} ", Style(color=colour, bold=True) + extra),
+            Segment(f"{row.id} ", _ID + extra),
+            Segment(" ".join(row.text.split()), _TEXT + extra),
+        ]
+    )
     if strip.cell_length > width:
         return strip.crop(0, max(0, width - 1)) + Strip([Segment("…", _TEXT + extra)])
     return strip.extend_cell_length(width, extra)

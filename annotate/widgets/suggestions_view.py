@@ -1,5 +1,6 @@
 """The suggestions panel: the model's k best analyses with their frames, where each ends and its
 score margin; the one applied to the instruction is marked."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -7,9 +8,9 @@ from typing import Any
 from rich.style import Style
 from rich.text import Text
 
-from wayframe.annotate.widgets.instruction_view import frame_colour
 from wayframe.annotate.quiet import QuietStatic
 from wayframe.annotate.suggest import Suggestion
+from wayframe.annotate.widgets.instruction_view import frame_colour
 
 
 def short_place(graph: Any, node: str | None) -> str:
@@ -29,8 +30,9 @@ def outcome(graph: Any, s: Suggestion, goal: str | None) -> tuple[str, Style]:
     return f"→ {where}", Style(color="#ffaf00")
 
 
-def render_suggestions(graph: Any, suggestions: tuple[Suggestion, ...], applied: int | None, status: str,
-                       goal: str | None = None) -> Text:
+def render_suggestions(
+    graph: Any, suggestions: tuple[Suggestion, ...], applied: int | None, status: str, goal: str | None = None
+) -> Text:
     text = Text()
     if status:
         text.append(status + "\n", Style(color="#8a8a8a"))

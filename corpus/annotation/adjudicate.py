@@ -19,6 +19,7 @@ id order (the format is fixed in docs/architecture.md, "Workspace"):
  "frames": "GHR1 EDL2", "destination": "R214", "reaches_goal": true}, ...]}
 ```
 """
+
 from __future__ import annotations
 
 import json
@@ -43,10 +44,10 @@ QUEUE_VERSION = 1
 @dataclass(frozen=True, slots=True)
 class Decision:
     instruction_id: str
-    annotator: str          # whose annotation is now gold
-    how: str                # "unanimous", "majority" or "adjudicator"
-    votes: int              # annotators behind the chosen segmentation
-    of: int                 # annotators of the instruction (the adjudicator not counted)
+    annotator: str  # whose annotation is now gold
+    how: str  # "unanimous", "majority" or "adjudicator"
+    votes: int  # annotators behind the chosen segmentation
+    of: int  # annotators of the instruction (the adjudicator not counted)
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,13 +62,19 @@ class Adjudication:
     rule: str
     decisions: tuple[Decision, ...]
     disagreements: tuple[Disagreement, ...]
-    annotations: pa.Table        # the annotations table with the gold flags decided
-    changed: int                 # rows whose gold flag changed
-    considered: int              # instructions with two or more finished annotations
+    annotations: pa.Table  # the annotations table with the gold flags decided
+    changed: int  # rows whose gold flag changed
+    considered: int  # instructions with two or more finished annotations
 
 
-def adjudicate(instructions: pa.Table, annotations: pa.Table, maps: Mapping[str, Any], *,
-               rule: str = "unanimous", adjudicator: str = ADJUDICATOR) -> Adjudication:
+def adjudicate(
+    instructions: pa.Table,
+    annotations: pa.Table,
+    maps: Mapping[str, Any],
+    *,
+    rule: str = "unanimous",
+    adjudicator: str = ADJUDICATOR,
+) -> Adjudication:
     """Decide gold for every instruction finished by two or more annotators (see the module doc).
     Column-wise: one row per instruction and condition arrays, no per-instruction DataFrame work."""
     from wayframe.corpus.annotation.agreement import annotation_rows, destinations, join_groups
@@ -87,16 +94,23 @@ def adjudicate(instructions: pa.Table, annotations: pa.Table, maps: Mapping[str,
     is_adj = (rows["annotator"] == adjudicator).to_numpy()
 
     # the distinct segmentations of each instruction's voters, most votes first (ties: by name)
-    votes = (rows[~is_adj].groupby(["instruction_id", "key"], sort=True)
-             .agg(n=("annotator", "size"), first=("annotator", "min"), reaches=("reaches", "first"))
-             .reset_index().sort_values(["instruction_id", "n", "first"], ascending=[True, False, True]))
+    votes = (
+        rows[~is_adj]
+        .groupby(["instruction_id", "key"], sort=True)
+        .agg(n=("annotator", "size"), first=("annotator", "min"), reaches=("reaches", "first"))
+        .reset_index()
+        .sort_values(["instruction_id", "n", "first"], ascending=[True, False, True])
+    )
     per = rows.drop_duplicates("instruction_id").set_index("instruction_id")[["goal"]].sort_index()
     ids = per.index
     best = votes.drop_duplicates("instruction_id").set_index("instruction_id").reindex(ids)
     kinds = votes.groupby("instruction_id").size().reindex(ids, fill_value=0).to_numpy()
     total = n_voters.reindex(ids, fill_value=0).to_numpy()
-    split = pd.Series(join_groups(kinds, pa.array(votes["n"].astype(str).tolist(), pa.string()), " vs "), index=ids) \
-        if len(votes) else pd.Series("", index=ids)
+    split = (
+        pd.Series(join_groups(kinds, pa.array(votes["n"].astype(str).tolist(), pa.string()), " vs "), index=ids)
+        if len(votes)
+        else pd.Series("", index=ids)
+    )
     adj = rows[is_adj].drop_duplicates("instruction_id").set_index("instruction_id")["reaches"]
     has_adj = ids.isin(adj.index)
     adj_ok = adj.reindex(ids, fill_value=False).to_numpy(dtype=bool)
@@ -114,15 +128,20 @@ def adjudicate(instructions: pa.Table, annotations: pa.Table, maps: Mapping[str,
     reason[rest & agreed & goal_none] = "the instruction has no goal yet (pick it on the map)"
     reason[rest & agreed & ~goal_none & ~best_reaches] = "the agreed annotation does not reach the goal"
 
-    decisions = [Decision(iid, adjudicator, "adjudicator", 1, int(t))
-                 for iid, t in zip(ids[has_adj & adj_ok], total[has_adj & adj_ok])]
+    decisions = [
+        Decision(iid, adjudicator, "adjudicator", 1, int(t))
+        for iid, t in zip(ids[has_adj & adj_ok], total[has_adj & adj_ok])
+    ]
     won = rest & agreed & ~goal_none & best_reaches
-    decisions += [Decision(iid, str(first), "unanimous" if v == t else "majority", int(v), int(t))
-                  for iid, first, v, t in zip(ids[won], best["first"].to_numpy()[won], n[won], total[won])]
+    decisions += [
+        Decision(iid, str(first), "unanimous" if v == t else "majority", int(v), int(t))
+        for iid, first, v, t in zip(ids[won], best["first"].to_numpy()[won], n[won], total[won])
+    ]
     decisions.sort(key=lambda d: d.instruction_id)
     queued = reason != ""
-    disagreements = _queue(rows[rows["instruction_id"].isin(set(ids[queued]))],
-                           dict(zip(ids[queued], reason[queued])), rule)
+    disagreements = _queue(
+        rows[rows["instruction_id"].isin(set(ids[queued]))], dict(zip(ids[queued], reason[queued])), rule
+    )
     table, changed = _with_gold(annotations, rows, decisions, considered)
     return Adjudication(rule, tuple(decisions), tuple(disagreements), table, changed, len(considered))
 
@@ -139,8 +158,14 @@ def _queue(rows: pd.DataFrame, reasons: dict[str, str], rule: str) -> list[Disag
         if current is None:
             return
         cands = sorted(candidates.values(), key=lambda c: (-len(c["annotators"]), c["annotators"]))
-        line = {"v": QUEUE_VERSION, "id": current, "reason": reasons[current], "rule": rule, "goal": goal,
-                "candidates": cands}
+        line = {
+            "v": QUEUE_VERSION,
+            "id": current,
+            "reason": reasons[current],
+            "rule": rule,
+            "goal": goal,
+            "candidates": cands,
+        }
         out.append(Disagreement(current, reasons[current], line))
 
     cols = ["instruction_id", "key", "annotator", "frames", "destination", "reaches", "goal"]
@@ -153,14 +178,18 @@ def _queue(rows: pd.DataFrame, reasons: dict[str, str], rule: str) -> list[Disag
             candidates[key] = cand = {
                 "annotators": [],
                 "segments": [[int(s), int(e), f] for s, e, f in (p.split(":") for p in key.split())],
-                "frames": frames, "destination": dest, "reaches_goal": bool(reaches)}
+                "frames": frames,
+                "destination": dest,
+                "reaches_goal": bool(reaches),
+            }
         cand["annotators"].append(who)
     close()
     return out
 
 
-def _with_gold(annotations: pa.Table, rows: pd.DataFrame, decisions: list[Decision],
-               considered: set[str]) -> tuple[pa.Table, int]:
+def _with_gold(
+    annotations: pa.Table, rows: pd.DataFrame, decisions: list[Decision], considered: set[str]
+) -> tuple[pa.Table, int]:
     """The annotations table with gold set on each decided row and cleared on every other row of
     a considered instruction (rows of other instructions keep their flag)."""
     gold = annotations.column("gold").to_numpy(zero_copy_only=False).astype(bool)
@@ -178,14 +207,19 @@ def _with_gold(annotations: pa.Table, rows: pd.DataFrame, decisions: list[Decisi
     return table, int((new != gold).sum())
 
 
-def adjudicate_workspace(workspace: str | os.PathLike[str], *, rule: str = "unanimous",
-                         adjudicator: str = ADJUDICATOR, queue: str | os.PathLike[str] | None = None,
-                         dry_run: bool = False) -> tuple[Adjudication, Path]:
+def adjudicate_workspace(
+    workspace: str | os.PathLike[str],
+    *,
+    rule: str = "unanimous",
+    adjudicator: str = ADJUDICATOR,
+    queue: str | os.PathLike[str] | None = None,
+    dry_run: bool = False,
+) -> tuple[Adjudication, Path]:
     """Compact the workspace's journals, adjudicate, write the gold flags and the queue (atomically,
     under the compaction lock). `dry_run` writes nothing."""
     from wayframe.corpus.annotation.agreement import folder_maps
-    from wayframe.corpus.store import atomic_write_files, read_table, table_to_bytes
     from wayframe.corpus.annotation.workspace import _compact_lock, compact
+    from wayframe.corpus.store import atomic_write_files, read_table, table_to_bytes
 
     ws = Path(workspace)
     if not (ws / "instructions.parquet").is_file():

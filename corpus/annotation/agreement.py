@@ -17,6 +17,7 @@ Measures (per annotator pair and pooled over all pairs):
 - destination agreement: both annotations, followed on the map from the start pose, end at the same
   node (two failures count as agreeing on "nowhere"), and the share where both reach the goal.
 """
+
 from __future__ import annotations
 
 import os
@@ -46,8 +47,9 @@ _FRAME_CODE = {str(f): i for i, f in enumerate(VALID_FRAMES)}
 # ----------------------------------------------------------------------------- table helpers
 
 
-def annotation_rows(instructions: pa.Table, annotations: pa.Table, *, statuses: Iterable[str] | None = FINISHED
-                    ) -> tuple[pd.DataFrame, pd.DataFrame]:
+def annotation_rows(
+    instructions: pa.Table, annotations: pa.Table, *, statuses: Iterable[str] | None = FINISHED
+) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Annotation rows and their segments as two DataFrames (vectorized).
 
     `rows`: one line per annotation (`row` = position in `annotations`), with the instruction's
@@ -69,19 +71,23 @@ def annotation_rows(instructions: pa.Table, annotations: pa.Table, *, statuses: 
     start, end, frame = (pc.struct_field(flat, f) for f in ("start", "end", "frame"))
     order = pc.sort_indices(pa.table({"p": parents, "s": start}), sort_keys=[("p", "ascending"), ("s", "ascending")])
     parents, start, end, frame = (a.take(order) for a in (parents, start, end, frame))
-    segs = pd.DataFrame({
-        "pos": parents.to_numpy().astype(np.int64),
-        "start": start.to_numpy(zero_copy_only=False).astype(np.int64),
-        "end": end.to_numpy(zero_copy_only=False).astype(np.int64),
-        "frame": frame.to_numpy(zero_copy_only=False).astype(object),
-    })
-    rows = pd.DataFrame({
-        "row": keep,
-        "instruction_id": ann.column("instruction_id").to_numpy(zero_copy_only=False).astype(object),
-        "annotator": ann.column("annotator").to_numpy(zero_copy_only=False).astype(object),
-        "gold": ann.column("gold").to_numpy(zero_copy_only=False).astype(bool),
-        "status": ann.column("status").to_numpy(zero_copy_only=False).astype(object),
-    })
+    segs = pd.DataFrame(
+        {
+            "pos": parents.to_numpy().astype(np.int64),
+            "start": start.to_numpy(zero_copy_only=False).astype(np.int64),
+            "end": end.to_numpy(zero_copy_only=False).astype(np.int64),
+            "frame": frame.to_numpy(zero_copy_only=False).astype(object),
+        }
+    )
+    rows = pd.DataFrame(
+        {
+            "row": keep,
+            "instruction_id": ann.column("instruction_id").to_numpy(zero_copy_only=False).astype(object),
+            "annotator": ann.column("annotator").to_numpy(zero_copy_only=False).astype(object),
+            "gold": ann.column("gold").to_numpy(zero_copy_only=False).astype(bool),
+            "status": ann.column("status").to_numpy(zero_copy_only=False).astype(object),
+        }
+    )
     # per-row strings joined in Arrow (the segments are sorted by row, then start)
     counts = np.bincount(segs["pos"].to_numpy(), minlength=len(rows)) if len(rows) else np.zeros(0, np.int64)
     pieces = pc.binary_join_element_wise(pc.cast(start, pa.string()), pc.cast(end, pa.string()), frame, ":")
@@ -106,15 +112,18 @@ def join_groups(counts: np.ndarray, strings: pa.Array, sep: str) -> np.ndarray:
 
 def instruction_frame(instructions: pa.Table) -> pd.DataFrame:
     """id, n_tokens, map_id, start_node, start_heading, goal of every instruction."""
-    return pd.DataFrame({
-        "id": instructions.column("id").to_numpy(zero_copy_only=False).astype(object),
-        "n_tokens": pc.list_value_length(instructions.column("tokens")).to_numpy(zero_copy_only=False)
-        .astype(np.int64),
-        "map_id": instructions.column("map_id").to_numpy(zero_copy_only=False).astype(object),
-        "start_node": instructions.column("start_node").to_numpy(zero_copy_only=False).astype(object),
-        "start_heading": instructions.column("start_heading").to_numpy(zero_copy_only=False).astype(float),
-        "goal": pd.Series(instructions.column("goal").to_pylist(), dtype=object),  # None, not NaN
-    })
+    return pd.DataFrame(
+        {
+            "id": instructions.column("id").to_numpy(zero_copy_only=False).astype(object),
+            "n_tokens": pc.list_value_length(instructions.column("tokens"))
+            .to_numpy(zero_copy_only=False)
+            .astype(np.int64),
+            "map_id": instructions.column("map_id").to_numpy(zero_copy_only=False).astype(object),
+            "start_node": instructions.column("start_node").to_numpy(zero_copy_only=False).astype(object),
+            "start_heading": instructions.column("start_heading").to_numpy(zero_copy_only=False).astype(float),
+            "goal": pd.Series(instructions.column("goal").to_pylist(), dtype=object),  # None, not NaN
+        }
+    )
 
 
 def folder_maps(folder: str | os.PathLike[str]) -> dict[str, object]:
@@ -215,17 +224,17 @@ class PairAgreement:
     a: str
     b: str
     instructions: int
-    identical: int              # instructions with exactly the same segments
+    identical: int  # instructions with exactly the same segments
     segments_a: int
     segments_b: int
     exact_matches: int
-    overlap_hits_a: int         # segments of a overlapping a same-frame segment of b
+    overlap_hits_a: int  # segments of a overlapping a same-frame segment of b
     overlap_hits_b: int
     tokens: int
     kappa: float
     same_destination: int
     both_reach_goal: int
-    with_goal: int              # shared instructions that have a goal
+    with_goal: int  # shared instructions that have a goal
 
     @property
     def exact_f1(self) -> float:
@@ -246,33 +255,51 @@ class AgreementReport:
 
     pairs: tuple[PairAgreement, ...]
     overall: PairAgreement | None
-    fleiss: float | None            # None unless some instruction has more than two annotators
+    fleiss: float | None  # None unless some instruction has more than two annotators
     fleiss_instructions: int
-    confusion: pd.DataFrame         # rows: frame of the first annotator of a pair, cols: the second's
+    confusion: pd.DataFrame  # rows: frame of the first annotator of a pair, cols: the second's
     annotators: tuple[str, ...]
-    multi_annotated: int            # instructions finished by two or more annotators
-    counts: dict[str, int] = field(default_factory=dict)   # finished annotations per annotator
+    multi_annotated: int  # instructions finished by two or more annotators
+    counts: dict[str, int] = field(default_factory=dict)  # finished annotations per annotator
 
     def to_dict(self) -> dict:
         def pair(p: PairAgreement) -> dict:
-            return {"a": p.a, "b": p.b, "instructions": p.instructions, "identical": p.identical,
-                    "exact_f1": p.exact_f1, "overlap_f1": p.overlap_f1, "kappa": p.kappa,
-                    "destination_agreement": p.destination_agreement,
-                    "both_reach_goal": p.both_reach_goal, "with_goal": p.with_goal,
-                    "segments_a": p.segments_a, "segments_b": p.segments_b, "tokens": p.tokens}
+            return {
+                "a": p.a,
+                "b": p.b,
+                "instructions": p.instructions,
+                "identical": p.identical,
+                "exact_f1": p.exact_f1,
+                "overlap_f1": p.overlap_f1,
+                "kappa": p.kappa,
+                "destination_agreement": p.destination_agreement,
+                "both_reach_goal": p.both_reach_goal,
+                "with_goal": p.with_goal,
+                "segments_a": p.segments_a,
+                "segments_b": p.segments_b,
+                "tokens": p.tokens,
+            }
+
         conf = self.confusion
         return {
-            "annotators": list(self.annotators), "finished": self.counts,
+            "annotators": list(self.annotators),
+            "finished": self.counts,
             "multi_annotated": self.multi_annotated,
             "pairs": [pair(p) for p in self.pairs],
             "overall": pair(self.overall) if self.overall else None,
-            "fleiss_kappa": self.fleiss, "fleiss_instructions": self.fleiss_instructions,
+            "fleiss_kappa": self.fleiss,
+            "fleiss_instructions": self.fleiss_instructions,
             "confusion": {r: {c: int(v) for c, v in conf.loc[r].items() if v} for r in conf.index},
         }
 
 
-def agreement(instructions: pa.Table, annotations: pa.Table, maps: Mapping[str, object] | None = None,
-              *, statuses: Iterable[str] = FINISHED) -> AgreementReport:
+def agreement(
+    instructions: pa.Table,
+    annotations: pa.Table,
+    maps: Mapping[str, object] | None = None,
+    *,
+    statuses: Iterable[str] = FINISHED,
+) -> AgreementReport:
     """Agreement among the annotators of the instructions finished by two or more of them.
     `maps` (map id -> graph) enables destination agreement; without it those counts are zero."""
     rows, segs = annotation_rows(instructions, annotations, statuses=statuses)
@@ -287,8 +314,7 @@ def agreement(instructions: pa.Table, annotations: pa.Table, maps: Mapping[str, 
     labels = [NONE] + [str(f) for f in VALID_FRAMES]
     confusion = pd.DataFrame(0, index=labels, columns=labels, dtype=np.int64)
     if rows.empty:
-        return AgreementReport((), None, None, 0, confusion, annotators, 0,
-                               {str(k): int(v) for k, v in counts.items()})
+        return AgreementReport((), None, None, 0, confusion, annotators, 0, {str(k): int(v) for k, v in counts.items()})
 
     if maps:
         rows["destination"] = destinations(rows, maps).to_numpy()
@@ -325,20 +351,41 @@ def agreement(instructions: pa.Table, annotations: pa.Table, maps: Mapping[str, 
         goal = both["goal_a"].notna().to_numpy()
         dest_a, dest_b = both["destination_a"].to_numpy(), both["destination_b"].to_numpy()
         same_dest = np.array([x == y for x, y in zip(dest_a, dest_b)], dtype=bool)
-        reach = goal & np.array([x is not None and x == g for x, g in zip(dest_a, both["goal_a"])], dtype=bool) \
+        reach = (
+            goal
+            & np.array([x is not None and x == g for x, g in zip(dest_a, both["goal_a"])], dtype=bool)
             & np.array([y is not None and y == g for y, g in zip(dest_b, both["goal_a"])], dtype=bool)
-        pairs.append(PairAgreement(
-            a=a, b=b, instructions=len(both), identical=int((both["key_a"] == both["key_b"]).sum()),
-            segments_a=len(sa), segments_b=len(sb), exact_matches=exact,
-            overlap_hits_a=int(same_frame["ida"].nunique()), overlap_hits_b=int(same_frame["idb"].nunique()),
-            tokens=len(ta), kappa=cohen_kappa(ta, tb),
-            same_destination=int(same_dest.sum()) if maps else 0,
-            both_reach_goal=int(reach.sum()) if maps else 0, with_goal=int(goal.sum()),
-        ))
+        )
+        pairs.append(
+            PairAgreement(
+                a=a,
+                b=b,
+                instructions=len(both),
+                identical=int((both["key_a"] == both["key_b"]).sum()),
+                segments_a=len(sa),
+                segments_b=len(sb),
+                exact_matches=exact,
+                overlap_hits_a=int(same_frame["ida"].nunique()),
+                overlap_hits_b=int(same_frame["idb"].nunique()),
+                tokens=len(ta),
+                kappa=cohen_kappa(ta, tb),
+                same_destination=int(same_dest.sum()) if maps else 0,
+                both_reach_goal=int(reach.sum()) if maps else 0,
+                with_goal=int(goal.sum()),
+            )
+        )
     overall = _pool(pairs, np.concatenate(pooled_a), np.concatenate(pooled_b)) if pairs else None
     fleiss, fleiss_n = _fleiss(rows, codes)
-    return AgreementReport(tuple(pairs), overall, fleiss, fleiss_n, confusion, annotators,
-                           int(rows["instruction_id"].nunique()), {str(k): int(v) for k, v in counts.items()})
+    return AgreementReport(
+        tuple(pairs),
+        overall,
+        fleiss,
+        fleiss_n,
+        confusion,
+        annotators,
+        int(rows["instruction_id"].nunique()),
+        {str(k): int(v) for k, v in counts.items()},
+    )
 
 
 def _confuse(confusion: pd.DataFrame, sa: pd.DataFrame, sb: pd.DataFrame) -> None:
@@ -347,8 +394,9 @@ def _confuse(confusion: pd.DataFrame, sa: pd.DataFrame, sb: pd.DataFrame) -> Non
     overlap = np.minimum(cross["end_a"], cross["end_b"]) - np.maximum(cross["start_a"], cross["start_b"])
     cross = cross.assign(overlap=overlap, differ=cross["frame_a"] != cross["frame_b"])[overlap > 0]
     # largest overlap; on a tie the same frame, then the earlier segment
-    best = cross.sort_values(["ida", "overlap", "differ", "start_b"], ascending=[True, False, True, True]) \
-        .drop_duplicates("ida")
+    best = cross.sort_values(
+        ["ida", "overlap", "differ", "start_b"], ascending=[True, False, True, True]
+    ).drop_duplicates("ida")
     matched = pd.crosstab(best["frame_a"], best["frame_b"])
     for fa, row in matched.iterrows():
         for fb, v in row.items():
@@ -363,9 +411,22 @@ def _confuse(confusion: pd.DataFrame, sa: pd.DataFrame, sb: pd.DataFrame) -> Non
 
 def _pool(pairs: list[PairAgreement], tags_a: np.ndarray, tags_b: np.ndarray) -> PairAgreement:
     """Micro-average over pairs; the pooled kappa is Cohen's kappa over all pairs' token pairs."""
-    tot = {f: sum(getattr(p, f) for p in pairs) for f in (
-        "instructions", "identical", "segments_a", "segments_b", "exact_matches", "overlap_hits_a",
-        "overlap_hits_b", "tokens", "same_destination", "both_reach_goal", "with_goal")}
+    tot = {
+        f: sum(getattr(p, f) for p in pairs)
+        for f in (
+            "instructions",
+            "identical",
+            "segments_a",
+            "segments_b",
+            "exact_matches",
+            "overlap_hits_a",
+            "overlap_hits_b",
+            "tokens",
+            "same_destination",
+            "both_reach_goal",
+            "with_goal",
+        )
+    }
     return PairAgreement(a="all", b="pairs", kappa=cohen_kappa(tags_a, tags_b), **tot)
 
 

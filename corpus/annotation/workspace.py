@@ -24,6 +24,7 @@ it is follow-able (its frames reach the goal), and every other journal's follow-
 annotation on that instruction has the same segments (then the earliest is gold). A row that an
 adjudication already marked gold keeps its flag while its segments are unchanged.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -281,8 +282,13 @@ def view_of(entries: list[Entry], where: str = "journal") -> JournalView:
             if status not in FINAL_STATUSES:
                 raise WayframeError(f"{place}: field status {status!r} is not one of {', '.join(FINAL_STATUSES)}")
             records[e.instruction] = Record(
-                e.instruction, status, _segments(d.get("segments", ()), place), str(d.get("note", "")),
-                e.time, float(d.get("seconds", 0.0)), str(d.get("source", "edited")),
+                e.instruction,
+                status,
+                _segments(d.get("segments", ()), place),
+                str(d.get("note", "")),
+                e.time,
+                float(d.get("seconds", 0.0)),
+                str(d.get("source", "edited")),
             )
             drafts.pop(e.instruction, None)
     return JournalView(records, drafts, goals, position, order, cursor)
@@ -398,8 +404,7 @@ def _follow_checker(ws: Path, instructions: pa.Table) -> Any:
     from wayframe.corpus.world.simulator import Simulator
 
     rows = {
-        r["id"]: r
-        for r in instructions.select(["id", "map_id", "start_node", "start_heading", "goal"]).to_pylist()
+        r["id"]: r for r in instructions.select(["id", "map_id", "start_node", "start_heading", "goal"]).to_pylist()
     }
     sims: dict[str, Simulator] = {}
 
@@ -446,17 +451,27 @@ def _merge_annotations(base: pa.Table | None, views: dict[str, JournalView], fol
             gold_name = good[0][1]
         # An adjudicated gold row keeps its flag while unchanged; then no one else becomes gold.
         kept_gold = {
-            name for _, name, rec in recs
-            if rec.status == "done" and (prev := previous.get((iid, name))) is not None
-            and prev["gold"] and prev["segments"] == segs_of(rec)
+            name
+            for _, name, rec in recs
+            if rec.status == "done"
+            and (prev := previous.get((iid, name))) is not None
+            and prev["gold"]
+            and prev["segments"] == segs_of(rec)
         }
         if kept_gold:
             gold_name = None
         for _, name, rec in recs:
-            new_rows.append({
-                "instruction_id": iid, "annotator": name, "segments": segs_of(rec), "created": rec.time,
-                "gold": name == gold_name or name in kept_gold, "status": rec.status, "note": rec.note,
-            })
+            new_rows.append(
+                {
+                    "instruction_id": iid,
+                    "annotator": name,
+                    "segments": segs_of(rec),
+                    "created": rec.time,
+                    "gold": name == gold_name or name in kept_gold,
+                    "status": rec.status,
+                    "note": rec.note,
+                }
+            )
     return pa.Table.from_pylist(kept + new_rows, schema=ANNOTATIONS)
 
 
@@ -499,7 +514,9 @@ class Workspace:
             known = {i.id for i in dataset.instructions}
             unknown = sorted(set(self.view.records) - known)
             if unknown:
-                raise WayframeError(f"{journal.path}: annotates instruction {unknown[0]!r}, which is not in the workspace")
+                raise WayframeError(
+                    f"{journal.path}: annotates instruction {unknown[0]!r}, which is not in the workspace"
+                )
         except BaseException:
             journal.close()
             raise
@@ -537,7 +554,9 @@ class Workspace:
     def done_count(self, among: Any = None) -> int:
         """Instructions this annotator has done (among the ids `among`, when given)."""
         keep = None if among is None else set(among)
-        return sum(1 for r in self.view.records.values() if r.status == "done" and (keep is None or r.instruction in keep))
+        return sum(
+            1 for r in self.view.records.values() if r.status == "done" and (keep is None or r.instruction in keep)
+        )
 
     def done_on(self, day: Any) -> int:
         """Instructions this annotator finished on `day` (a date, in local time)."""
@@ -583,8 +602,15 @@ class Workspace:
         if status not in FINAL_STATUSES:
             raise ValueError(f"status {status!r}")
         segs = [[s.start, s.end, str(s.frame)] for s in sorted(segments)]
-        self._append("annotation", instruction_id, status=status, segments=segs, note=note,
-                     seconds=round(float(seconds), 3), source=source)
+        self._append(
+            "annotation",
+            instruction_id,
+            status=status,
+            segments=segs,
+            note=note,
+            seconds=round(float(seconds), 3),
+            source=source,
+        )
         return self.view.records[instruction_id]
 
     def pick_goal(self, instruction_id: str, goal: str) -> None:

@@ -6,6 +6,7 @@ On disk a dataset is a folder with `instructions.parquet`, `annotations.parquet`
 Loading checks everything (layout, rows, maps, gold follow-ability) and refuses bad data with every
 problem listed; saving checks the same things first and writes nothing when any fails.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -16,7 +17,7 @@ import os
 import re
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
-from datetime import datetime, timedelta, timezone
+from datetime import UTC, datetime, timedelta
 from functools import cached_property
 from pathlib import Path
 from types import MappingProxyType
@@ -72,10 +73,10 @@ def _utc_ms(moment: datetime) -> datetime:
     """`moment` in UTC, truncated to the millisecond that is stored."""
     if moment.tzinfo is None or moment.utcoffset() is None:
         raise ValueError(f"annotation time {moment.isoformat()} has no time zone (use datetime.now(timezone.utc))")
-    if moment.tzinfo is timezone.utc and moment.microsecond % 1000 == 0:
+    if moment.tzinfo is UTC and moment.microsecond % 1000 == 0:
         return moment
-    utc = moment.astimezone(timezone.utc)
-    return utc.replace(microsecond=utc.microsecond // 1000 * 1000, tzinfo=timezone.utc)
+    utc = moment.astimezone(UTC)
+    return utc.replace(microsecond=utc.microsecond // 1000 * 1000, tzinfo=UTC)
 
 
 @dataclass(frozen=True, slots=True)
@@ -289,14 +290,33 @@ def _canonical_lines(ds: Dataset) -> Iterator[str]:
     yield "wayframe-dataset/1"
     for i in sorted(ds.instructions, key=lambda i: i.id):
         yield _dump(
-            ["I", i.id, i.text, [[t.text, t.start, t.end] for t in i.tokens], i.giver, i.route, i.map_id,
-             i.start.node, repr(float(i.start.heading)), i.goal, i.area]
+            [
+                "I",
+                i.id,
+                i.text,
+                [[t.text, t.start, t.end] for t in i.tokens],
+                i.giver,
+                i.route,
+                i.map_id,
+                i.start.node,
+                repr(float(i.start.heading)),
+                i.goal,
+                i.area,
+            ]
         )
     for a in sorted(ds.annotations, key=lambda a: (a.instruction_id, a.annotator)):
         created_ms = int(a.created.timestamp() * 1000 + (0.5 if a.created.timestamp() >= 0 else -0.5))
         yield _dump(
-            ["A", a.instruction_id, a.annotator, [[s.start, s.end, str(s.frame)] for s in a.segments],
-             created_ms, bool(a.gold), a.status, a.note]
+            [
+                "A",
+                a.instruction_id,
+                a.annotator,
+                [[s.start, s.end, str(s.frame)] for s in a.segments],
+                created_ms,
+                bool(a.gold),
+                a.status,
+                a.note,
+            ]
         )
     for map_id in sorted(ds.maps):
         yield _dump(["M", map_id, _canonical_map(ds.maps[map_id])])
@@ -423,13 +443,23 @@ def instructions_from_table(table: pa.Table) -> tuple[Instruction, ...]:
         col = {name: table.column(name).to_pylist() for name in INSTRUCTIONS.names if not name.startswith("token")}
         poses = list(map(Pose, col["start_node"], col["start_heading"]))
         return tuple(
-            map(Instruction, col["id"], col["text"], tokens, col["giver"], col["route"], col["map_id"], poses,
-                col["goal"], col["area"])
+            map(
+                Instruction,
+                col["id"],
+                col["text"],
+                tokens,
+                col["giver"],
+                col["route"],
+                col["map_id"],
+                poses,
+                col["goal"],
+                col["area"],
+            )
         )
 
 
 _FRAMES_BY_STRING: dict[str, Frame] = {}
-_EPOCH = datetime(1970, 1, 1, tzinfo=timezone.utc)
+_EPOCH = datetime(1970, 1, 1, tzinfo=UTC)
 
 
 def _frame(text: str) -> Frame:
@@ -444,13 +474,25 @@ def annotations_from_table(table: pa.Table) -> tuple[Annotation, ...]:
     with paused_gc():
         flat, offsets = _flat_lists(table.column("segments"))
         frames = list(map(_frame, flat.field("frame").to_pylist()))
-        segments = _grouped(list(map(Segment, flat.field("start").to_pylist(), flat.field("end").to_pylist(), frames)), offsets)
+        segments = _grouped(
+            list(map(Segment, flat.field("start").to_pylist(), flat.field("end").to_pylist(), frames)), offsets
+        )
         millis = table.column("created").cast(pa.int64()).to_pylist()
         created = [_EPOCH + timedelta(milliseconds=ms) for ms in millis]
-        col = {name: table.column(name).to_pylist() for name in ("instruction_id", "annotator", "gold", "status", "note")}
+        col = {
+            name: table.column(name).to_pylist() for name in ("instruction_id", "annotator", "gold", "status", "note")
+        }
         return tuple(
-            map(Annotation, col["instruction_id"], col["annotator"], segments, created, col["gold"], col["status"],
-                col["note"])
+            map(
+                Annotation,
+                col["instruction_id"],
+                col["annotator"],
+                segments,
+                created,
+                col["gold"],
+                col["status"],
+                col["note"],
+            )
         )
 
 
@@ -474,7 +516,9 @@ def resolve_spec(spec: str | os.PathLike[str] | None) -> Path:
         except ModuleNotFoundError as err:
             if err.name != "wayframe.corpus.datasets.versions":
                 raise
-            raise WayframeError(f"{text}: dataset versions are not available (corpus.versions is not installed)") from None
+            raise WayframeError(
+                f"{text}: dataset versions are not available (corpus.versions is not installed)"
+            ) from None
         return Path(versions.resolve(text))
     if not path.exists():
         raise WayframeError(f"{text}: no such dataset folder (nor a NAME@vN version)")
@@ -505,9 +549,9 @@ def save_dataset(dataset: Dataset, folder: str | os.PathLike[str], *, verify: bo
 
     Everything is checked first (the same checks as `load_dataset`); on any problem nothing is
     written and ValidationError lists every problem."""
-    from wayframe.corpus.world import floor
-    from wayframe.corpus.store import table_to_bytes
     from wayframe.corpus.datasets.validate import validate_dataset
+    from wayframe.corpus.store import table_to_bytes
+    from wayframe.corpus.world import floor
 
     target = Path(folder)
     problems = validate_dataset(dataset, str(target), follow=verify)
@@ -532,7 +576,9 @@ def save_dataset(dataset: Dataset, folder: str | os.PathLike[str], *, verify: bo
     try:
         atomic_write_files(payloads)  # all staged first: a failed write leaves the old dataset whole
     except OSError as err:  # a full disk, no permission: one line naming the folder
-        raise WayframeError(f"{target}: dataset not saved (the old files are untouched): {err.strerror or err}") from err
+        raise WayframeError(
+            f"{target}: dataset not saved (the old files are untouched): {err.strerror or err}"
+        ) from err
     for stale in (target / MAPS_FOLDER).glob("*.json"):
         if stale.stem not in dataset.maps:  # the folder holds exactly this dataset
             stale.unlink()

@@ -3,6 +3,7 @@
 The computation is column-wise on the Arrow tables (pyarrow compute and pandas group-bys, no
 Python loop over instructions or segments), so it takes seconds on 100,000 instructions.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,18 +17,51 @@ from wayframe.corpus.datasets.dataset import Dataset
 from wayframe.schema.frames import PAPER_FRAMES, VALID_FRAMES
 
 PAPER_COUNTS: dict[str, int] = {
-    "GHL1": 277, "GHL2": 12, "GHLZ": 82, "GHR1": 315, "GHR2": 6, "GHRZ": 110, "EDLZ": 47, "EDSZ": 112,
-    "EDL1": 201, "EDL2": 169, "EDL3": 47, "EDR1": 152, "EDR2": 84, "EDR3": 8, "EDRZ": 25,
+    "GHL1": 277,
+    "GHL2": 12,
+    "GHLZ": 82,
+    "GHR1": 315,
+    "GHR2": 6,
+    "GHRZ": 110,
+    "EDLZ": 47,
+    "EDSZ": 112,
+    "EDL1": 201,
+    "EDL2": 169,
+    "EDL3": 47,
+    "EDR1": 152,
+    "EDR2": 84,
+    "EDR3": 8,
+    "EDRZ": 25,
 }
 """The paper's Table 1: count of each label."""
 PAPER_LENGTHS: dict[str, float] = {
-    "GHL1": 8.8, "GHL2": 6.9, "GHLZ": 15.0, "GHR1": 10.4, "GHR2": 15.3, "GHRZ": 11.8, "EDLZ": 14.6, "EDSZ": 16.0,
-    "EDL1": 10.1, "EDL2": 11.4, "EDL3": 13.0, "EDR1": 10.4, "EDR2": 12.7, "EDR3": 12.5, "EDRZ": 18.0,
+    "GHL1": 8.8,
+    "GHL2": 6.9,
+    "GHLZ": 15.0,
+    "GHR1": 10.4,
+    "GHR2": 15.3,
+    "GHRZ": 11.8,
+    "EDLZ": 14.6,
+    "EDSZ": 16.0,
+    "EDL1": 10.1,
+    "EDL2": 11.4,
+    "EDL3": 13.0,
+    "EDR1": 10.4,
+    "EDR2": 12.7,
+    "EDR3": 12.5,
+    "EDRZ": 18.0,
 }
 """The paper's Table 1: average segment length (tokens) of each label."""
 PAPER = {
-    "instructions": 840, "actions_per_instruction": 1.96, "period_inside": 389, "segments": 1647, "routes": 45,
-    "instructions_per_route": 18.6, "start_poses": 15, "destinations_per_start": 3.0, "memorize": 0.30,
+    "instructions": 840,
+    "actions_per_instruction": 1.96,
+    "period_inside": 389,
+    "segments": 1647,
+    "routes": 45,
+    "instructions_per_route": 18.6,
+    "start_poses": 15,
+    "destinations_per_start": 3.0,
+    "memorize": 0.30,
 }
 """The paper's corpus figures from section 3 (start poses = 45 routes / 3 destinations)."""
 _SENTENCE_MARK = r"^[.!?]+$"
@@ -98,21 +132,25 @@ def table_stats(instructions: pa.Table, annotations: pa.Table) -> CorpusStats:
     by_frame = seg.groupby("frame")["length"].agg(["count", "mean"])
     order = [str(f) for f in VALID_FRAMES if str(f) in by_frame.index or f in PAPER_FRAMES]
     by_frame = by_frame.reindex(order)
-    table = pa.table({
-        "frame": pa.array(order, pa.string()),
-        "count": pa.array(by_frame["count"].fillna(0).astype(np.int64).to_numpy()),
-        "mean_length": pa.array(by_frame["mean"].to_numpy(), pa.float64(), from_pandas=True),
-        "paper_count": pa.array([PAPER_COUNTS.get(f) for f in order], pa.int64()),
-        "paper_length": pa.array([PAPER_LENGTHS.get(f) for f in order], pa.float64()),
-    })
+    table = pa.table(
+        {
+            "frame": pa.array(order, pa.string()),
+            "count": pa.array(by_frame["count"].fillna(0).astype(np.int64).to_numpy()),
+            "mean_length": pa.array(by_frame["mean"].to_numpy(), pa.float64(), from_pandas=True),
+            "paper_count": pa.array([PAPER_COUNTS.get(f) for f in order], pa.int64()),
+            "paper_length": pa.array([PAPER_LENGTHS.get(f) for f in order], pa.float64()),
+        }
+    )
 
-    inst = pd.DataFrame({
-        "map": instructions.column("map_id").to_numpy(zero_copy_only=False),
-        "node": instructions.column("start_node").to_numpy(zero_copy_only=False),
-        "heading": instructions.column("start_heading").to_numpy(zero_copy_only=False),
-        "goal": instructions.column("goal").to_pandas(),
-        "giver": instructions.column("giver").to_numpy(zero_copy_only=False),
-    })
+    inst = pd.DataFrame(
+        {
+            "map": instructions.column("map_id").to_numpy(zero_copy_only=False),
+            "node": instructions.column("start_node").to_numpy(zero_copy_only=False),
+            "heading": instructions.column("start_heading").to_numpy(zero_copy_only=False),
+            "goal": instructions.column("goal").to_pandas(),
+            "giver": instructions.column("giver").to_numpy(zero_copy_only=False),
+        }
+    )
     with_goal = inst.dropna(subset=["goal"])
     starts_df = with_goal.groupby(["map", "node", "heading"], sort=False)
     route_counts = with_goal.groupby(["map", "node", "heading", "goal"], sort=False).size()
@@ -153,8 +191,11 @@ def format_stats(stats: CorpusStats, title: str = "") -> str:
     figures = [
         ("instructions", f"{stats.instructions}", f"{p['instructions']}"),
         ("with a gold annotation", f"{stats.annotated}", f"{p['instructions']}"),
-        ("actions per instruction", f"{stats.actions_per_instruction:.2f}" if stats.annotated else "-",
-         f"{p['actions_per_instruction']:.2f}"),
+        (
+            "actions per instruction",
+            f"{stats.actions_per_instruction:.2f}" if stats.annotated else "-",
+            f"{p['actions_per_instruction']:.2f}",
+        ),
         ("segments with a period inside", pct, paper_pct),
         ("routes (start pose, goal)", f"{stats.routes}", f"{p['routes']}"),
         ("instructions per route", f"{stats.instructions_per_route:.1f}", f"{p['instructions_per_route']:.1f}"),

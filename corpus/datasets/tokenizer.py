@@ -12,6 +12,7 @@ Deterministic and regex-based; every non-space character ends up in exactly one 
 - a decimal number is one token (`2.5`); a comma between digits splits (`1,2` lists doors);
 - a run of the same punctuation mark is one token (`!!!`, `...`, `--`); mixed marks split (`?!` -> `? !`).
 """
+
 from __future__ import annotations
 
 import re

@@ -4,6 +4,7 @@
 or map folder); `validate_dataset` checks an in-memory Dataset, including that every gold annotation
 is follow-able: its frames, followed from the start pose on the instruction's map, end at the goal.
 """
+
 from __future__ import annotations
 
 import os
@@ -91,8 +92,10 @@ def _read(root: Path) -> _Reading:
     i_problems = check_instructions(instructions, i_where)
     a_problems = check_annotations(annotations, a_where, _token_counts(instructions))
     problems += i_problems + a_problems
-    if DEFAULT_MAP_ID not in maps and DEFAULT_MAP_ID not in broken_maps and DEFAULT_MAP_ID in set(
-        instructions.column("map_id").to_pylist()
+    if (
+        DEFAULT_MAP_ID not in maps
+        and DEFAULT_MAP_ID not in broken_maps
+        and DEFAULT_MAP_ID in set(instructions.column("map_id").to_pylist())
     ):
         from wayframe.corpus.world import floor
 
@@ -151,7 +154,9 @@ def reference_problems(
             problems.append(Problem(f"{at}, field start_node", f"no node {node!r} in map {inst.map_id!r}"))
         elif graph.nodes[node].get("kind") not in HALL_KINDS:
             kind = graph.nodes[node].get("kind")
-            problems.append(Problem(f"{at}, field start_node", f"{node!r} is a {kind} node; a start pose stands on a hallway"))
+            problems.append(
+                Problem(f"{at}, field start_node", f"{node!r} is a {kind} node; a start pose stands on a hallway")
+            )
         if inst.goal is not None and inst.goal not in graph:
             problems.append(Problem(f"{at}, field goal", f"no node {inst.goal!r} in map {inst.map_id!r}"))
     return problems
@@ -203,7 +208,9 @@ def follow_problems(ds: Dataset, where: str = "annotations", rows: Sequence[int]
         elif result.destination != inst.goal:
             reached = _room(graph, result.destination)
             problems.append(
-                Problem(at, f"gold frames {shown} from {inst.start} reach {reached}, not the goal {_room(graph, inst.goal)}")
+                Problem(
+                    at, f"gold frames {shown} from {inst.start} reach {reached}, not the goal {_room(graph, inst.goal)}"
+                )
             )
     return problems
 
@@ -227,7 +234,9 @@ def validate_dataset(ds: Dataset, where: str = "", *, follow: bool = True) -> li
     problems += check_annotations(annotations, a_where, _token_counts(instructions))
     for map_id in sorted(ds.maps):
         if not _safe_map_id(map_id):
-            problems.append(Problem(f"{m_where}/{map_id}", "a map id is used as a file name: letters, digits, '_', '-', '.' only"))
+            problems.append(
+                Problem(f"{m_where}/{map_id}", "a map id is used as a file name: letters, digits, '_', '-', '.' only")
+            )
         problems += floor.validate_map(ds.maps[map_id], f"{m_where}/{map_id}.json")
     if problems:
         return problems
@@ -241,8 +250,12 @@ def _safe_map_id(map_id: str) -> bool:
     return bool(map_id) and not map_id.startswith(".") and all(c.isalnum() or c in "_-." for c in map_id)
 
 
-_EXPECTED_TABLE = {INSTRUCTIONS_FILE: "instructions", ANNOTATIONS_FILE: "annotations",
-                   "nodes.parquet": "map_nodes", "edges.parquet": "map_edges"}
+_EXPECTED_TABLE = {
+    INSTRUCTIONS_FILE: "instructions",
+    ANNOTATIONS_FILE: "annotations",
+    "nodes.parquet": "map_nodes",
+    "edges.parquet": "map_edges",
+}
 """The table a file of a dataset or map folder must hold, by its name (other names: any table)."""
 
 

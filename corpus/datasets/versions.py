@@ -15,6 +15,7 @@ each file changed, missing or added since export. The exports root is `./exports
 `WAYFRAME_EXPORTS` or an explicit root says otherwise. A version is named `NAME@vN`
 (`NAME@latest` for the newest).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -24,7 +25,7 @@ import re
 import stat
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -37,8 +38,10 @@ MANIFEST_FORMAT = "wayframe-dataset-version/1"
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][\w.-]*$")
 SPEC_PATTERN = re.compile(r"^(?P<name>[A-Za-z0-9][\w.-]*)@(?:v(?P<n>\d+)|(?P<latest>latest))$")
 _VERSION_DIR = re.compile(r"^v(\d+)$")
-CONTENT_HASH_METHOD = ("wayframe.corpus.datasets.versions.table_hash (wayframe-tables/1): SHA-256 of the tables' column values, "
-                       "rows sorted, and the maps' JSON; not Dataset.content_hash()")
+CONTENT_HASH_METHOD = (
+    "wayframe.corpus.datasets.versions.table_hash (wayframe-tables/1): SHA-256 of the tables' column values, "
+    "rows sorted, and the maps' JSON; not Dataset.content_hash()"
+)
 """Says in every manifest which hash `content_hash` is: model files and evaluation reports record
 `Dataset.content_hash()` (a row-by-row serialization), a different number for the same content."""
 
@@ -68,7 +71,9 @@ def parse_spec(spec: str) -> tuple[str, int | None]:
 
 def check_name(name: str) -> str:
     if not NAME_PATTERN.match(name):
-        raise WayframeError(f"dataset name {name!r}: use letters, digits, '.', '_' or '-', starting with a letter or digit")
+        raise WayframeError(
+            f"dataset name {name!r}: use letters, digits, '.', '_' or '-', starting with a letter or digit"
+        )
     return name
 
 
@@ -91,8 +96,11 @@ def resolve(spec: str, root: str | os.PathLike[str] | None = None) -> Path:
     numbers = version_numbers(name, root)
     base = exports_root(root)
     if not numbers:
-        names = sorted(p.name for p in base.iterdir() if p.is_dir() and version_numbers(p.name, root)) \
-            if base.is_dir() else []
+        names = (
+            sorted(p.name for p in base.iterdir() if p.is_dir() and version_numbers(p.name, root))
+            if base.is_dir()
+            else []
+        )
         known = f"exported datasets: {', '.join(names)}" if names else "nothing has been exported there yet"
         raise WayframeError(f"{spec}: no dataset named {name!r} in {base} ({known})")
     if number is None:
@@ -119,8 +127,14 @@ def version_info(spec: str, root: str | os.PathLike[str] | None = None) -> dict[
     """What an evaluation report records about the version it ran on: spec, path, content hash."""
     folder = resolve(spec, root)
     m = read_manifest(folder)
-    return {"spec": m["spec"], "name": m["name"], "version": m["version"], "path": str(folder),
-            "content_hash": m["content_hash"], "created": m["created"]}
+    return {
+        "spec": m["spec"],
+        "name": m["name"],
+        "version": m["version"],
+        "path": str(folder),
+        "content_hash": m["content_hash"],
+        "created": m["created"],
+    }
 
 
 @dataclass(frozen=True, slots=True)
@@ -145,9 +159,18 @@ def list_versions(root: str | os.PathLike[str] | None = None, name: str | None =
             folder = base / n / f"v{v}"
             m = read_manifest(folder)
             rows = m.get("rows", {})
-            out.append(VersionSummary(m["spec"], folder, m["created"], m.get("message", ""),
-                                      rows.get("instructions", 0), rows.get("annotations", 0),
-                                      rows.get("gold", 0), m["content_hash"]))
+            out.append(
+                VersionSummary(
+                    m["spec"],
+                    folder,
+                    m["created"],
+                    m.get("message", ""),
+                    rows.get("instructions", 0),
+                    rows.get("annotations", 0),
+                    rows.get("gold", 0),
+                    m["content_hash"],
+                )
+            )
     return out
 
 
@@ -184,12 +207,18 @@ def files_hash(files: dict[str, dict[str, Any]]) -> str:
 class ExportResult:
     spec: str
     path: Path
-    created: bool        # False: the content equals the latest version, nothing was written
+    created: bool  # False: the content equals the latest version, nothing was written
     manifest: dict[str, Any]
 
 
-def export_version(workspace: str | os.PathLike[str], *, name: str | None = None, message: str = "",
-                   root: str | os.PathLike[str] | None = None, now: datetime | None = None) -> ExportResult:
+def export_version(
+    workspace: str | os.PathLike[str],
+    *,
+    name: str | None = None,
+    message: str = "",
+    root: str | os.PathLike[str] | None = None,
+    now: datetime | None = None,
+) -> ExportResult:
     """Freeze a workspace (its journals compacted first) or dataset folder as the next version of
     `name` (default: the folder's name). Column-wise throughout (100,000 instructions in seconds):
     the tables are checked (`check_tables`), hashed (`table_hash`) and rewritten; nothing is
@@ -217,16 +246,29 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
     try:
         (base / name).mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise WayframeError(f"{base / name}: cannot create the version's folder ({err.strerror}; "
-                            f"exports root {base})") from None
+        raise WayframeError(
+            f"{base / name}: cannot create the version's folder ({err.strerror}; exports root {base})"
+        ) from None
     target = base / name / f"v{number}"
     with atomic_folder(target) as build:
         write_dataset_files(build, instructions, annotations, maps)
-        files = {rel: {"sha256": file_sha256(build / rel), "bytes": (build / rel).stat().st_size}
-                 for rel in _data_files(build)}
-        manifest = _manifest(instructions, annotations, maps, name=name, number=number,
-                             parent=f"{name}@v{numbers[-1]}" if numbers else None, message=message,
-                             source=source, files=files, content=content, now=now)
+        files = {
+            rel: {"sha256": file_sha256(build / rel), "bytes": (build / rel).stat().st_size}
+            for rel in _data_files(build)
+        }
+        manifest = _manifest(
+            instructions,
+            annotations,
+            maps,
+            name=name,
+            number=number,
+            parent=f"{name}@v{numbers[-1]}" if numbers else None,
+            message=message,
+            source=source,
+            files=files,
+            content=content,
+            now=now,
+        )
         atomic_write_text(build / MANIFEST, json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
         _make_read_only(build)
         build.chmod(0o755)  # the temporary folder it was built in is private
@@ -235,8 +277,8 @@ def export_version(workspace: str | os.PathLike[str], *, name: str | None = None
 
 def write_dataset_files(folder: Path, instructions: Any, annotations: Any, maps: dict[str, Any]) -> None:
     """Write the two tables and `maps/<id>.json` into `folder` (a folder being built: not atomic itself)."""
-    from wayframe.corpus.world.floor import save_map
     from wayframe.corpus.store import write_table
+    from wayframe.corpus.world.floor import save_map
 
     write_table(instructions, folder / "instructions.parquet", "instructions")
     write_table(annotations, folder / "annotations.parquet", "annotations")
@@ -273,9 +315,20 @@ def read_annotations(folder: Path) -> Any:
     return annotations_to_table([])
 
 
-def _manifest(instructions: Any, annotations: Any, maps: dict[str, Any], *, name: str, number: int,
-              parent: str | None, message: str, source: Path, files: dict[str, dict[str, Any]], content: str,
-              now: datetime | None) -> dict[str, Any]:
+def _manifest(
+    instructions: Any,
+    annotations: Any,
+    maps: dict[str, Any],
+    *,
+    name: str,
+    number: int,
+    parent: str | None,
+    message: str,
+    source: Path,
+    files: dict[str, dict[str, Any]],
+    content: str,
+    now: datetime | None,
+) -> dict[str, Any]:
     import pyarrow.compute as pc
 
     from wayframe.schema.tables import SCHEMA_VERSION
@@ -283,21 +336,29 @@ def _manifest(instructions: Any, annotations: Any, maps: dict[str, Any], *, name
     gold = annotations.filter(annotations.column("gold"))
     frames_col = pc.struct_field(pc.list_flatten(gold.column("segments")), "frame")
     frames = {d["values"]: d["counts"] for d in pc.value_counts(frames_col).to_pylist()} if len(frames_col) else {}
-    annotators = {d["values"]: d["counts"] for d in pc.value_counts(annotations.column("annotator")).to_pylist()} \
-        if annotations.num_rows else {}
+    annotators = (
+        {d["values"]: d["counts"] for d in pc.value_counts(annotations.column("annotator")).to_pylist()}
+        if annotations.num_rows
+        else {}
+    )
     return {
         "format": MANIFEST_FORMAT,
         "name": name,
         "version": number,
         "spec": f"{name}@v{number}",
         "parent": parent,
-        "created": (now or datetime.now(timezone.utc)).astimezone(timezone.utc).isoformat(timespec="seconds"),
+        "created": (now or datetime.now(UTC)).astimezone(UTC).isoformat(timespec="seconds"),
         "message": message,
         "source": str(source.resolve()),
         "schema_version": SCHEMA_VERSION,
         "wayframe_version": _wayframe_version(),
-        "rows": {"instructions": instructions.num_rows, "annotations": annotations.num_rows, "gold": gold.num_rows,
-                 "gold_segments": len(frames_col), "maps": len(maps)},
+        "rows": {
+            "instructions": instructions.num_rows,
+            "annotations": annotations.num_rows,
+            "gold": gold.num_rows,
+            "gold_segments": len(frames_col),
+            "maps": len(maps),
+        },
         "frames": {str(f): frames[str(f)] for f in VALID_FRAMES if frames.get(str(f))},
         "annotators": dict(sorted(annotators.items())),
         "files": files,
@@ -345,14 +406,22 @@ def check_tables(instructions: Any, annotations: Any, maps: dict[str, Any], wher
     for row in np.flatnonzero(ids.duplicated(keep=False).to_numpy()):
         iid = ids.iat[row]
         if iid in first:
-            problems.append(Problem(f"{ip} row {row} (id {iid}), field id", f"duplicate id (first at row {first[iid]})"))
+            problems.append(
+                Problem(f"{ip} row {row} (id {iid}), field id", f"duplicate id (first at row {first[iid]})")
+            )
         else:
             first[iid] = row
-    lengths = [pc.list_value_length(instructions.column(c)).to_numpy(zero_copy_only=False)
-               for c in ("tokens", "token_starts", "token_ends")]
+    lengths = [
+        pc.list_value_length(instructions.column(c)).to_numpy(zero_copy_only=False)
+        for c in ("tokens", "token_starts", "token_ends")
+    ]
     for row in np.flatnonzero((lengths[0] != lengths[1]) | (lengths[0] != lengths[2])):
-        problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field tokens",
-                                "tokens, token_starts and token_ends differ in length"))
+        problems.append(
+            Problem(
+                f"{ip} row {row} (id {ids.iat[row]}), field tokens",
+                "tokens, token_starts and token_ends differ in length",
+            )
+        )
     map_ids = instructions.column("map_id").to_numpy(zero_copy_only=False)
     nodes = instructions.column("start_node").to_numpy(zero_copy_only=False)
     goals = np.asarray(instructions.column("goal").to_pylist(), dtype=object)
@@ -361,42 +430,72 @@ def check_tables(instructions: Any, annotations: Any, maps: dict[str, Any], wher
         graph = maps.get(map_id)
         if graph is None:
             for row in rows:
-                problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field map_id",
-                                        f"map {map_id!r} is not in the dataset (maps/{map_id}.json)"))
+                problems.append(
+                    Problem(
+                        f"{ip} row {row} (id {ids.iat[row]}), field map_id",
+                        f"map {map_id!r} is not in the dataset (maps/{map_id}.json)",
+                    )
+                )
             continue
         known = pd.Index(list(graph.nodes))
         rooms = pd.Index([n for n, d in graph.nodes(data=True) if d.get("kind") == "room"])
         for row in rows[~pd.Index(nodes[rows]).isin(known)]:
-            problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field start_node",
-                                    f"node {nodes[row]!r} is not on map {map_id}"))
+            problems.append(
+                Problem(
+                    f"{ip} row {row} (id {ids.iat[row]}), field start_node",
+                    f"node {nodes[row]!r} is not on map {map_id}",
+                )
+            )
         for row in rows[pd.Index(nodes[rows]).isin(rooms)]:
-            problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field start_node",
-                                    f"node {nodes[row]!r} is a room; a start pose is on a hallway node"))
+            problems.append(
+                Problem(
+                    f"{ip} row {row} (id {ids.iat[row]}), field start_node",
+                    f"node {nodes[row]!r} is a room; a start pose is on a hallway node",
+                )
+            )
         g = goals[rows]
         for row in rows[pd.notna(g) & ~pd.Index(g).isin(known)]:
-            problems.append(Problem(f"{ip} row {row} (id {ids.iat[row]}), field goal",
-                                    f"node {goals[row]!r} is not on map {map_id}"))
+            problems.append(
+                Problem(
+                    f"{ip} row {row} (id {ids.iat[row]}), field goal", f"node {goals[row]!r} is not on map {map_id}"
+                )
+            )
 
     rows, segs = annotation_rows(instructions, annotations, statuses=None)
     label = (" (instruction " + rows["instruction_id"].astype(str) + ")").to_numpy()
     for k in np.flatnonzero(rows["n_tokens"].isna().to_numpy()):
-        problems.append(Problem(f"{ap} row {rows['row'].iat[k]}{label[k]}, field instruction_id",
-                                "no such instruction in instructions.parquet"))
+        problems.append(
+            Problem(
+                f"{ap} row {rows['row'].iat[k]}{label[k]}, field instruction_id",
+                "no such instruction in instructions.parquet",
+            )
+        )
     for k in np.flatnonzero(rows.duplicated(["instruction_id", "annotator"]).to_numpy()):
-        problems.append(Problem(f"{ap} row {rows['row'].iat[k]}{label[k]}, field annotator",
-                                f"{rows['annotator'].iat[k]!r} annotates this instruction twice"))
+        problems.append(
+            Problem(
+                f"{ap} row {rows['row'].iat[k]}{label[k]}, field annotator",
+                f"{rows['annotator'].iat[k]!r} annotates this instruction twice",
+            )
+        )
     golds = rows[rows["gold"]]
     for k in np.flatnonzero(golds.duplicated("instruction_id").to_numpy()):
-        problems.append(Problem(f"{ap} row {golds['row'].iat[k]} (instruction {golds['instruction_id'].iat[k]}), field gold",
-                                "a second gold annotation of this instruction"))
+        problems.append(
+            Problem(
+                f"{ap} row {golds['row'].iat[k]} (instruction {golds['instruction_id'].iat[k]}), field gold",
+                "a second gold annotation of this instruction",
+            )
+        )
     bad_rows: set[int] = set()
     if len(segs):
         n_tok = rows.set_index("row")["n_tokens"].reindex(segs["row"]).to_numpy()
         k = segs.groupby("row").cumcount().to_numpy()
         prev_end = segs.groupby("row")["end"].shift().to_numpy()
         valid_frame = segs["frame"].isin([str(f) for f in VALID_FRAMES]).to_numpy()
-        out_of_range = (segs["start"].to_numpy() < 0) | (segs["end"].to_numpy() <= segs["start"].to_numpy()) \
+        out_of_range = (
+            (segs["start"].to_numpy() < 0)
+            | (segs["end"].to_numpy() <= segs["start"].to_numpy())
             | (segs["end"].to_numpy() > np.nan_to_num(n_tok, nan=-1))
+        )
         overlap = segs["start"].to_numpy() < np.nan_to_num(prev_end, nan=-1)
         for j in np.flatnonzero(~valid_frame | out_of_range | overlap):
             r, iid = int(segs["row"].iat[j]), segs["instruction_id"].iat[j]
@@ -416,7 +515,9 @@ def check_tables(instructions: Any, annotations: Any, maps: dict[str, Any], wher
             goal, dest = checkable["goal"].iat[k], reached[k]
             if goal is not None and dest == goal:
                 continue
-            place = f"{ap} row {checkable['row'].iat[k]} (instruction {checkable['instruction_id'].iat[k]}), field segments"
+            place = (
+                f"{ap} row {checkable['row'].iat[k]} (instruction {checkable['instruction_id'].iat[k]}), field segments"
+            )
             shown = checkable["frames"].iat[k] or "(none)"
             if goal is None:
                 problems.append(Problem(place, "gold annotation, but the instruction has no goal to verify it against"))
@@ -437,8 +538,10 @@ def table_hash(instructions: Any, annotations: Any, maps: dict[str, Any]) -> str
     from wayframe.schema.tables import TABLES
 
     h = hashlib.sha256(b"wayframe-tables/1\n")
-    orders = {"instructions": [("id", "ascending")],
-              "annotations": [("instruction_id", "ascending"), ("annotator", "ascending")]}
+    orders = {
+        "instructions": [("id", "ascending")],
+        "annotations": [("instruction_id", "ascending"), ("annotator", "ascending")],
+    }
     for name, table in (("instructions", instructions), ("annotations", annotations)):
         table = table.take(pc.sort_indices(table, sort_keys=orders[name]))
         h.update(f"{name} {table.num_rows}\n".encode())
@@ -464,10 +567,10 @@ def _digest(h: Any, arr: Any) -> None:
         lengths = pc.fill_null(pc.binary_length(arr), 0).to_numpy(zero_copy_only=False).astype(np.int64)
         h.update(lengths.tobytes())
         width = 8 if pa.types.is_large_string(t) else 4
-        offsets = np.frombuffer(arr.buffers()[1], dtype=f"<i{width}")[arr.offset: arr.offset + len(arr) + 1]
+        offsets = np.frombuffer(arr.buffers()[1], dtype=f"<i{width}")[arr.offset : arr.offset + len(arr) + 1]
         data = arr.buffers()[2]
         if data is not None and len(offsets):
-            h.update(memoryview(data)[int(offsets[0]): int(offsets[-1])])
+            h.update(memoryview(data)[int(offsets[0]) : int(offsets[-1])])
     elif pa.types.is_list(t) or pa.types.is_large_list(t):
         lengths = pc.fill_null(pc.list_value_length(arr), 0).to_numpy(zero_copy_only=False).astype(np.int64)
         h.update(lengths.tobytes())
@@ -530,8 +633,9 @@ def verify_version(spec: str, root: str | os.PathLike[str] | None = None) -> Ver
         manifest_problems.append("the file list does not match the manifest's files_hash (manifest edited?)")
     elif not (changed or missing):
         manifest_problems += _content_problems(folder, m)
-    return VerifyResult(m["spec"], folder, len(listed), tuple(changed), tuple(missing), tuple(added),
-                        tuple(manifest_problems))
+    return VerifyResult(
+        m["spec"], folder, len(listed), tuple(changed), tuple(missing), tuple(added), tuple(manifest_problems)
+    )
 
 
 def _content_problems(folder: Path, m: dict[str, Any]) -> list[str]:
@@ -572,9 +676,9 @@ class AnnotationChange:
 
     instruction_id: str
     annotator: str
-    kind: str                      # "added", "removed" or "changed"
-    removed: tuple[str, ...]       # segments only before, as "EDL2[3:7]"
-    added: tuple[str, ...]         # segments only after
+    kind: str  # "added", "removed" or "changed"
+    removed: tuple[str, ...]  # segments only before, as "EDL2[3:7]"
+    added: tuple[str, ...]  # segments only after
     gold: tuple[bool | None, bool | None]
     status: tuple[str | None, str | None]
 
@@ -596,9 +700,9 @@ class AnnotationChange:
 class DatasetDiff:
     a: str
     b: str
-    added: tuple[str, ...]          # instruction ids only in b
-    removed: tuple[str, ...]        # instruction ids only in a
-    edited: tuple[tuple[str, tuple[str, ...]], ...]   # (id, fields whose value changed)
+    added: tuple[str, ...]  # instruction ids only in b
+    removed: tuple[str, ...]  # instruction ids only in a
+    edited: tuple[tuple[str, tuple[str, ...]], ...]  # (id, fields whose value changed)
     reannotated: tuple[AnnotationChange, ...]
 
     @property
@@ -607,20 +711,44 @@ class DatasetDiff:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "a": self.a, "b": self.b, "added": list(self.added), "removed": list(self.removed),
+            "a": self.a,
+            "b": self.b,
+            "added": list(self.added),
+            "removed": list(self.removed),
             "edited": [{"id": i, "fields": list(f)} for i, f in self.edited],
-            "reannotated": [{"id": c.instruction_id, "annotator": c.annotator, "kind": c.kind,
-                             "removed": list(c.removed), "added": list(c.added),
-                             "gold": list(c.gold), "status": list(c.status)} for c in self.reannotated],
+            "reannotated": [
+                {
+                    "id": c.instruction_id,
+                    "annotator": c.annotator,
+                    "kind": c.kind,
+                    "removed": list(c.removed),
+                    "added": list(c.added),
+                    "gold": list(c.gold),
+                    "status": list(c.status),
+                }
+                for c in self.reannotated
+            ],
         }
 
 
-_COMPARED = ("text", "tokens", "token_starts", "token_ends", "giver", "route", "map_id", "start_node",
-             "start_heading", "goal", "area")
+_COMPARED = (
+    "text",
+    "tokens",
+    "token_starts",
+    "token_ends",
+    "giver",
+    "route",
+    "map_id",
+    "start_node",
+    "start_heading",
+    "goal",
+    "area",
+)
 
 
-def diff_datasets(a: str | os.PathLike[str], b: str | os.PathLike[str],
-                  root: str | os.PathLike[str] | None = None) -> DatasetDiff:
+def diff_datasets(
+    a: str | os.PathLike[str], b: str | os.PathLike[str], root: str | os.PathLike[str] | None = None
+) -> DatasetDiff:
     """Instructions added, removed and edited, and annotations added, removed or re-annotated
     (with the segments that changed) between two versions or dataset folders. Column-wise: only
     the rows that differ are looked at one by one."""
@@ -631,7 +759,10 @@ def diff_datasets(a: str | os.PathLike[str], b: str | os.PathLike[str],
     from wayframe.corpus.store import read_table
 
     fa, fb = dataset_folder(a, root), dataset_folder(b, root)
-    ia, ib = read_table(fa / "instructions.parquet", "instructions"), read_table(fb / "instructions.parquet", "instructions")
+    ia, ib = (
+        read_table(fa / "instructions.parquet", "instructions"),
+        read_table(fb / "instructions.parquet", "instructions"),
+    )
     ids_a = pd.Index(ia.column("id").to_pylist())
     ids_b = pd.Index(ib.column("id").to_pylist())
     added = tuple(sorted(ids_b.difference(ids_a)))
@@ -655,19 +786,28 @@ def diff_datasets(a: str | os.PathLike[str], b: str | os.PathLike[str],
     ra = ra[ra["instruction_id"].isin(common)]
     rb = rb[rb["instruction_id"].isin(common)]
     m = ra.merge(rb, on=["instruction_id", "annotator"], how="outer", suffixes=("_a", "_b"), indicator="side")
-    differ = (m["side"] != "both") | (m["key_a"] != m["key_b"]) | (m["gold_a"] != m["gold_b"]) \
+    differ = (
+        (m["side"] != "both")
+        | (m["key_a"] != m["key_b"])
+        | (m["gold_a"] != m["gold_b"])
         | (m["status_a"] != m["status_b"])
+    )
     changes = []
     for r in m[differ].sort_values(["instruction_id", "annotator"]).itertuples(index=False):
         kind = {"both": "changed", "left_only": "removed", "right_only": "added"}[r.side]
         before = set(_key_segments(r.key_a)) if kind != "added" else set()
         after = set(_key_segments(r.key_b)) if kind != "removed" else set()
-        changes.append(AnnotationChange(
-            r.instruction_id, r.annotator, kind,
-            tuple(_show(s) for s in sorted(before - after)), tuple(_show(s) for s in sorted(after - before)),
-            (None if kind == "added" else bool(r.gold_a), None if kind == "removed" else bool(r.gold_b)),
-            (None if kind == "added" else r.status_a, None if kind == "removed" else r.status_b),
-        ))
+        changes.append(
+            AnnotationChange(
+                r.instruction_id,
+                r.annotator,
+                kind,
+                tuple(_show(s) for s in sorted(before - after)),
+                tuple(_show(s) for s in sorted(after - before)),
+                (None if kind == "added" else bool(r.gold_a), None if kind == "removed" else bool(r.gold_b)),
+                (None if kind == "added" else r.status_a, None if kind == "removed" else r.status_b),
+            )
+        )
     return DatasetDiff(str(a), str(b), added, removed, tuple(edited), tuple(changes))
 
 

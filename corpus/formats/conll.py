@@ -25,6 +25,7 @@ is raw text waiting for annotation. `KEY.json = "..."` carries a value that does
 line. Header lines without `=` are comments. An `I-X` that does not continue `B-X`/`I-X` is an
 error naming its line.
 """
+
 from __future__ import annotations
 
 import json
@@ -34,16 +35,28 @@ from datetime import datetime
 from typing import Any, TextIO
 
 from wayframe.corpus.datasets.dataset import Annotation, Instruction
-from wayframe.corpus.formats.jsonl import (DEFAULT_ANNOTATOR, FieldProblems, Record, Rejected, align_tokens, annotation_dict, build_record,
-                          numbered_lines)
+from wayframe.corpus.formats.jsonl import (
+    DEFAULT_ANNOTATOR,
+    FieldProblems,
+    Record,
+    Rejected,
+    align_tokens,
+    annotation_dict,
+    build_record,
+    numbered_lines,
+)
 from wayframe.schema.errors import BIOError, Problem, WayframeError
 from wayframe.schema.segments import bio_to_segments, segments_to_bio
 
 HEADER_KEYS = ("id", "text", "giver", "route", "map", "start", "goal", "area")
 SHORTHAND_KEYS = ("annotator", "created", "gold", "status", "note")
 _ALIASES = {"map_id": "map", "start pose": "start", "start_pose": "start"}
-_HEADER_LINE = re.compile(r"^#\s*(?:" + "|".join(re.escape(k) for k in (*HEADER_KEYS, *SHORTHAND_KEYS, "annotation", *_ALIASES))
-                          + r")(?:\.json)?\s*=", re.IGNORECASE)
+_HEADER_LINE = re.compile(
+    r"^#\s*(?:"
+    + "|".join(re.escape(k) for k in (*HEADER_KEYS, *SHORTHAND_KEYS, "annotation", *_ALIASES))
+    + r")(?:\.json)?\s*=",
+    re.IGNORECASE,
+)
 
 
 def read_conll(handle: TextIO, name: str, *, now: datetime | None = None) -> Iterator[Record | Rejected]:
@@ -163,8 +176,9 @@ def _parse_block(block: list[tuple[int, str]], name: str, now: datetime | None) 
     return Rejected(first, raw, (*bad.problems, *more))
 
 
-def _column_metas(annotations: list[dict[str, Any]], shorthand: dict[str, Any], n_columns: int,
-                  bad: FieldProblems) -> list[dict[str, Any]]:
+def _column_metas(
+    annotations: list[dict[str, Any]], shorthand: dict[str, Any], n_columns: int, bad: FieldProblems
+) -> list[dict[str, Any]]:
     if annotations and shorthand:
         bad("annotation", f"use either '# annotation = {{...}}' lines or {', '.join(shorthand)} headers, not both")
         return []
@@ -218,8 +232,14 @@ def block_text(instruction: Instruction, annotations: Iterable[Annotation]) -> s
     """One instruction as a CoNLL block (ending with its blank line)."""
     i = instruction
     anns = list(annotations)
-    parts = [_header("id", i.id), _header("text", i.text, exact=True), _header("giver", i.giver),
-             _header("route", i.route), _header("map", i.map_id), _header("start", str(i.start))]
+    parts = [
+        _header("id", i.id),
+        _header("text", i.text, exact=True),
+        _header("giver", i.giver),
+        _header("route", i.route),
+        _header("map", i.map_id),
+        _header("start", str(i.start)),
+    ]
     if i.goal is not None:
         parts.append(_header("goal", i.goal))
     parts.append(_header("area", i.area))
@@ -228,7 +248,9 @@ def block_text(instruction: Instruction, annotations: Iterable[Annotation]) -> s
     columns = [segments_to_bio(a.segments, len(i.tokens)) for a in anns]
     for n, token in enumerate(i.tokens):
         if any(c in token.text for c in "\t\n\r"):
-            raise WayframeError(f"instruction {i.id}: token {n} {token.text!r} holds a tab or line break; CoNLL cannot carry it")
+            raise WayframeError(
+                f"instruction {i.id}: token {n} {token.text!r} holds a tab or line break; CoNLL cannot carry it"
+            )
         tags = [c[n] for c in columns]
         if tags:
             parts.append("\t".join([token.text, *tags]) + "\n")
@@ -247,4 +269,3 @@ def write_conll(items: Iterable[tuple[Instruction, Iterable[Annotation]]], handl
         handle.write(block_text(instruction, anns))
         n += 1
     return n
-

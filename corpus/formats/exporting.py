@@ -7,6 +7,7 @@ offsets, metadata, every annotation with its time, gold flag, status and note): 
 output gives back the same dataset (`Dataset.content_hash()` equal). Raw CSV keeps only the
 instructions (text, start, goal, metadata) for annotating afresh.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -69,8 +70,9 @@ def write_items(items: Items, fmt: str, out: str | os.PathLike[str]) -> int:
         return writers[fmt](items, handle)
 
 
-def folder_items(folder: str | os.PathLike[str], batch: int = 5000
-                 ) -> Iterator[tuple[Instruction, tuple[Annotation, ...]]]:
+def folder_items(
+    folder: str | os.PathLike[str], batch: int = 5000
+) -> Iterator[tuple[Instruction, tuple[Annotation, ...]]]:
     """Each instruction of a dataset folder (stored order) with its annotations (stored order),
     built from the Arrow tables `batch` instructions at a time: the whole dataset is never held
     as Python objects."""
@@ -94,15 +96,21 @@ def folder_items(folder: str | os.PathLike[str], batch: int = 5000
     for lo in range(0, n, batch):
         hi = min(lo + batch, n)
         instructions = instructions_from_table(inst.slice(lo, hi - lo))
-        rows = order[bounds[lo]:bounds[hi]]
+        rows = order[bounds[lo] : bounds[hi]]
         annotations = annotations_from_table(ann.take(pa.array(rows))) if ann is not None and len(rows) else ()
         for k, instruction in enumerate(instructions):
             a, b = bounds[lo + k] - bounds[lo], bounds[lo + k + 1] - bounds[lo]
             yield instruction, tuple(annotations[a:b])
 
 
-def convert(source: str | os.PathLike[str], out: str | os.PathLike[str], to: str, *,
-            source_format: str | None = None, root: str | os.PathLike[str] | None = None) -> ConvertResult:
+def convert(
+    source: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    to: str,
+    *,
+    source_format: str | None = None,
+    root: str | os.PathLike[str] | None = None,
+) -> ConvertResult:
     """Convert `source` (a dataset version, a dataset folder, or a CoNLL/JSONL/raw file) to `to`.
     A dataset is checked column-wise first (`corpus.versions.check_tables`); nothing is written
     when it has problems."""
@@ -117,8 +125,8 @@ def convert(source: str | os.PathLike[str], out: str | os.PathLike[str], to: str
     folder = dataset_folder(source, root)
     instructions, annotations, maps = read_checked(folder, "not converted")
     if to == "parquet":
-        from wayframe.corpus.store import atomic_folder
         from wayframe.corpus.datasets.versions import write_dataset_files
+        from wayframe.corpus.store import atomic_folder
 
         if target.parent != Path() and not target.parent.is_dir():
             target.parent.mkdir(parents=True)

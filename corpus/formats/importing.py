@@ -10,6 +10,7 @@ and import that file again). The workspace's tables are rewritten atomically, in
 (an instruction without annotations is valid, so a crash in between loses no consistency), under
 the workspace's compaction lock so that an annotator's compaction cannot interleave.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,7 +20,7 @@ import sys
 import tempfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
@@ -33,33 +34,64 @@ if TYPE_CHECKING:  # kept light: `wayframe --help` imports this module to regist
 FORMATS = ("conll", "jsonl", "raw")
 DEFAULT_WORKSPACE = "workspace"
 BATCH = 5000
-_SUFFIX_FORMAT = {".conll": "conll", ".bio": "conll", ".iob": "conll", ".iob2": "conll", ".tsv": "conll",
-                  ".txt": "conll", ".jsonl": "jsonl", ".ndjson": "jsonl", ".csv": "raw"}
+_SUFFIX_FORMAT = {
+    ".conll": "conll",
+    ".bio": "conll",
+    ".iob": "conll",
+    ".iob2": "conll",
+    ".tsv": "conll",
+    ".txt": "conll",
+    ".jsonl": "jsonl",
+    ".ndjson": "jsonl",
+    ".csv": "raw",
+}
 
 
 def add_import_arguments(parser: argparse.ArgumentParser) -> None:
     """The arguments of `wayframe corpus import`."""
     parser.add_argument("file", metavar="FILE", help="the file to import (CoNLL, JSONL, or raw CSV/JSONL)")
-    parser.add_argument("--format", choices=FORMATS,
-                        help="file format (default: from the suffix: .conll/.bio/.txt conll, .jsonl jsonl, .csv raw)")
-    parser.add_argument("--into", metavar="WORKSPACE", default=DEFAULT_WORKSPACE,
-                        help=f"workspace (dataset folder) to import into; created if missing (default: ./{DEFAULT_WORKSPACE})")
+    parser.add_argument(
+        "--format",
+        choices=FORMATS,
+        help="file format (default: from the suffix: .conll/.bio/.txt conll, .jsonl jsonl, .csv raw)",
+    )
+    parser.add_argument(
+        "--into",
+        metavar="WORKSPACE",
+        default=DEFAULT_WORKSPACE,
+        help=f"workspace (dataset folder) to import into; created if missing (default: ./{DEFAULT_WORKSPACE})",
+    )
     mode = parser.add_mutually_exclusive_group()
-    mode.add_argument("--strict", dest="skip_bad", action="store_false",
-                      help="import nothing when any record is bad (the default)")
-    mode.add_argument("--skip-bad", dest="skip_bad", action="store_true",
-                      help="import the good records and write the bad ones to the rejects file")
+    mode.add_argument(
+        "--strict", dest="skip_bad", action="store_false", help="import nothing when any record is bad (the default)"
+    )
+    mode.add_argument(
+        "--skip-bad",
+        dest="skip_bad",
+        action="store_true",
+        help="import the good records and write the bad ones to the rejects file",
+    )
     parser.set_defaults(skip_bad=False)
-    parser.add_argument("--rejects", metavar="PATH", help="rejects file for --skip-bad (default: FILE.rejects.<ext> beside FILE)")
+    parser.add_argument(
+        "--rejects", metavar="PATH", help="rejects file for --skip-bad (default: FILE.rejects.<ext> beside FILE)"
+    )
 
 
 def run_import(args: argparse.Namespace) -> int:
     """Run `corpus import`; every bad record is printed to stderr (one line each)."""
-    result = import_file(args.file, args.into, fmt=args.format, skip_bad=args.skip_bad,
-                         rejects=args.rejects, report=lambda p: print(f"wayframe: {p}", file=sys.stderr))
+    result = import_file(
+        args.file,
+        args.into,
+        fmt=args.format,
+        skip_bad=args.skip_bad,
+        rejects=args.rejects,
+        report=lambda p: print(f"wayframe: {p}", file=sys.stderr),
+    )
     made = " (new workspace)" if result.created_workspace else ""
-    print(f"imported {result.instructions} instruction(s) and {result.annotations} annotation(s) "
-          f"from {result.source} into {result.workspace}{made}")
+    print(
+        f"imported {result.instructions} instruction(s) and {result.annotations} annotation(s) "
+        f"from {result.source} into {result.workspace}{made}"
+    )
     if result.rejected:
         print(f"skipped {result.rejected} bad record(s); written to {result.rejects}")
     return 0
@@ -80,7 +112,9 @@ class ImportResult:
 def detect_format(path: Path) -> str:
     fmt = _SUFFIX_FORMAT.get(path.suffix.lower())
     if fmt is None:
-        raise WayframeError(f"{path}: cannot tell the format from the suffix {path.suffix!r}; give --format {'|'.join(FORMATS)}")
+        raise WayframeError(
+            f"{path}: cannot tell the format from the suffix {path.suffix!r}; give --format {'|'.join(FORMATS)}"
+        )
     return fmt
 
 
@@ -107,10 +141,17 @@ def _first_character(path: Path) -> str:
         return f.read(256).lstrip()[:1]
 
 
-def import_file(file: str | os.PathLike[str], workspace: str | os.PathLike[str] = DEFAULT_WORKSPACE, *,
-                fmt: str | None = None, skip_bad: bool = False, rejects: str | os.PathLike[str] | None = None,
-                report: Callable[[Problem], None] | None = None, batch: int = BATCH,
-                now: datetime | None = None) -> ImportResult:
+def import_file(
+    file: str | os.PathLike[str],
+    workspace: str | os.PathLike[str] = DEFAULT_WORKSPACE,
+    *,
+    fmt: str | None = None,
+    skip_bad: bool = False,
+    rejects: str | os.PathLike[str] | None = None,
+    report: Callable[[Problem], None] | None = None,
+    batch: int = BATCH,
+    now: datetime | None = None,
+) -> ImportResult:
     """Import `file` into `workspace` (see the module doc). Strict: raises ValidationError with
     every problem and changes nothing when a record is bad."""
     from wayframe.corpus.formats.exporting import atomic_text_file
@@ -130,7 +171,7 @@ def import_file(file: str | os.PathLike[str], workspace: str | os.PathLike[str] 
         # checked first: the rejects file is renamed into place last, after the good records went in
         problem = "is a folder" if rejects_path.is_dir() else f"folder {rejects_path.parent} does not exist"
         raise WayframeError(f"{rejects_path}: cannot write the rejects file, {problem}")
-    now = now or datetime.now(timezone.utc)
+    now = now or datetime.now(UTC)
     checker = _WorkspaceChecks(ws if exists else None, source.name)
 
     problems: list[Problem] = []
@@ -138,8 +179,9 @@ def import_file(file: str | os.PathLike[str], workspace: str | os.PathLike[str] 
     with contextlib.ExitStack() as stack:
         if not exists:
             ws.parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(stack.enter_context(tempfile.TemporaryDirectory(dir=ws if exists else ws.parent,
-                                                                       prefix=".import.")))
+        staging = Path(
+            stack.enter_context(tempfile.TemporaryDirectory(dir=ws if exists else ws.parent, prefix=".import."))
+        )
         staged = stack.enter_context(_Staged(staging, batch))
         rejected: TextIO | None = None
         handle = stack.enter_context(open(source, encoding="utf-8-sig", newline=""))
@@ -352,8 +394,8 @@ def _merge_into(ws: Path, staged: _Staged) -> None:
 def _create_workspace(ws: Path, staged: _Staged, maps: dict[str, nx.Graph]) -> None:
     """A new workspace holding only the imported records and the maps they use, created atomically."""
     from wayframe.corpus.datasets.dataset import annotations_to_table, instructions_to_table
-    from wayframe.corpus.world.floor import save_map
     from wayframe.corpus.store import atomic_folder, write_table
+    from wayframe.corpus.world.floor import save_map
 
     with atomic_folder(ws) as build:
         for name, empty in zip(staged.NAMES, (instructions_to_table, annotations_to_table)):

@@ -17,12 +17,13 @@ are aligned to the text; no `tokens` means the text is tokenized with `corpus.to
 top-level `segments` (with an optional `annotator`) is shorthand for one annotation. Unknown keys
 are errors, so nothing is dropped silently.
 """
+
 from __future__ import annotations
 
 import json
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from typing import Any, TextIO
 
 from wayframe.corpus.datasets.dataset import Annotation, Instruction
@@ -32,8 +33,23 @@ from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
 
-INSTRUCTION_KEYS = frozenset({"id", "text", "tokens", "offsets", "giver", "route", "map", "start", "goal",
-                              "area", "annotations", "segments", "annotator"})
+INSTRUCTION_KEYS = frozenset(
+    {
+        "id",
+        "text",
+        "tokens",
+        "offsets",
+        "giver",
+        "route",
+        "map",
+        "start",
+        "goal",
+        "area",
+        "annotations",
+        "segments",
+        "annotator",
+    }
+)
 ANNOTATION_KEYS = frozenset({"annotator", "segments", "created", "gold", "status", "note"})
 DEFAULT_ANNOTATOR = "import"
 DEFAULT_MAP = "default"
@@ -73,8 +89,9 @@ class FieldProblems:
 # ----------------------------------------------------------------------------- building records
 
 
-def build_record(fields: Mapping[str, Any], *, line: int, raw: str, where: str,
-                 now: datetime | None = None) -> Record | Rejected:
+def build_record(
+    fields: Mapping[str, Any], *, line: int, raw: str, where: str, now: datetime | None = None
+) -> Record | Rejected:
     """Check a field dictionary and turn it into a Record; every problem found goes into a Rejected.
 
     `where` names the place (`file.jsonl line 12`); problems read `where, field X: message`."""
@@ -161,8 +178,11 @@ def _tokens(text: str, tokens: Any, offsets: Any, bad: FieldProblems) -> tuple[T
         return None
     if offsets is None:
         return align_tokens(text, tokens, bad)
-    if (not isinstance(offsets, list) or len(offsets) != len(tokens)
-            or not all(isinstance(o, list) and len(o) == 2 and all(type(x) is int for x in o) for o in offsets)):
+    if (
+        not isinstance(offsets, list)
+        or len(offsets) != len(tokens)
+        or not all(isinstance(o, list) and len(o) == 2 and all(type(x) is int for x in o) for o in offsets)
+    ):
         bad("offsets", f"must be a list of {len(tokens)} [start, end] integer pairs, one per token")
         return None
     out = []
@@ -176,7 +196,9 @@ def _tokens(text: str, tokens: Any, offsets: Any, bad: FieldProblems) -> tuple[T
     return tuple(out)
 
 
-def align_tokens(text: str, tokens: Iterable[str], bad: FieldProblems, first_line: int | None = None) -> tuple[Token, ...] | None:
+def align_tokens(
+    text: str, tokens: Iterable[str], bad: FieldProblems, first_line: int | None = None
+) -> tuple[Token, ...] | None:
     """Character offsets of `tokens` found in order in `text`, with only white space between them.
     `first_line`, when tokens come one per line, names the token's line in the problem."""
     out = []
@@ -190,7 +212,7 @@ def align_tokens(text: str, tokens: Iterable[str], bad: FieldProblems, first_lin
         out.append(Token(tok, at, at + len(tok)))
         cursor = at + len(tok)
     if text[cursor:].strip():
-        bad("tokens", f"the text goes on after the last token: {text[cursor:cursor + 20]!r}")
+        bad("tokens", f"the text goes on after the last token: {text[cursor : cursor + 20]!r}")
         return None
     return tuple(out)
 
@@ -208,7 +230,9 @@ def _annotation_entries(fields: Mapping[str, Any], bad: FieldProblems) -> list[M
     return entries
 
 
-def _annotation(inst: Instruction, entry: Any, field: str, bad: FieldProblems, now: datetime | None) -> Annotation | None:
+def _annotation(
+    inst: Instruction, entry: Any, field: str, bad: FieldProblems, now: datetime | None
+) -> Annotation | None:
     if not isinstance(entry, Mapping):
         bad(field, "must be an object")
         return None
@@ -237,7 +261,7 @@ def _annotation(inst: Instruction, entry: Any, field: str, bad: FieldProblems, n
 
 def _created(value: Any, field: str, bad: FieldProblems, now: datetime | None) -> datetime | None:
     if value is None:
-        return now or datetime.now(timezone.utc)
+        return now or datetime.now(UTC)
     if not isinstance(value, str):
         bad(field, f"must be an ISO 8601 time, not {value!r}")
         return None
@@ -301,8 +325,9 @@ def _segments(inst: Instruction, value: Any, field: str, bad: FieldProblems) -> 
 # ----------------------------------------------------------------------------- reading and writing
 
 
-def read_jsonl(handle: TextIO, name: str, *, now: datetime | None = None,
-               default_id: Callable[[int], str] | None = None) -> Iterator[Record | Rejected]:
+def read_jsonl(
+    handle: TextIO, name: str, *, now: datetime | None = None, default_id: Callable[[int], str] | None = None
+) -> Iterator[Record | Rejected]:
     """Stream the records of a JSON Lines file; blank lines are skipped. `default_id(n)` names
     the n-th record (from 1) when it has no `id` (raw text for annotation)."""
     n = 0
@@ -336,16 +361,23 @@ def numbered_lines(handle: TextIO, name: str) -> Iterator[tuple[int, str]]:
 
 def iso(moment: datetime) -> str:
     """UTC, milliseconds, `Z`: the form annotation times are written in."""
-    return moment.astimezone(timezone.utc).isoformat(timespec="milliseconds").replace("+00:00", "Z")
+    return moment.astimezone(UTC).isoformat(timespec="milliseconds").replace("+00:00", "Z")
 
 
 def record_dict(instruction: Instruction, annotations: Iterable[Annotation]) -> dict[str, Any]:
     """The JSON object of one instruction (lossless: offsets, goal, every annotation's fields)."""
     i = instruction
     return {
-        "id": i.id, "text": i.text, "tokens": [t.text for t in i.tokens],
-        "offsets": [[t.start, t.end] for t in i.tokens], "giver": i.giver, "route": i.route,
-        "map": i.map_id, "start": str(i.start), "goal": i.goal, "area": i.area,
+        "id": i.id,
+        "text": i.text,
+        "tokens": [t.text for t in i.tokens],
+        "offsets": [[t.start, t.end] for t in i.tokens],
+        "giver": i.giver,
+        "route": i.route,
+        "map": i.map_id,
+        "start": str(i.start),
+        "goal": i.goal,
+        "area": i.area,
         "annotations": [annotation_dict(a) for a in annotations],
     }
 

@@ -6,6 +6,7 @@ none yet, the annotator picks it on the map), `giver`, `route`, `map` (default `
 (default: the start node's area on the map) are optional. Text is tokenized with
 `corpus.tokenizer`. JSON Lines records may also carry annotations (see `corpus.jsonl`).
 """
+
 from __future__ import annotations
 
 import csv

@@ -5,6 +5,7 @@ misspell, whether they count doors or turn at halls, and how often they leave ou
 obvious. A `Style` holds one giver's settings; `make_givers` draws several dozen of them from a seed,
 so the `giver` cross-validation partition meets phrasing it has not seen.
 """
+
 from __future__ import annotations
 
 import zlib
@@ -96,9 +97,7 @@ def make_givers(n: int, seed: int) -> tuple[Style, ...]:
     givers: list[Style] = []
     width = max(2, len(str(n)))
     for i in range(n):
-        typos = tuple(
-            (word, str(options[int(rng.integers(len(options)))])) for word, options in KEYWORD_TYPOS.items()
-        )
+        typos = tuple((word, str(options[int(rng.integers(len(options)))])) for word, options in KEYWORD_TYPOS.items())
         careless = rng.random() < 0.3
         givers.append(
             Style(

@@ -12,6 +12,7 @@ The phenomena a piece uses are recorded in a `collections.Counter` so that their
 reported and tested. Templates are plain strings with `{slots}`; the first option of every list
 is the canonical one.
 """
+
 from __future__ import annotations
 
 import re
@@ -63,19 +64,58 @@ OTHER = {"L": "R", "R": "L"}
 COUNT = {"1": "one", "2": "two", "3": "three"}
 BEFORE = {"2": ("one", "the first"), "3": ("two", "the first two")}
 
-E_VERBS = ("enter", "go into", "take", "walk into", "go in", "head into", "step into", "go through", "turn into", "open")
-AFTER_VERBS = ("enter it", "go in", "go inside", "walk in", "that's the one", "that's it", "go through it", "that is your room")
+E_VERBS = (
+    "enter",
+    "go into",
+    "take",
+    "walk into",
+    "go in",
+    "head into",
+    "step into",
+    "go through",
+    "turn into",
+    "open",
+)
+AFTER_VERBS = (
+    "enter it",
+    "go in",
+    "go inside",
+    "walk in",
+    "that's the one",
+    "that's it",
+    "go through it",
+    "that is your room",
+)
 DOOR_NOUNS = ("door", "room", "door", "office", "doorway", "classroom")
-PLURAL = {"door": "doors", "room": "rooms", "office": "offices", "doorway": "doorways", "classroom": "classrooms",
-          "hallway": "hallways", "hall": "halls", "corridor": "corridors", "turn": "turns"}
+PLURAL = {
+    "door": "doors",
+    "room": "rooms",
+    "office": "offices",
+    "doorway": "doorways",
+    "classroom": "classrooms",
+    "hallway": "hallways",
+    "hall": "halls",
+    "corridor": "corridors",
+    "turn": "turns",
+}
 HALL_NOUNS = ("hallway", "hall", "corridor", "hallway")
 JUNCTIONS = ("intersection", "hallway", "junction", "corner")
 
 
 def side_phrase(ch: Chooser, side: str) -> str:
     s = SIDE[side]
-    return ch.pick("sidep", (f"on the {s}", f"on your {s}", f"to the {s}", f"on the {s} side",
-                             f"on your {s} hand side", f"to your {s}", f"on the {s}-hand side"))
+    return ch.pick(
+        "sidep",
+        (
+            f"on the {s}",
+            f"on your {s}",
+            f"to the {s}",
+            f"on the {s} side",
+            f"on your {s} hand side",
+            f"to your {s}",
+            f"on the {s}-hand side",
+        ),
+    )
 
 
 def side_adj(ch: Chooser, side: str) -> str:
@@ -137,20 +177,35 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
     nouns = PLURAL[noun]
     if side == "S":
         seen["end_phrase"] += 1
-        t = ch.pick("e.S", (
-            "{v} the {n} at the end of the hall", "{v} the {n} straight ahead",
-            "go to the end of the hall and {v} the {n} in front of you",
-            "you will eventually see a {n} facing you, {a}", "the {n} right in front of you at the end is the one",
-            "walk until you hit the {n} at the end, {a}", "{v} the {n} facing you",
-            "go all the way to the end, the {n} is straight ahead", "{v} the {n} at the end of the corridor",
-            "at the end of the hall there is a {n}, {a}",
-        ))
+        t = ch.pick(
+            "e.S",
+            (
+                "{v} the {n} at the end of the hall",
+                "{v} the {n} straight ahead",
+                "go to the end of the hall and {v} the {n} in front of you",
+                "you will eventually see a {n} facing you, {a}",
+                "the {n} right in front of you at the end is the one",
+                "walk until you hit the {n} at the end, {a}",
+                "{v} the {n} facing you",
+                "go all the way to the end, the {n} is straight ahead",
+                "{v} the {n} at the end of the corridor",
+                "at the end of the hall there is a {n}, {a}",
+            ),
+        )
         return Target(_fill(t, v=v, n=noun, a=after), t.startswith(("{v}", "go", "walk")), _enters(t))
     if omit.entity:
         seen["ambiguous_entity"] += 1
         o = ch.ordinal(k)
-        t = ch.pick("e.noentity", ("take the {o} {s}", "it's the {o} {s}", "go into the {o} {s}", "{v} at the {o} {s}",
-                                   "your room is the {o} {s}"))
+        t = ch.pick(
+            "e.noentity",
+            (
+                "take the {o} {s}",
+                "it's the {o} {s}",
+                "go into the {o} {s}",
+                "{v} at the {o} {s}",
+                "your room is the {o} {s}",
+            ),
+        )
         return Target(_fill(t, o=o, s=SIDE[side], v=v), not t.startswith(("it's", "your")), _enters(t))
     if omit.side:
         seen["ambiguous_side"] += 1
@@ -162,27 +217,44 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
             options.append("{v} the first {n} you see")
         t = ch.pick(f"e.noside{k}", options)
         b = BEFORE[k][0] if k in BEFORE else ""
-        return Target(_fill(t, v=v, o=o, n=noun, ns=PLURAL[noun] if k != "2" else noun, b=b),
-                      not t.startswith("it's"), _enters(t))
+        return Target(
+            _fill(t, v=v, o=o, n=noun, ns=PLURAL[noun] if k != "2" else noun, b=b), not t.startswith("it's"), _enters(t)
+        )
     sp = side_phrase(ch, side)
     if omit.ordinal:
         seen["ambiguous_ordinal"] += 1
-        t = ch.pick("e.noord", ("{v} the {n} {sp}", "it's the {n} {sp}", "turn {s} into the {n}", "there's a {n} {sp}, {a}"))
-        return Target(_fill(t, v=v, n=noun, sp=sp, s=SIDE[side], a=after), not t.startswith(("it's", "there's")),
-                      _enters(t))
+        t = ch.pick(
+            "e.noord", ("{v} the {n} {sp}", "it's the {n} {sp}", "turn {s} into the {n}", "there's a {n} {sp}, {a}")
+        )
+        return Target(
+            _fill(t, v=v, n=noun, sp=sp, s=SIDE[side], a=after), not t.startswith(("it's", "there's")), _enters(t)
+        )
     o = ch.ordinal(k)
     sa = side_adj(ch, side)
     if k == "Z":
         seen["end_phrase"] += 1
-        t = ch.pick("e.Z", (
-            "{v} the {o} {n} {sp}", "{v} the {n} at the end {sp}", "go all the way down and {v} the {o} {n} {sp}",
-            "it's the {o} {n} {sp}", "all the way at the end, {v} the {n} {sp}", "{v} the {o} {sa} {n}",
-            "at the very end of the hall, the {n} {sp}, {a}", "{v} the {n} {sp} at the very end",
-        ))
+        t = ch.pick(
+            "e.Z",
+            (
+                "{v} the {o} {n} {sp}",
+                "{v} the {n} at the end {sp}",
+                "go all the way down and {v} the {o} {n} {sp}",
+                "it's the {o} {n} {sp}",
+                "all the way at the end, {v} the {n} {sp}",
+                "{v} the {o} {sa} {n}",
+                "at the very end of the hall, the {n} {sp}, {a}",
+                "{v} the {n} {sp} at the very end",
+            ),
+        )
         return Target(_fill(t, v=v, o=o, n=noun, sp=sp, sa=sa, a=after), t.startswith(("{v}", "go")), _enters(t))
     options = [
-        "{v} the {o} {n} {sp}", "{v} the {o} {sa} {n}", "it's the {o} {n} {sp}", "the {n} you want is the {o} one {sp}",
-        "{v} the {o} one {sp}", "turn {s} into the {o} {n}", "{o} {n} {sp}, {a}",
+        "{v} the {o} {n} {sp}",
+        "{v} the {o} {sa} {n}",
+        "it's the {o} {n} {sp}",
+        "the {n} you want is the {o} one {sp}",
+        "{v} the {o} one {sp}",
+        "turn {s} into the {o} {n}",
+        "{o} {n} {sp}, {a}",
     ]
     kinds = ["plain"] * 7
     if k == "1":
@@ -192,11 +264,13 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
         b_num, b_the = BEFORE[k]
         pn = noun if k == "2" else nouns
         options += [
-            f"pass {b_num} {pn} {{sp}} and {{v}} the next one", f"skip {b_the} {pn} {{sp}} and {{v}} the {{o}}",
+            f"pass {b_num} {pn} {{sp}} and {{v}} the next one",
+            f"skip {b_the} {pn} {{sp}} and {{v}} the {{o}}",
             f"go past {b_num} {pn} {{sp}}, {{v}} the {{o}} one",
             "{v} the one after the " + ("first" if k == "2" else "second") + " {n} {sp}",
             "{v} the {n} {sp} after the " + ("first" if k == "2" else "second") + " one",
-            "{v} the {o} one down {sp}", "it's " + COUNT[k] + " {ns} down {sp}",
+            "{v} the {o} one down {sp}",
+            "it's " + COUNT[k] + " {ns} down {sp}",
         ]
         kinds += ["pass", "pass", "pass", "after", "after", "down", "down"]
     i = _pick_index(ch, f"e.{k}", options)
@@ -230,36 +304,67 @@ def hall_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
     if omit.side:
         seen["ambiguous_side"] += 1
         if k == "Z":
-            t = ch.pick("g.nosideZ", ("follow the {h} around the corner", "go to the end and turn", "take the turn at the end"))
+            t = ch.pick(
+                "g.nosideZ", ("follow the {h} around the corner", "go to the end and turn", "take the turn at the end")
+            )
         else:
             t = ch.pick("g.noside", ("take the {o} turn", "turn at the {o} {h}", "take the {o} {h} you come to"))
         return Target(_fill(t, h=hn, o=ch.ordinal(k)), True)
     if k == "1":
-        t = ch.pick("g.1", (
-            "turn {s}", "take a {s}", "make a {s}", "hang a {s}", "go {s}", "make a {s} turn", "take the first {s}",
-            "turn {s} at the first {h}", "take the first {h} {sp}", "turn {s} into the first {h}",
-            "at the first {j}, turn {s}", "turn {s} down the next {h}", "take the next {s}",
-        ))
+        t = ch.pick(
+            "g.1",
+            (
+                "turn {s}",
+                "take a {s}",
+                "make a {s}",
+                "hang a {s}",
+                "go {s}",
+                "make a {s} turn",
+                "take the first {s}",
+                "turn {s} at the first {h}",
+                "take the first {h} {sp}",
+                "turn {s} into the first {h}",
+                "at the first {j}, turn {s}",
+                "turn {s} down the next {h}",
+                "take the next {s}",
+            ),
+        )
         return Target(_fill(t, s=s, h=hn, j=jn, sp=side_phrase(ch, side)), not t.startswith("at"))
     if omit.ordinal:  # the last hall on that side is the only one: "turn left" says it
         seen["ambiguous_ordinal"] += 1
-        t = ch.pick("g.noord", ("turn {s}", "take a {s}", "make a {s}", "hang a {s}", "go {s}", "make a {s} turn",
-                                "turn {s} at the {j}"))
+        t = ch.pick(
+            "g.noord",
+            ("turn {s}", "take a {s}", "make a {s}", "hang a {s}", "go {s}", "make a {s} turn", "turn {s} at the {j}"),
+        )
         return Target(_fill(t, s=s, j=jn), not t.startswith("at"))
     o = ch.ordinal(k)
     if k == "Z":
         seen["end_phrase"] += 1
-        t = ch.pick("g.Z", (
-            "turn {s} at the end of the hall", "go to the end and turn {s}", "walk all the way down and make a {s}",
-            "at the end of the {h}, take a {s}", "take the {o} {s}", "when you can't go any further, turn {s}",
-            "go until the hall ends, then hang a {s}", "turn {s} at the very end", "at the end, turn {s}",
-        ))
+        t = ch.pick(
+            "g.Z",
+            (
+                "turn {s} at the end of the hall",
+                "go to the end and turn {s}",
+                "walk all the way down and make a {s}",
+                "at the end of the {h}, take a {s}",
+                "take the {o} {s}",
+                "when you can't go any further, turn {s}",
+                "go until the hall ends, then hang a {s}",
+                "turn {s} at the very end",
+                "at the end, turn {s}",
+            ),
+        )
         return Target(_fill(t, s=s, h=hn, o=o), not t.startswith(("at", "when")))
     b_num, b_the = BEFORE[k]
     ph = hn if k == "2" else PLURAL[hn]
     options = (
-        "take the {o} {s}", "turn {s} at the {o} {h}", f"pass {b_num} {ph} {{sp}} and take the next one",
-        f"skip {b_the} {s} and take the {{o}}", "make the {o} {s}", "take the {o} {h} {sp}", "at the {o} {j}, turn {s}",
+        "take the {o} {s}",
+        "turn {s} at the {o} {h}",
+        f"pass {b_num} {ph} {{sp}} and take the next one",
+        f"skip {b_the} {s} and take the {{o}}",
+        "make the {o} {s}",
+        "take the {o} {h} {sp}",
+        "at the {o} {j}, turn {s}",
         "turn {s} at the {h} after the " + ("first" if k == "2" else "second") + " one",
     )
     i = _pick_index(ch, f"g.{k}", options)
@@ -272,46 +377,94 @@ def hall_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
 
 
 FIRST_APPROACH = (
-    "head straight", "go straight", "walk down the hall", "go down the hallway", "walk straight ahead",
-    "start walking", "go forward", "walk down this corridor", "head down the hall", "keep going straight",
-    "walk straight down the hallway", "from where you are, go straight", "just head straight through the hallway",
+    "head straight",
+    "go straight",
+    "walk down the hall",
+    "go down the hallway",
+    "walk straight ahead",
+    "start walking",
+    "go forward",
+    "walk down this corridor",
+    "head down the hall",
+    "keep going straight",
+    "walk straight down the hallway",
+    "from where you are, go straight",
+    "just head straight through the hallway",
 )
 NEXT_APPROACH = (
-    "go down that hall", "walk down this hallway", "head down that corridor", "go straight", "continue down the hall",
-    "keep walking", "walk a bit", "go straight again", "head straight again", "follow that hallway",
+    "go down that hall",
+    "walk down this hallway",
+    "head down that corridor",
+    "go straight",
+    "continue down the hall",
+    "keep walking",
+    "walk a bit",
+    "go straight again",
+    "head straight again",
+    "follow that hallway",
 )
 CONNECTORS = ("then", "and", "and then", "after that", "next", "now", "from there", "once you're there,", "then")
 OPENERS = ("first,", "first of all,", "to start,")
 """Openers that sequence the first action (inside its segment); discourse markers such as "ok so" are
 non-action text (GREETINGS), outside every segment."""
 PARTICIPIAL = (
-    "ignoring the rooms to the left and right of you", "ignoring the doors on both sides", "passing a few offices",
-    "past the water fountain", "past the elevators", "past the restrooms", "past the stairs", "for a little while",
-    "for about thirty feet", "for a bit", "without turning", "past the vending machines", "along the windows",
-    "which is north", "passing the lounge",
+    "ignoring the rooms to the left and right of you",
+    "ignoring the doors on both sides",
+    "passing a few offices",
+    "past the water fountain",
+    "past the elevators",
+    "past the restrooms",
+    "past the stairs",
+    "for a little while",
+    "for about thirty feet",
+    "for a bit",
+    "without turning",
+    "past the vending machines",
+    "along the windows",
+    "which is north",
+    "passing the lounge",
 )
 PARTICIPIAL_END = ("all the way down", "until you can't go any further", "to the very end", "until the hallway ends")
 DOOR_LANDMARKS = (
-    "right after the water fountain", "next to the stairs", "across from the elevators", "just past the restrooms",
-    "before the exit sign", "by the bulletin board",
+    "right after the water fountain",
+    "next to the stairs",
+    "across from the elevators",
+    "just past the restrooms",
+    "before the exit sign",
+    "by the bulletin board",
 )
 VERBOSE_SENTENCES = (
-    "you'll pass a few doors on both sides", "don't turn yet", "there is a water fountain on the way",
-    "keep going", "it's a long hallway", "you'll go past a lounge", "keep going straight for a while",
-    "you will see a bulletin board", "don't go up the stairs",
+    "you'll pass a few doors on both sides",
+    "don't turn yet",
+    "there is a water fountain on the way",
+    "keep going",
+    "it's a long hallway",
+    "you'll go past a lounge",
+    "keep going straight for a while",
+    "you will see a bulletin board",
+    "don't go up the stairs",
 )
 
 
 def distractor(frame: Frame, ch: Chooser) -> str | None:
     """A clause naming entities the giver passes by: words of other frames inside this one's segment."""
     if frame.side == "S":
-        return ch.pick("dis.S", ("ignoring the doors on both sides", "ignoring the rooms to the left and right of you",
-                                 "past all the doors on the left and right"))
+        return ch.pick(
+            "dis.S",
+            (
+                "ignoring the doors on both sides",
+                "ignoring the rooms to the left and right of you",
+                "past all the doors on the left and right",
+            ),
+        )
     side, other = SIDE[frame.side], SIDE[OTHER[frame.side]]
     if frame.entity == "D":
         noun = ch.pick("dnoun", DOOR_NOUNS)
-        options = [f"ignoring the {PLURAL[noun]} on the {other}", f"ignoring the first {noun} on your {other}",
-                   f"past the {noun} on the {other}"]
+        options = [
+            f"ignoring the {PLURAL[noun]} on the {other}",
+            f"ignoring the first {noun} on your {other}",
+            f"past the {noun} on the {other}",
+        ]
         if frame.ordinal == "2":
             options += [f"ignoring the first {noun} on the {side}", f"past the first {noun} on the {side}"]
         if frame.ordinal == "3":
@@ -340,9 +493,10 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
     p_approach = min(0.95, base + (0.15 if door else 0.3) * far) * min(1.5, 0.6 + 0.4 * v)
     approach = None
     if ctx.period_inside or ch.chance(p_approach):
-        approach = ch.pick("approach0" if ctx.index == 0 else "approach1",
-                           FIRST_APPROACH if ctx.index == 0 or ctx.previous is None or ctx.previous.action == "E"
-                           else NEXT_APPROACH)
+        approach = ch.pick(
+            "approach0" if ctx.index == 0 else "approach1",
+            FIRST_APPROACH if ctx.index == 0 or ctx.previous is None or ctx.previous.action == "E" else NEXT_APPROACH,
+        )
     clauses: list[str] = []
     if approach is not None:
         p_part = min(0.9, (0.15 + 0.15 * far if door else 0.25 + 0.25 * far) * v)
@@ -383,7 +537,11 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
         lead = approach + ("" if not clauses else (" " if ch.chance(0.6) else ", ") + ", ".join(clauses))
         if sentence_clause is not None:
             lead = f"{lead}, {sentence_clause}"
-        join = ch.pick("join", (" and ", " then ", ", then ", ", ", " and then ", " until you can ")) if target.verb else ", "
+        join = (
+            ch.pick("join", (" and ", " then ", ", then ", ", ", " and then ", " until you can "))
+            if target.verb
+            else ", "
+        )
         if join == " until you can ":
             join = " and "
         body = f"{lead}{join}{target.text}"
@@ -403,18 +561,45 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
 # ---- text outside segments -----------------------------------------------------------------------
 
 GREETINGS = (
-    "hi!", "hello.", "sure.", "ok so", "okay,", "alright,", "well,", "so", "sure thing!", "hey.", "no problem.", "from where you're standing:",
-    "to get to room {room}:", "here's how to get to {room}.", "room {room}? easy.", "directions to room {room}:",
+    "hi!",
+    "hello.",
+    "sure.",
+    "ok so",
+    "okay,",
+    "alright,",
+    "well,",
+    "so",
+    "sure thing!",
+    "hey.",
+    "no problem.",
+    "from where you're standing:",
+    "to get to room {room}:",
+    "here's how to get to {room}.",
+    "room {room}? easy.",
+    "directions to room {room}:",
 )
 INTERJECTIONS = (
-    "it's a long hallway.", "there's a big window there.", "don't worry, it's not far.", "there are lots of doors here.",
-    "the hall is kind of dark.", "you'll see a water fountain.",
+    "it's a long hallway.",
+    "there's a big window there.",
+    "don't worry, it's not far.",
+    "there are lots of doors here.",
+    "the hall is kind of dark.",
+    "you'll see a water fountain.",
 )
 SIGN_OFFS = (
-    "you can't miss it.", "it's the office with the blue door.", "room {room} is right there.", "that's room {room}.",
-    "good luck!", "hope this helps.", "it should say {room} on the door.", "if you reach the stairs you've gone too far.",
-    "the room number is {room}.", "it has a poster on the door.", "it's the one with the red door.",
-    "the door might be closed, just knock.", "you'll be at {room}.",
+    "you can't miss it.",
+    "it's the office with the blue door.",
+    "room {room} is right there.",
+    "that's room {room}.",
+    "good luck!",
+    "hope this helps.",
+    "it should say {room} on the door.",
+    "if you reach the stairs you've gone too far.",
+    "the room number is {room}.",
+    "it has a poster on the door.",
+    "it's the one with the red door.",
+    "the door might be closed, just knock.",
+    "you'll be at {room}.",
 )
 
 

@@ -15,24 +15,25 @@ A synthetic stand-in for the paper's corpus (SPEC §4), built in three steps:
 Everything is drawn from `numpy.random.default_rng` seeded by (seed, purpose, index), so the same
 config gives identical rows and the same `Dataset.content_hash()`.
 """
+
 from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from types import MappingProxyType
 
 import networkx as nx
 import numpy as np
 
-from wayframe.corpus.synth import phrasing
 from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction
-from wayframe.corpus.world.geometry import direction
-from wayframe.corpus.synth.givers import Style, make_givers
-from wayframe.corpus.world.simulator import Simulator
 from wayframe.corpus.datasets.stats import PAPER_COUNTS
 from wayframe.corpus.datasets.tokenizer import Token, tokenize
+from wayframe.corpus.synth import phrasing
+from wayframe.corpus.synth.givers import Style, make_givers
+from wayframe.corpus.world.geometry import direction
+from wayframe.corpus.world.simulator import Simulator
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.frames import PAPER_FRAMES, Frame
 from wayframe.schema.pose import Pose
@@ -40,13 +41,25 @@ from wayframe.schema.segments import Segment
 
 PAPER_ACTIONS_PER_INSTRUCTION = 1.96
 ANNOTATOR = "synth"
-CREATED = datetime(2026, 1, 1, tzinfo=timezone.utc)
+CREATED = datetime(2026, 1, 1, tzinfo=UTC)
 """Fixed annotation time of synthetic gold annotations (the output must not depend on the clock)."""
 
 NATURALNESS: dict[str, float] = {
-    "GHL1": 1.0, "GHR1": 1.0, "GHLZ": 0.8, "GHRZ": 0.8, "GHL2": 0.25, "GHR2": 0.2,
-    "EDL1": 1.0, "EDR1": 1.0, "EDL2": 0.9, "EDR2": 0.9, "EDL3": 0.45, "EDR3": 0.3,
-    "EDLZ": 0.6, "EDRZ": 0.5, "EDSZ": 1.0,
+    "GHL1": 1.0,
+    "GHR1": 1.0,
+    "GHLZ": 0.8,
+    "GHRZ": 0.8,
+    "GHL2": 0.25,
+    "GHR2": 0.2,
+    "EDL1": 1.0,
+    "EDR1": 1.0,
+    "EDL2": 0.9,
+    "EDR2": 0.9,
+    "EDL3": 0.45,
+    "EDR3": 0.3,
+    "EDLZ": 0.6,
+    "EDRZ": 0.5,
+    "EDSZ": 1.0,
 }
 """How readily a giver uses each frame when several routes reach the goal (the paper's 15 only:
 GHL3, GHR3 and GHSZ are never gold, as in the paper's corpus)."""
@@ -235,8 +248,10 @@ def choose_routes(sim: Simulator, config: SynthesisConfig) -> tuple[Route, ...]:
             else:
                 per_pose.append([])
         if not any(per_pose):
-            raise WayframeError(f"start node {nodes[len(candidates)][0]!r}: fewer than "
-                                f"{config.routes_per_start} rooms reachable in {config.max_frames} frames")
+            raise WayframeError(
+                f"start node {nodes[len(candidates)][0]!r}: fewer than "
+                f"{config.routes_per_start} rooms reachable in {config.max_frames} frames"
+            )
         candidates.append(per_pose)
     k = config.routes_per_start
     # state: heading index and k distinct candidate indices per start node
@@ -367,9 +382,13 @@ def _instruction(
                 omit = option
                 break
         ctx = phrasing.SegmentContext(
-            index=i, count=len(plan), previous=plan[i - 1] if i else None, omit=omit,
+            index=i,
+            count=len(plan),
+            previous=plan[i - 1] if i else None,
+            omit=omit,
             period_inside=ch.chance(config.period_inside_rate),
-            verbosity=config.verbosity * style.verbosity, room=room if not rest else None,
+            verbosity=config.verbosity * style.verbosity,
+            room=room if not rest else None,
         )
         if i > 0 and ch.chance(min(0.5, 0.12 * chat)):
             local["non_action"] += 1
@@ -438,10 +457,19 @@ def synthesize(config: SynthesisConfig = SynthesisConfig(), graph: nx.Graph | No
         route, style = slots[int(slot)]
         text, segments, tokens = _instruction(index, route, style, sim, config, seen)
         iid = f"s{index + 1:0{width}d}"
-        instructions.append(Instruction(
-            id=iid, text=text, tokens=tokens, giver=style.id, route=route.id, map_id=map_id,
-            start=route.start, goal=route.goal, area=route.area,
-        ))
+        instructions.append(
+            Instruction(
+                id=iid,
+                text=text,
+                tokens=tokens,
+                giver=style.id,
+                route=route.id,
+                map_id=map_id,
+                start=route.start,
+                goal=route.goal,
+                area=route.area,
+            )
+        )
         annotations.append(Annotation(iid, ANNOTATOR, segments, CREATED, gold=True))
         n_segments += len(segments)
     dataset = Dataset(tuple(instructions), tuple(annotations), {map_id: graph})
@@ -451,9 +479,7 @@ def synthesize(config: SynthesisConfig = SynthesisConfig(), graph: nx.Graph | No
 def phenomenon_rates(synthesis: Synthesis) -> dict[str, float]:
     """Each phenomenon per segment (segment-level ones) or per instruction (the others)."""
     n_i = len(synthesis.dataset.instructions)
-    return {
-        k: v / (n_i if k in PER_INSTRUCTION else synthesis.segments) for k, v in synthesis.phenomena.items()
-    }
+    return {k: v / (n_i if k in PER_INSTRUCTION else synthesis.segments) for k, v in synthesis.phenomena.items()}
 
 
 PER_INSTRUCTION = frozenset({"non_action", "missing_final_period", "run_on"})
@@ -461,6 +487,15 @@ PER_INSTRUCTION = frozenset({"non_action", "missing_final_period", "run_on"})
 
 
 __all__ = [
-    "PER_INSTRUCTION", "Route", "Synthesis", "SynthesisConfig", "choose_routes",
-    "natural_plans", "omissions", "phenomenon_rates", "plan_weights", "start_poses", "synthesize",
+    "PER_INSTRUCTION",
+    "Route",
+    "Synthesis",
+    "SynthesisConfig",
+    "choose_routes",
+    "natural_plans",
+    "omissions",
+    "phenomenon_rates",
+    "plan_weights",
+    "start_poses",
+    "synthesize",
 ]

@@ -18,6 +18,7 @@ Geometry chosen with the simulator rules (SPEC §3) in mind:
   east-west halls at T-junctions only, so every turn onto or off it is 53 or 127 degrees: clear of
   both the 30-degree continuation limit and the 45-degree side limit, never ambiguous.
 """
+
 from __future__ import annotations
 
 import math
@@ -60,36 +61,36 @@ class Hall:
 
 POINTS: tuple[Point, ...] = (
     # west hall, x = 4
-    Point("J1", 4, 44),          # L corner, north-west
-    Point("J2", 4, 25),          # T: spine meets the west hall
-    Point("J3", 4, 5),           # L corner, south-west
+    Point("J1", 4, 44),  # L corner, north-west
+    Point("J2", 4, 25),  # T: spine meets the west hall
+    Point("J3", 4, 5),  # L corner, south-west
     # spine, y = 25
-    Point("J4", 16, 25),         # T, hall north
-    Point("J5", 28, 25),         # T, short hall north ending in a room
-    Point("J6", 40, 25),         # cross: spine x central hall
-    Point("J7", 52, 25),         # T, diagonal connector north-east
-    Point("J8", 64, 25),         # T, hall south
+    Point("J4", 16, 25),  # T, hall north
+    Point("J5", 28, 25),  # T, short hall north ending in a room
+    Point("J6", 40, 25),  # cross: spine x central hall
+    Point("J7", 52, 25),  # T, diagonal connector north-east
+    Point("J8", 64, 25),  # T, hall south
     Point("X1", 77, 25, "door"),  # spine ends in a room
     # wing A
-    Point("J9", 16, 44),         # T on the north hall
+    Point("J9", 16, 44),  # T on the north hall
     Point("X2", 28, 36, "door"),  # short hall ends in a room
-    Point("J10", 40, 44),        # L corner: north hall meets the central hall
+    Point("J10", 40, 44),  # L corner: north hall meets the central hall
     # wing B
-    Point("J15", 61, 37),        # T: top of the diagonal
+    Point("J15", 61, 37),  # T: top of the diagonal
     Point("E1", 44, 37, "end"),  # dead end
-    Point("J16", 70, 37),        # T, hall north
-    Point("J17", 78, 37),        # L corner
-    Point("J18", 78, 46),        # L corner
-    Point("J19", 70, 46),        # T
+    Point("J16", 70, 37),  # T, hall north
+    Point("J17", 78, 37),  # L corner
+    Point("J18", 78, 46),  # L corner
+    Point("J19", 70, 46),  # T
     Point("X3", 50, 46, "door"),  # B north hall ends in a room
     # wing C
-    Point("J11", 40, 5),         # T: central hall meets the south hall
-    Point("J13", 64, 5),         # T
-    Point("J20", 76, 5),         # L corner
+    Point("J11", 40, 5),  # T: central hall meets the south hall
+    Point("J13", 64, 5),  # T
+    Point("J20", 76, 5),  # L corner
     Point("E2", 76, 15, "end"),  # dead end
     # wing D
-    Point("J12", 22, 5),         # T
-    Point("J14", 22, 13),        # cross
+    Point("J12", 22, 5),  # T
+    Point("J14", 22, 13),  # cross
     Point("E3", 22, 21, "end"),  # dead end
     Point("E4", 13, 13, "end"),  # dead end
     Point("X4", 31, 13, "door"),  # cross hall ends in a room
@@ -100,25 +101,25 @@ HALLS: tuple[Hall, ...] = (
     Hall("J2", "J4", left=(3, 3), right=(4.5, 2)),
     Hall("J4", "J5", left=(3, 3), right=(4.5, 2)),
     Hall("J5", "J6", left=(4.5, 2), right=(3, 3)),
-    Hall("J2", "J1", left=(3, 5), right=(7.5, 2)),        # west hall north: outer rooms on the left
+    Hall("J2", "J1", left=(3, 5), right=(7.5, 2)),  # west hall north: outer rooms on the left
     Hall("J1", "J9", left=(3, 3), right=(4.5, 2)),
-    Hall("J9", "J10", left=(3, 7), right=(4.5, 2)),     # many doors on the outer (north) side
+    Hall("J9", "J10", left=(3, 7), right=(4.5, 2)),  # many doors on the outer (north) side
     Hall("J4", "J9", left=(4.5, 4), right=(6, 4)),
     Hall("J5", "X2", left=(4.5, 2), right=(3, 3)),
     # wing B (north-east)
     Hall("J6", "J10", left=(3, 5), right=(4.5, 3)),
     Hall("J6", "J7", left=(3, 3), right=(4.5, 2)),
-    Hall("J7", "J15", left=(4.5, 2), right=(6, 2)),     # the diagonal connector
+    Hall("J7", "J15", left=(4.5, 2), right=(6, 2)),  # the diagonal connector
     Hall("E1", "J15", left=(3, 4), right=(4.5, 3)),
     Hall("J15", "J16", left=(3, 2), right=(4.5, 1)),
     Hall("J16", "J17", right=(2.5, 2)),
     Hall("J17", "J18", left=(3, 2)),
     Hall("J18", "J19", right=(2.5, 2)),
-    Hall("J19", "X3", left=(4.5, 1), right=(3, 6)),       # outer (north) side: many doors
+    Hall("J19", "X3", left=(4.5, 1), right=(3, 6)),  # outer (north) side: many doors
     Hall("J16", "J19", left=(4.5, 1), right=(3, 1)),
     Hall("J8", "X1", left=(3, 3), right=(4.5, 3)),
     # wing C (south-east)
-    Hall("J7", "J8", right=(3, 3)),                     # spine: rooms south only here
+    Hall("J7", "J8", right=(3, 3)),  # spine: rooms south only here
     Hall("J8", "J13", left=(3, 5), right=(4.5, 5)),
     Hall("J11", "J13", left=(4.5, 2), right=(3, 7)),
     Hall("J13", "J20", left=(3, 2), right=(4.5, 2)),
@@ -134,8 +135,24 @@ HALLS: tuple[Hall, ...] = (
     Hall("J14", "X4", left=(3, 2), right=(4.5, 1)),
 )
 
-START_POINTS: tuple[str, ...] = ("J2", "J4", "J5", "J9", "J6", "J7", "J15", "J16", "J8", "J11", "J13", "J20",
-                                 "J3", "J12", "J14", "E4")
+START_POINTS: tuple[str, ...] = (
+    "J2",
+    "J4",
+    "J5",
+    "J9",
+    "J6",
+    "J7",
+    "J15",
+    "J16",
+    "J8",
+    "J11",
+    "J13",
+    "J20",
+    "J3",
+    "J12",
+    "J14",
+    "E4",
+)
 """Hallway points offered to the corpus synthesizer as start nodes (four per wing)."""
 
 

@@ -15,6 +15,7 @@ edges="edges")` gives (`{"directed": false, "multigraph": false, "graph": {...},
 (`schema.tables.MAP_NODES`/`MAP_EDGES`; the graph attributes as JSON in the nodes file's metadata
 under `wayframe.graph`). Both round trip exactly.
 """
+
 from __future__ import annotations
 
 import json
@@ -155,7 +156,10 @@ def validate_map(graph: nx.Graph, where: str = "") -> list[Problem]:
             labelled[label.strip()].append(node)
     for label, rooms in labelled.items():
         if len(rooms) > 1:
-            add(f"nodes {_list(rooms)}", f"rooms share the label {label!r} (a goal named by its room number would be ambiguous)")
+            add(
+                f"nodes {_list(rooms)}",
+                f"rooms share the label {label!r} (a goal named by its room number would be ambiguous)",
+            )
     starts = graph.graph.get("start_nodes")
     if starts is not None:
         if not isinstance(starts, list | tuple):
@@ -165,7 +169,10 @@ def validate_map(graph: nx.Graph, where: str = "") -> list[Problem]:
                 if not isinstance(node, str) or node not in graph:
                     add("graph, start_nodes", f"{node!r} is not a node of this map")
                 elif graph.nodes[node].get("kind") not in HALL_KINDS:
-                    add("graph, start_nodes", f"{node!r} is a {graph.nodes[node].get('kind')} node; a start pose stands on a hallway")
+                    add(
+                        "graph, start_nodes",
+                        f"{node!r} is a {graph.nodes[node].get('kind')} node; a start pose stands on a hallway",
+                    )
 
     doorways: dict[str, int] = defaultdict(int)
     halls: dict[str, int] = defaultdict(int)

@@ -5,6 +5,7 @@ All threshold comparisons go through `EPS_DEG`. Poses store headings rounded to 
 5e-7 after a round trip through a Pose; an epsilon of 1e-6 absorbs that and the ~1e-12 noise of
 trigonometry on rotated coordinates, and is far below any angle a map means.
 """
+
 from __future__ import annotations
 
 import math

@@ -16,6 +16,7 @@ room label always shown. World x and y are scaled independently to fill the box 
 to scale). The static layer (halls, doors, labels) is computed once per (graph, size) and cached;
 a render copies it and overlays route, pose, goal and highlights, well under a millisecond.
 """
+
 from __future__ import annotations
 
 import math
@@ -58,10 +59,20 @@ ARROWS = (">", "↗", "^", "↖", "<", "↙", "v", "↘")
 # arms (N, E, S, W) -> box character
 _BOX = {
     frozenset(): "•",
-    frozenset("E"): "─", frozenset("W"): "─", frozenset("EW"): "─",
-    frozenset("N"): "│", frozenset("S"): "│", frozenset("NS"): "│",
-    frozenset("ES"): "┌", frozenset("SW"): "┐", frozenset("NE"): "└", frozenset("NW"): "┘",
-    frozenset("NES"): "├", frozenset("NSW"): "┤", frozenset("ESW"): "┬", frozenset("NEW"): "┴",
+    frozenset("E"): "─",
+    frozenset("W"): "─",
+    frozenset("EW"): "─",
+    frozenset("N"): "│",
+    frozenset("S"): "│",
+    frozenset("NS"): "│",
+    frozenset("ES"): "┌",
+    frozenset("SW"): "┐",
+    frozenset("NE"): "└",
+    frozenset("NW"): "┘",
+    frozenset("NES"): "├",
+    frozenset("NSW"): "┤",
+    frozenset("ESW"): "┬",
+    frozenset("NEW"): "┴",
     frozenset("NESW"): "┼",
 }
 _HEAVY = str.maketrans("─│┌┐└┘├┤┬┴┼/\\•", "━┃┏┓┗┛┣┫┳┻╋╱╲●")
@@ -332,9 +343,7 @@ def _arrow(heading: float, sx: float, sy: float) -> str:
     return ARROWS[round(angle / 45.0) % 8]
 
 
-def _label_candidates(
-    text: str, room: tuple[int, int], door: tuple[int, int] | None
-) -> list[tuple[int, int]]:
+def _label_candidates(text: str, room: tuple[int, int], door: tuple[int, int] | None) -> list[tuple[int, int]]:
     """(row, first column) positions for a label near its room, best first."""
     r, c = room
     n = len(text)
@@ -363,10 +372,7 @@ def _place_label(
         span = range(start, start + len(text))
         if any(chars[row][c] != " " and not ((row, c) == room and chars[row][c] == ROOM_MARK) for c in span):
             continue
-        if any(
-            0 <= c < width and chars[row][c] not in " ─│┌┐└┘├┤┬┴┼/\\╨╥╞╡o•"
-            for c in (start - 1, start + len(text))
-        ):
+        if any(0 <= c < width and chars[row][c] not in " ─│┌┐└┘├┤┬┴┼/\\╨╥╞╡o•" for c in (start - 1, start + len(text))):
             continue
         return [(row, c) for c in span]
     return None

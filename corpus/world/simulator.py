@@ -19,6 +19,7 @@ Choices where SPEC §3 leaves room:
 - From a room pose every frame is infeasible, even when the room has a second doorway: SPEC §3
   allows leaving by another doorway but does not say how (the default floor has no such room).
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -422,9 +423,7 @@ def _precompute(graph: nx.Graph, name: str) -> dict[str, _NodeGeo]:
             doorways[door].append((room, direction(*xy[door], *xy[room])))
         else:
             raise WayframeError(f"map {name!r}, edge {u!r}-{v!r}: kind {ek!r} is neither 'hall' nor 'doorway'")
-    return {
-        n: _NodeGeo(kind[n], tuple(sorted(halls[n])), tuple(sorted(doorways[n]))) for n in graph.nodes
-    }
+    return {n: _NodeGeo(kind[n], tuple(sorted(halls[n])), tuple(sorted(doorways[n]))) for n in graph.nodes}
 
 
 def _straightest(

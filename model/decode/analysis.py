@@ -1,4 +1,5 @@
 """One answer of a segmenter: the segments it found and the score the model gave them."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

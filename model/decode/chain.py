@@ -20,6 +20,7 @@ distinct analyses.
 `k` in 1..5. Tag ids index `schema.segments.TAGS`: 0 is `O`, `1 + 2f` is `B-` and `2 + 2f` is `I-`
 of frame f (`Frame.index`).
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -301,8 +302,9 @@ def _future_bound(emit: np.ndarray, trans: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def _repaired(path: np.ndarray, emit: np.ndarray, trans: np.ndarray, tag_kind: np.ndarray,
-              tag_frame: np.ndarray, succ: np.ndarray) -> np.ndarray:
+def _repaired(
+    path: np.ndarray, emit: np.ndarray, trans: np.ndarray, tag_kind: np.ndarray, tag_frame: np.ndarray, succ: np.ndarray
+) -> np.ndarray:
     """A feasible, well-formed sequence close to `path`: left to right, each segment keeps its span
     and takes the best scoring frame feasible from the pose the earlier segments leave (its own
     when feasible), or becomes O when none is. Only a floor for pruning, so greedy is enough."""
@@ -379,8 +381,10 @@ def decode(
         trans = trans + BIO_TRANS_MASK
         start = start + BIO_START_MASK
     best, paths = _viterbi(
-        np.ascontiguousarray(emit, np.float64), np.ascontiguousarray(trans, np.float64),
-        np.ascontiguousarray(start, np.float64), k,
+        np.ascontiguousarray(emit, np.float64),
+        np.ascontiguousarray(trans, np.float64),
+        np.ascontiguousarray(start, np.float64),
+        k,
     )
     return _results(best, paths)
 
@@ -412,8 +416,7 @@ def decode_backend(
     feasible = sorted((v for v in known.values() if v > -np.inf), reverse=True)
     floor = feasible[k - 1] if len(feasible) >= k else -np.inf
     floor -= 1e-9 * (1.0 + abs(floor)) if np.isfinite(floor) else 0.0  # rounding must not prune a tie
-    best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k,
-                                   _future_bound(emit, trans), floor)
+    best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k, _future_bound(emit, trans), floor)
     return _results(best, paths)
 
 
@@ -434,6 +437,7 @@ def ids_to_tags(ids: tuple[int, ...]) -> list[str]:
 
 
 # ---- the linear-chain scorer shared by crf, crf-backend, perceptron, perceptron-backend ---------
+
 
 def frames_to_mask(frame_ids: set[int] | frozenset[int]) -> np.ndarray:
     """The label set: O plus B-/I- of the given frames (the frames seen in training)."""
@@ -457,8 +461,12 @@ class ChainScorer:
 
     def __post_init__(self) -> None:
         f = len(self.vocabulary)
-        if (self.state.shape != (f, N_TAGS) or self.trans.shape != (N_TAGS, N_TAGS)
-                or self.start.shape != (N_TAGS,) or self.labels.shape != (N_TAGS,)):
+        if (
+            self.state.shape != (f, N_TAGS)
+            or self.trans.shape != (N_TAGS, N_TAGS)
+            or self.start.shape != (N_TAGS,)
+            or self.labels.shape != (N_TAGS,)
+        ):
             raise ValueError(
                 f"linear-chain weights: state {self.state.shape}, trans {self.trans.shape}, start "
                 f"{self.start.shape}, labels {self.labels.shape} do not fit {f} features x {N_TAGS} tags"
@@ -479,7 +487,9 @@ class ChainScorer:
             return decode(e, self.trans, self.start, k)
         return decode_backend(e, self.trans, self.start, succ, k)
 
-    def analyses(self, tokens: Sequence[str], start: Pose, sim: Simulator | None, k: int, backend: bool) -> list[Analysis]:
+    def analyses(
+        self, tokens: Sequence[str], start: Pose, sim: Simulator | None, k: int, backend: bool
+    ) -> list[Analysis]:
         succ = sim.pose_graph(start).succ if backend and sim is not None else None
         if backend and sim is None:
             raise ValueError("a backend system needs a simulator (the map) to decode")

@@ -28,6 +28,7 @@ finds up to k feasible structures; the k-th best of their scores (or of all-`O`,
 is a floor that the true k best reach, and the exact search drops every partial path whose
 score plus bound stays below it. Nothing that could reach the floor is dropped.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -318,8 +319,7 @@ def kbest_segments(seg, cls, trans, succ, k, prune):
             floor = min(scores[m - 1] if m > 0 else np.inf, out_o[0, trans.shape[0] - 1])
     if floor > NEG:
         floor -= 1e-9 * (1.0 + abs(floor))
-    best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, floor, floor > NEG, out, edge, out_o,
-                                            dead, 0)
+    best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, floor, floor > NEG, out, edge, out_o, dead, 0)
     return _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
 
 
@@ -328,8 +328,9 @@ def free_succ(n_labels: int) -> np.ndarray:
     return np.zeros((1, n_labels - 1), np.int64)
 
 
-def _unpack(n: int, scores: np.ndarray, starts: np.ndarray, labels: np.ndarray,
-            lengths: np.ndarray) -> list[tuple[float, Items]]:
+def _unpack(
+    n: int, scores: np.ndarray, starts: np.ndarray, labels: np.ndarray, lengths: np.ndarray
+) -> list[tuple[float, Items]]:
     out: list[tuple[float, Items]] = []
     for a in range(scores.shape[0]):
         m = int(lengths[a])
@@ -338,8 +339,15 @@ def _unpack(n: int, scores: np.ndarray, starts: np.ndarray, labels: np.ndarray,
     return out
 
 
-def decode(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray, succ: np.ndarray | None = None,
-           k: int = 1, *, prune: bool = True) -> list[tuple[float, Items]]:
+def decode(
+    seg: np.ndarray,
+    cls: np.ndarray,
+    trans: np.ndarray,
+    succ: np.ndarray | None = None,
+    k: int = 1,
+    *,
+    prune: bool = True,
+) -> list[tuple[float, Items]]:
     """The k best distinct structures (best first, with scores) whose frames are feasible in
     sequence in the pose table `succ` (`PoseGraph.succ`; None: no map). `prune=False` runs the
     plain exhaustive DP (for tests: the answer is the same)."""

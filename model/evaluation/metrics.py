@@ -4,6 +4,7 @@ Counts are kept per instruction and pooled (summed) before dividing, as conlleva
 over a corpus are micro-averages, never means of per-instruction ratios. A ratio with a zero
 denominator is 0 (conlleval's and seqeval's convention), so an empty prediction has precision 0.
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
@@ -33,8 +34,12 @@ class Counts:
     n_gold: int = 0
 
     def __add__(self, other: Counts) -> Counts:
-        return Counts(self.pred_hit + other.pred_hit, self.n_pred + other.n_pred,
-                      self.gold_hit + other.gold_hit, self.n_gold + other.n_gold)
+        return Counts(
+            self.pred_hit + other.pred_hit,
+            self.n_pred + other.n_pred,
+            self.gold_hit + other.gold_hit,
+            self.n_gold + other.n_gold,
+        )
 
     @property
     def precision(self) -> float:
@@ -73,8 +78,9 @@ def overlap_counts(gold: Sequence[Segment], pred: Sequence[Segment]) -> Counts:
     """SPEC §5 overlap match: a predicted segment counts for precision when it shares a token with
     a gold segment of the same frame; a gold segment counts for recall when it shares a token with
     a predicted segment of the same frame."""
-    return Counts(sum(_overlapping(p, gold) for p in pred), len(pred),
-                  sum(_overlapping(g, pred) for g in gold), len(gold))
+    return Counts(
+        sum(_overlapping(p, gold) for p in pred), len(pred), sum(_overlapping(g, pred) for g in gold), len(gold)
+    )
 
 
 def per_frame_counts(gold: Sequence[Segment], pred: Sequence[Segment]) -> dict[Frame, Counts]:

@@ -6,6 +6,7 @@ per partition. `mixed` deals a seeded permutation round-robin (fold sizes differ
 largest first into the currently smallest fold (ties broken by a seeded order), which with as
 many areas as folds puts each start area in its own fold.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
@@ -42,8 +43,10 @@ def grouped_folds(keys: Sequence[str], folds: int = 4, seed: int = 0, *, kind: s
     _check(len(keys), folds, kind)
     groups = sorted(set(keys))
     if len(groups) < folds:
-        raise WayframeError(f"{kind} partition: only {len(groups)} distinct value(s) ({', '.join(groups)}) "
-                            f"for {folds} folds; use --folds {len(groups)} or another partition")
+        raise WayframeError(
+            f"{kind} partition: only {len(groups)} distinct value(s) ({', '.join(groups)}) "
+            f"for {folds} folds; use --folds {len(groups)} or another partition"
+        )
     sizes = {g: 0 for g in groups}
     for k in keys:
         sizes[k] += 1

@@ -9,6 +9,7 @@ instruction text and tokens, the gold and predicted segments, and in its metadat
 spec, version, content hash, run settings and the maps, so that every table, significance test
 and error report can be recomputed later without retraining or the original dataset.
 """
+
 from __future__ import annotations
 
 import io
@@ -17,7 +18,7 @@ import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -44,32 +45,34 @@ META_KEY = b"wayframe.results"
 MAPS_KEY = b"wayframe.maps"
 LEARNING_FRACTIONS: tuple[float, ...] = (0.1, 0.25, 0.5, 1.0)
 
-RESULTS = pa.schema([
-    pa.field("partition", pa.string(), nullable=False),
-    pa.field("fold", pa.int32(), nullable=False),
-    pa.field("system", pa.string(), nullable=False),
-    pa.field("fraction", pa.float64(), nullable=False),  # share of the training fold used (learning curve)
-    pa.field("n_train", pa.int32(), nullable=False),
-    pa.field("instruction_id", pa.string(), nullable=False),
-    pa.field("giver", pa.string(), nullable=False),
-    pa.field("route", pa.string(), nullable=False),
-    pa.field("area", pa.string(), nullable=False),
-    pa.field("map_id", pa.string(), nullable=False),
-    pa.field("start", pa.string(), nullable=False),  # Pose as "J3@90"
-    pa.field("goal", pa.string(), nullable=True),
-    pa.field("text", pa.string(), nullable=False),
-    pa.field("tokens", pa.list_(pa.string()), nullable=False),
-    pa.field("gold_segments", pa.list_(SEGMENT), nullable=False),
-    pa.field("pred_segments", pa.list_(SEGMENT), nullable=False),
-    pa.field("gold_frames", pa.list_(pa.string()), nullable=False),
-    pa.field("pred_frames", pa.list_(pa.string()), nullable=False),
-    pa.field("pred_score", pa.float64(), nullable=True),  # null: the system returned no analysis
-    pa.field("pred_destination", pa.string(), nullable=True),  # null: following failed
-    pa.field("failed_at", pa.int32(), nullable=True),  # first infeasible predicted frame
-    pa.field("success", pa.bool_(), nullable=False),
-    pa.field("decode_seconds", pa.float64(), nullable=False),
-    pa.field("train_seconds", pa.float64(), nullable=False),  # of the job's model (same on each of its rows)
-])
+RESULTS = pa.schema(
+    [
+        pa.field("partition", pa.string(), nullable=False),
+        pa.field("fold", pa.int32(), nullable=False),
+        pa.field("system", pa.string(), nullable=False),
+        pa.field("fraction", pa.float64(), nullable=False),  # share of the training fold used (learning curve)
+        pa.field("n_train", pa.int32(), nullable=False),
+        pa.field("instruction_id", pa.string(), nullable=False),
+        pa.field("giver", pa.string(), nullable=False),
+        pa.field("route", pa.string(), nullable=False),
+        pa.field("area", pa.string(), nullable=False),
+        pa.field("map_id", pa.string(), nullable=False),
+        pa.field("start", pa.string(), nullable=False),  # Pose as "J3@90"
+        pa.field("goal", pa.string(), nullable=True),
+        pa.field("text", pa.string(), nullable=False),
+        pa.field("tokens", pa.list_(pa.string()), nullable=False),
+        pa.field("gold_segments", pa.list_(SEGMENT), nullable=False),
+        pa.field("pred_segments", pa.list_(SEGMENT), nullable=False),
+        pa.field("gold_frames", pa.list_(pa.string()), nullable=False),
+        pa.field("pred_frames", pa.list_(pa.string()), nullable=False),
+        pa.field("pred_score", pa.float64(), nullable=True),  # null: the system returned no analysis
+        pa.field("pred_destination", pa.string(), nullable=True),  # null: following failed
+        pa.field("failed_at", pa.int32(), nullable=True),  # first infeasible predicted frame
+        pa.field("success", pa.bool_(), nullable=False),
+        pa.field("decode_seconds", pa.float64(), nullable=False),
+        pa.field("train_seconds", pa.float64(), nullable=False),  # of the job's model (same on each of its rows)
+    ]
+)
 
 
 @dataclass(frozen=True)
@@ -116,8 +119,13 @@ class Job:
 def plan_jobs(config: EvalConfig) -> list[Job]:
     """The main jobs (systems x partitions x folds) then the learning-curve ones (fractions < 1)."""
     jobs = [Job(p, f, s) for p in config.partitions for s in config.systems for f in range(config.folds)]
-    jobs += [Job(config.learning_partition, f, s, fr) for fr in sorted(set(config.learning_fractions)) if fr < 1
-             for s in config.systems for f in range(config.folds)]
+    jobs += [
+        Job(config.learning_partition, f, s, fr)
+        for fr in sorted(set(config.learning_fractions))
+        if fr < 1
+        for s in config.systems
+        for f in range(config.folds)
+    ]
     return jobs
 
 
@@ -134,8 +142,15 @@ def _segments_value(segments: Sequence[Segment]) -> list[dict[str, Any]]:
     return [{"start": s.start, "end": s.end, "frame": str(s.frame)} for s in segments]
 
 
-def run_job(job: Job, examples: Sequence[Example], folds: np.ndarray, maps: Mapping[str, nx.Graph],
-            *, seed: int = 0, epochs: int | None = None) -> list[dict[str, Any]]:
+def run_job(
+    job: Job,
+    examples: Sequence[Example],
+    folds: np.ndarray,
+    maps: Mapping[str, nx.Graph],
+    *,
+    seed: int = 0,
+    epochs: int | None = None,
+) -> list[dict[str, Any]]:
     """Train `job.system` on the other folds (or a share of them), decode the test fold: one row each."""
     from wayframe.corpus.world.simulator import Simulator
     from wayframe.model.systems.registry import train_system
@@ -158,17 +173,34 @@ def run_job(job: Job, examples: Sequence[Example], folds: np.ndarray, maps: Mapp
         pred = tuple(sorted(analyses[0].segments)) if analyses else ()
         gold = tuple(sorted(ex.segments))
         outcome = follow_through(sim, inst.start, [s.frame for s in pred], inst.goal)
-        rows.append({
-            "partition": job.partition, "fold": job.fold, "system": job.system, "fraction": job.fraction,
-            "n_train": len(train), "instruction_id": inst.id, "giver": inst.giver, "route": inst.route,
-            "area": inst.area, "map_id": inst.map_id, "start": str(inst.start), "goal": inst.goal,
-            "text": inst.text, "tokens": list(inst.words),
-            "gold_segments": _segments_value(gold), "pred_segments": _segments_value(pred),
-            "gold_frames": [str(s.frame) for s in gold], "pred_frames": [str(s.frame) for s in pred],
-            "pred_score": float(analyses[0].score) if analyses else None,
-            "pred_destination": outcome.destination, "failed_at": outcome.failed_at,
-            "success": outcome.success, "decode_seconds": decode, "train_seconds": train_seconds,
-        })
+        rows.append(
+            {
+                "partition": job.partition,
+                "fold": job.fold,
+                "system": job.system,
+                "fraction": job.fraction,
+                "n_train": len(train),
+                "instruction_id": inst.id,
+                "giver": inst.giver,
+                "route": inst.route,
+                "area": inst.area,
+                "map_id": inst.map_id,
+                "start": str(inst.start),
+                "goal": inst.goal,
+                "text": inst.text,
+                "tokens": list(inst.words),
+                "gold_segments": _segments_value(gold),
+                "pred_segments": _segments_value(pred),
+                "gold_frames": [str(s.frame) for s in gold],
+                "pred_frames": [str(s.frame) for s in pred],
+                "pred_score": float(analyses[0].score) if analyses else None,
+                "pred_destination": outcome.destination,
+                "failed_at": outcome.failed_at,
+                "success": outcome.success,
+                "decode_seconds": decode,
+                "train_seconds": train_seconds,
+            }
+        )
     return rows
 
 
@@ -241,8 +273,14 @@ def _dataset_version_hash(spec: str | None) -> str:
     return str(version_info(spec)["content_hash"]) if _dataset_version(spec) else ""
 
 
-def evaluate(dataset: Dataset, config: EvalConfig, *, jobs: int = 1, dataset_spec: str | None = None,
-             progress: Callable[[Job], None] | None = None) -> EvalResult:
+def evaluate(
+    dataset: Dataset,
+    config: EvalConfig,
+    *,
+    jobs: int = 1,
+    dataset_spec: str | None = None,
+    progress: Callable[[Job], None] | None = None,
+) -> EvalResult:
     """Cross-validate `config.systems` on `dataset`'s gold examples; `progress(job)` after each job."""
     from joblib import Parallel, delayed
 
@@ -252,16 +290,20 @@ def evaluate(dataset: Dataset, config: EvalConfig, *, jobs: int = 1, dataset_spe
     examples = dataset.examples()
     if not examples:
         raise WayframeError("the dataset has no gold annotations to evaluate on")
-    folds = {p: assign_folds(examples, p, config.folds, config.seed)
-             for p in {*config.partitions, *([config.learning_partition] if config.learning_fractions else [])}}
+    folds = {
+        p: assign_folds(examples, p, config.folds, config.seed)
+        for p in {*config.partitions, *([config.learning_partition] if config.learning_fractions else [])}
+    }
     maps = dict(dataset.maps)
     planned = plan_jobs(config)
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
     timings: dict[str, float] = {}
     runner = Parallel(n_jobs=jobs, return_as="generator_unordered")
-    calls = (delayed(_run_job_timed)(job, examples, folds[job.partition], maps, config.seed, config.epochs)
-             for job in planned)
+    calls = (
+        delayed(_run_job_timed)(job, examples, folds[job.partition], maps, config.seed, config.epochs)
+        for job in planned
+    )
     for job, job_rows, seconds in runner(calls):
         rows.extend(job_rows)
         if job.fraction == 1:
@@ -270,21 +312,37 @@ def evaluate(dataset: Dataset, config: EvalConfig, *, jobs: int = 1, dataset_spe
         if progress is not None:
             progress(job)
     info = RunInfo(
-        dataset=dataset_spec or "bundled", dataset_version=_dataset_version(dataset_spec),
+        dataset=dataset_spec or "bundled",
+        dataset_version=_dataset_version(dataset_spec),
         dataset_version_hash=_dataset_version_hash(dataset_spec),
-        dataset_hash=dataset.content_hash(), dataset_size=len(examples), systems=config.systems,
-        partitions=config.partitions, folds=config.folds, seed=config.seed, epochs=config.epochs,
-        learning_fractions=config.learning_fractions, learning_partition=config.learning_partition,
-        wayframe_version=wayframe_version(), created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        jobs=jobs, seconds=time.perf_counter() - t0, timings=dict(sorted(timings.items())),
+        dataset_hash=dataset.content_hash(),
+        dataset_size=len(examples),
+        systems=config.systems,
+        partitions=config.partitions,
+        folds=config.folds,
+        seed=config.seed,
+        epochs=config.epochs,
+        learning_fractions=config.learning_fractions,
+        learning_partition=config.learning_partition,
+        wayframe_version=wayframe_version(),
+        created=datetime.now(UTC).isoformat(timespec="seconds"),
+        jobs=jobs,
+        seconds=time.perf_counter() - t0,
+        timings=dict(sorted(timings.items())),
     )
     main = [r for r in rows if r["fraction"] == 1]
     curve = [r for r in rows if r["fraction"] < 1]
     return EvalResult(_table(main), _table(curve), info, maps)
 
 
-def _run_job_timed(job: Job, examples: Sequence[Example], folds: np.ndarray, maps: Mapping[str, nx.Graph],
-                   seed: int, epochs: int | None) -> tuple[Job, list[dict[str, Any]], float]:
+def _run_job_timed(
+    job: Job,
+    examples: Sequence[Example],
+    folds: np.ndarray,
+    maps: Mapping[str, nx.Graph],
+    seed: int,
+    epochs: int | None,
+) -> tuple[Job, list[dict[str, Any]], float]:
     t0 = time.perf_counter()
     rows = run_job(job, examples, folds, maps, seed=seed, epochs=epochs)
     return job, rows, time.perf_counter() - t0
@@ -298,10 +356,13 @@ LEARNING_FILE = "learning_curve.parquet"
 
 def write_results(table: pa.Table, info: RunInfo, maps: Mapping[str, nx.Graph], path: str | Path) -> Path:
     """Write a results table (with run info and maps in its metadata) atomically."""
-    from wayframe.corpus.world.floor import map_to_json
     from wayframe.corpus.store import atomic_write_bytes
+    from wayframe.corpus.world.floor import map_to_json
 
-    meta = {META_KEY: info.to_json().encode(), MAPS_KEY: json.dumps({k: map_to_json(g) for k, g in sorted(maps.items())}).encode()}
+    meta = {
+        META_KEY: info.to_json().encode(),
+        MAPS_KEY: json.dumps({k: map_to_json(g) for k, g in sorted(maps.items())}).encode(),
+    }
     table = table.replace_schema_metadata(meta)
     sink = io.BytesIO()
     pq.write_table(table, sink)
@@ -348,8 +409,9 @@ def read_results(path: str | Path) -> LoadedResults:
         raise WayframeError(f"{p}: not a wayframe results file (no {META_KEY.decode()} metadata)")
     info = RunInfo.from_json(meta[META_KEY].decode(), str(p))
     if info.format != RESULTS_FORMAT or info.format_version != RESULTS_VERSION:
-        raise WayframeError(f"{p}: results format {info.format} v{info.format_version} is not "
-                            f"{RESULTS_FORMAT} v{RESULTS_VERSION}")
+        raise WayframeError(
+            f"{p}: results format {info.format} v{info.format_version} is not {RESULTS_FORMAT} v{RESULTS_VERSION}"
+        )
     missing = [f.name for f in RESULTS if f.name not in table.column_names]
     if missing:
         raise WayframeError(f"{p}: missing column(s) {', '.join(missing)}")

@@ -4,6 +4,7 @@ Both tests pair the two systems' outcomes on the same instructions: the paired t
 uses (scipy.stats.ttest_rel on 0/1 success) and McNemar's exact test (a two-sided binomial test
 on the discordant pairs, scipy.stats.binomtest), which suits binary outcomes better.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence

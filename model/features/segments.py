@@ -18,6 +18,7 @@ vocabulary, and unknown words are dropped the same way. `SegmentLayout` fixes th
 segment weight matrix for a token vocabulary; `segment_scores` gives every segment's score in every
 label column in one pass (prefix counts), `segment_feature_ids` the rows active for one segment.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -31,7 +32,17 @@ SEGMENT_FEATURE_VERSION = 2
 """Bump when the families below change: model files record it and refuse a mismatch."""
 
 LENGTH_BUCKETS: tuple[tuple[int, int], ...] = (
-    (1, 1), (2, 2), (3, 3), (4, 4), (5, 6), (7, 8), (9, 11), (12, 15), (16, 20), (21, 30), (31, 10**9),
+    (1, 1),
+    (2, 2),
+    (3, 3),
+    (4, 4),
+    (5, 6),
+    (7, 8),
+    (9, 11),
+    (12, 15),
+    (16, 20),
+    (21, 30),
+    (31, 10**9),
 )
 KEYWORD_CLASSES: tuple[str, ...] = tuple(
     sorted({f"{cls}:{value}" for cls, words in KEYWORDS.items() for value in words.values()})
@@ -67,8 +78,8 @@ class SegmentLayout:
     row per (role, boundary feature). Maps token feature ids to boundary/class/period."""
 
     boundary: np.ndarray  # (F,) token feature id -> boundary index, or -1
-    keyword: np.ndarray   # (F,) token feature id -> keyword class index, or -1
-    period: np.ndarray    # (F,) token feature id -> 1 if it is `lw=` of a sentence end
+    keyword: np.ndarray  # (F,) token feature id -> keyword class index, or -1
+    period: np.ndarray  # (F,) token feature id -> 1 if it is `lw=` of a sentence end
     n_boundary: int
 
     @classmethod
@@ -103,8 +114,14 @@ class SegmentLayout:
 
 
 @njit(cache=True)
-def _inputs(indptr: np.ndarray, indices: np.ndarray, boundary: np.ndarray, keyword: np.ndarray,
-            period: np.ndarray, n_classes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _inputs(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    boundary: np.ndarray,
+    keyword: np.ndarray,
+    period: np.ndarray,
+    n_classes: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     n = indptr.shape[0] - 1
     bptr = np.zeros(n + 1, np.int64)
     bidx = np.empty(indices.shape[0], np.int64)
@@ -136,7 +153,7 @@ class SegmentInputs:
     n: int
     bptr: np.ndarray
     bidx: np.ndarray
-    has_prefix: np.ndarray     # (C, n+1)
+    has_prefix: np.ndarray  # (C, n+1)
     period_prefix: np.ndarray  # (n+1,)
     n_boundary: int
 
@@ -144,14 +161,22 @@ class SegmentInputs:
 def segment_inputs(tokens: tuple[np.ndarray, np.ndarray], layout: SegmentLayout) -> SegmentInputs:
     """From an instruction's token feature CSR (`Vocabulary.encode`)."""
     indptr, indices = tokens
-    bptr, bidx, has, per = _inputs(indptr, indices, layout.boundary, layout.keyword, layout.period,
-                                   len(KEYWORD_CLASSES))
+    bptr, bidx, has, per = _inputs(
+        indptr, indices, layout.boundary, layout.keyword, layout.period, len(KEYWORD_CLASSES)
+    )
     return SegmentInputs(indptr.shape[0] - 1, bptr, bidx, has, per, layout.n_boundary)
 
 
 @njit(cache=True)
-def segment_scores_kernel(bptr: np.ndarray, bidx: np.ndarray, has_prefix: np.ndarray, period_prefix: np.ndarray,
-                          weights: np.ndarray, nb: int, dmax: int) -> np.ndarray:
+def segment_scores_kernel(
+    bptr: np.ndarray,
+    bidx: np.ndarray,
+    has_prefix: np.ndarray,
+    period_prefix: np.ndarray,
+    weights: np.ndarray,
+    nb: int,
+    dmax: int,
+) -> np.ndarray:
     """(n, dmax, columns) segment scores; -inf past the end. See `segment_scores`."""
     n = bptr.shape[0] - 1
     ncol = weights.shape[1]
@@ -159,7 +184,7 @@ def segment_scores_kernel(bptr: np.ndarray, bidx: np.ndarray, has_prefix: np.nda
     first = np.zeros((n, ncol))
     last = np.zeros((n, ncol))
     before = np.zeros((n, ncol))  # [q]: token q-1
-    after = np.zeros((n, ncol))   # [r-1]: token r
+    after = np.zeros((n, ncol))  # [r-1]: token r
     for t in range(n):
         for a in range(bptr[t], bptr[t + 1]):
             b = bidx[a]
@@ -205,13 +230,29 @@ def segment_scores_kernel(bptr: np.ndarray, bidx: np.ndarray, has_prefix: np.nda
 def segment_scores(inputs: SegmentInputs, weights: np.ndarray, dmax: int) -> np.ndarray:
     """(n, dmax, columns): score of segment [q, q+d+1) in each label column; -inf past the end.
     `weights` is (layout.size, columns)."""
-    return segment_scores_kernel(inputs.bptr, inputs.bidx, inputs.has_prefix, inputs.period_prefix,
-                                 np.ascontiguousarray(weights), inputs.n_boundary, dmax)
+    return segment_scores_kernel(
+        inputs.bptr,
+        inputs.bidx,
+        inputs.has_prefix,
+        inputs.period_prefix,
+        np.ascontiguousarray(weights),
+        inputs.n_boundary,
+        dmax,
+    )
 
 
 @njit(cache=True)
-def write_segment_rows(bptr: np.ndarray, bidx: np.ndarray, has_prefix: np.ndarray, period_prefix: np.ndarray,
-                       nb: int, q: int, r: int, out: np.ndarray, pos: int) -> int:
+def write_segment_rows(
+    bptr: np.ndarray,
+    bidx: np.ndarray,
+    has_prefix: np.ndarray,
+    period_prefix: np.ndarray,
+    nb: int,
+    q: int,
+    r: int,
+    out: np.ndarray,
+    pos: int,
+) -> int:
     """Write the segment weight rows active for segment [q, r) into `out[pos:]`; returns the new
     end. At most `max_segment_rows` entries."""
     n = bptr.shape[0] - 1
@@ -263,8 +304,9 @@ def segment_feature_ids(inputs: SegmentInputs, q: int, r: int) -> np.ndarray:
     if not 0 <= q < r <= inputs.n:
         raise ValueError(f"segment [{q}, {r}) is not inside the {inputs.n} tokens")
     out = np.empty(max_segment_rows(inputs.bptr, inputs.has_prefix.shape[0]), np.int64)
-    m = write_segment_rows(inputs.bptr, inputs.bidx, inputs.has_prefix, inputs.period_prefix,
-                           inputs.n_boundary, q, r, out, 0)
+    m = write_segment_rows(
+        inputs.bptr, inputs.bidx, inputs.has_prefix, inputs.period_prefix, inputs.n_boundary, q, r, out, 0
+    )
     return out[:m]
 
 

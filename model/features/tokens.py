@@ -17,6 +17,7 @@ Each token gets a list of feature strings, grouped in families (prefix before `=
 Keyword classes are the same lists the heuristic uses (`KEYWORDS`). The vocabulary is a plain
 dict fixed at training time; unknown features are dropped when encoding.
 """
+
 from __future__ import annotations
 
 from collections import Counter
@@ -32,26 +33,64 @@ FEATURE_VERSION = 1
 
 KEYWORDS: dict[str, dict[str, str]] = {
     "dir": {
-        "left": "left", "lefthand": "left", "left-hand": "left",
-        "right": "right", "righthand": "right", "right-hand": "right",
-        "straight": "straight", "ahead": "straight", "forward": "straight", "front": "straight",
+        "left": "left",
+        "lefthand": "left",
+        "left-hand": "left",
+        "right": "right",
+        "righthand": "right",
+        "right-hand": "right",
+        "straight": "straight",
+        "ahead": "straight",
+        "forward": "straight",
+        "front": "straight",
     },
     "ord": {
-        "first": "1", "1st": "1", "one": "1", "next": "1",
-        "second": "2", "2nd": "2", "two": "2",
-        "third": "3", "3rd": "3", "three": "3",
-        "last": "Z", "final": "Z", "end": "Z",
+        "first": "1",
+        "1st": "1",
+        "one": "1",
+        "next": "1",
+        "second": "2",
+        "2nd": "2",
+        "two": "2",
+        "third": "3",
+        "3rd": "3",
+        "three": "3",
+        "last": "Z",
+        "final": "Z",
+        "end": "Z",
     },
     "ent": {
-        "door": "door", "doors": "door", "doorway": "door", "room": "door", "rooms": "door",
-        "office": "door", "entrance": "door", "lab": "door",
-        "hall": "hall", "halls": "hall", "hallway": "hall", "hallways": "hall", "corridor": "hall",
-        "corridors": "hall", "intersection": "hall", "junction": "hall", "corner": "hall",
+        "door": "door",
+        "doors": "door",
+        "doorway": "door",
+        "room": "door",
+        "rooms": "door",
+        "office": "door",
+        "entrance": "door",
+        "lab": "door",
+        "hall": "hall",
+        "halls": "hall",
+        "hallway": "hall",
+        "hallways": "hall",
+        "corridor": "hall",
+        "corridors": "hall",
+        "intersection": "hall",
+        "junction": "hall",
+        "corner": "hall",
     },
     "end": {"end": "end", "dead": "end", "until": "end", "all": "end", "way": "end"},
     "verb": {
-        "enter": "enter", "go": "go", "walk": "go", "head": "go", "continue": "go", "proceed": "go",
-        "turn": "turn", "take": "take", "make": "take", "into": "enter", "in": "enter",
+        "enter": "enter",
+        "go": "go",
+        "walk": "go",
+        "head": "go",
+        "continue": "go",
+        "proceed": "go",
+        "turn": "turn",
+        "take": "take",
+        "make": "take",
+        "into": "enter",
+        "in": "enter",
     },
     "join": {"then": "then", "and": "and", ",": "comma", ".": "period", "after": "then", "when": "then"},
 }
@@ -77,8 +116,9 @@ def word_shape(word: str) -> str:
 
 
 @lru_cache(maxsize=1 << 16)
-def _word(token: str) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...], tuple[tuple[str, ...], ...],
-                               tuple[str, ...]]:
+def _word(
+    token: str,
+) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...], tuple[tuple[str, ...], ...], tuple[str, ...]]:
     """What a token contributes, computed once per distinct token string: its own word features,
     its `kw=` classes, its lower-cased form as seen from each window offset, its keyword classes as
     seen from -1/+1, and its `kwin=` strings."""

@@ -11,6 +11,7 @@ content hash and the wayframe version. A cached file that fails to load is retra
 Regenerate the shipped file after changing the corpus, the features or a model:
 `python -m model.default_model --write` (`--check` says whether it is current).
 """
+
 from __future__ import annotations
 
 import os
@@ -19,7 +20,14 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from wayframe.model.io.modelfile import FORMAT_VERSION, TrainingInfo, load_model, read_model, save_model, wayframe_version
+from wayframe.model.io.modelfile import (
+    FORMAT_VERSION,
+    TrainingInfo,
+    load_model,
+    read_model,
+    save_model,
+    wayframe_version,
+)
 from wayframe.model.systems.registry import system_spec
 from wayframe.schema.errors import WayframeError
 
@@ -40,8 +48,10 @@ def shipped_problem(meta: Any, system: str, dataset_hash: str) -> str:
     if meta.get("system") != system:
         return f"it holds a {meta.get('system')} model, not {system}"
     if training.get("dataset_hash") != dataset_hash:
-        return (f"it was trained on data with hash {str(training.get('dataset_hash'))[:16]}, the bundled "
-                f"corpus hashes to {dataset_hash[:16]}")
+        return (
+            f"it was trained on data with hash {str(training.get('dataset_hash'))[:16]}, the bundled "
+            f"corpus hashes to {dataset_hash[:16]}"
+        )
     if meta.get("wayframe_version") != wayframe_version():
         return f"it was written by wayframe {meta.get('wayframe_version')}, this is {wayframe_version()}"
     if meta.get("format_version") != FORMAT_VERSION:
@@ -93,8 +103,7 @@ def default_model(system: str = DEFAULT_SYSTEM, *, on_train: Callable[[str], Non
         return _train_and_cache(system, dataset, digest, path, on_train)
 
 
-def _train_and_cache(system: str, dataset: Any, digest: str, path: Path,
-                     on_train: Callable[[str], None] | None) -> Any:
+def _train_and_cache(system: str, dataset: Any, digest: str, path: Path, on_train: Callable[[str], None] | None) -> Any:
     from wayframe.model.systems.registry import train_system
 
     if on_train is not None:
@@ -133,8 +142,9 @@ def main(argv: list[str] | None = None) -> int:
 
     from wayframe.corpus.datasets.dataset import load_dataset
 
-    parser = argparse.ArgumentParser(prog="python -m model.default_model",
-                                     description="Regenerate or check the shipped default model.")
+    parser = argparse.ArgumentParser(
+        prog="python -m model.default_model", description="Regenerate or check the shipped default model."
+    )
     group = parser.add_mutually_exclusive_group(required=True)
     group.add_argument("--write", action="store_true", help=f"retrain and write {shipped_path()}")
     group.add_argument("--check", action="store_true", help="say whether the shipped file is current")

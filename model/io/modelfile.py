@@ -6,6 +6,7 @@ holds: format tag and version, system, wayframe version, token feature version, 
 and SHA-256. Loading checks all of it (with `allow_pickle=False`) and refuses a corrupt, truncated,
 foreign or incompatible file with one line naming the file and the problem.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -62,8 +63,13 @@ def examples_hash(examples: Sequence[Example]) -> str:
     h = hashlib.sha256()
     for ex in examples:
         inst = ex.instruction
-        record = [inst.id, [t.text for t in inst.tokens], str(inst.start), inst.map_id,
-                  [[s.start, s.end, str(s.frame)] for s in ex.segments]]
+        record = [
+            inst.id,
+            [t.text for t in inst.tokens],
+            str(inst.start),
+            inst.map_id,
+            [[s.start, s.end, str(s.frame)] for s in ex.segments],
+        ]
         h.update(json.dumps(record, ensure_ascii=False, separators=(",", ":")).encode("utf-8"))
         h.update(b"\n")
     return h.hexdigest()
@@ -88,8 +94,9 @@ def model_bytes(model: Any, training: TrainingInfo | None = None) -> bytes:
         "feature_version": FEATURE_VERSION,
         "training": asdict(training) if training is not None else None,
         "model": model_meta,
-        "arrays": {name: {"dtype": a.dtype.str, "shape": list(a.shape), "sha256": _digest(a)}
-                   for name, a in arrays.items()},
+        "arrays": {
+            name: {"dtype": a.dtype.str, "shape": list(a.shape), "sha256": _digest(a)} for name, a in arrays.items()
+        },
     }
     payload = {ARRAY_PREFIX + name: a for name, a in arrays.items()}
     payload[META_KEY] = np.frombuffer(json.dumps(meta, ensure_ascii=False).encode("utf-8"), dtype=np.uint8)
@@ -147,13 +154,18 @@ def read_model(path: str | os.PathLike[str]) -> LoadedModel:
         raise
     except ValueError as err:
         if "pickle" in str(err):  # numpy's message suggests loading it unsafely: never
-            raise WayframeError(f"{where}: holds pickled (object) data, which a Wayframe model file never "
-                                f"does; it is not loaded") from None
-        raise WayframeError(f"{where}: not a readable Wayframe model file (corrupt or truncated: "
-                            f"{type(err).__name__}: {_one_line(err)})") from None
+            raise WayframeError(
+                f"{where}: holds pickled (object) data, which a Wayframe model file never does; it is not loaded"
+            ) from None
+        raise WayframeError(
+            f"{where}: not a readable Wayframe model file (corrupt or truncated: "
+            f"{type(err).__name__}: {_one_line(err)})"
+        ) from None
     except (zipfile.BadZipFile, EOFError, OSError, KeyError) as err:
-        raise WayframeError(f"{where}: not a readable Wayframe model file (corrupt or truncated: "
-                            f"{type(err).__name__}: {_one_line(err)})") from None
+        raise WayframeError(
+            f"{where}: not a readable Wayframe model file (corrupt or truncated: "
+            f"{type(err).__name__}: {_one_line(err)})"
+        ) from None
     system = meta["system"]
     try:
         model = model_from_arrays(system, arrays, meta["model"])
@@ -191,21 +203,28 @@ def _parse_meta(raw: np.ndarray, where: str) -> dict[str, Any]:
     if not isinstance(version, int) or version < 1:
         raise WayframeError(f"{where}: format_version {version!r} is not a positive integer")
     if version > FORMAT_VERSION:
-        raise WayframeError(f"{where}: written by a newer Wayframe (format {version}; this one reads "
-                            f"up to {FORMAT_VERSION}); upgrade wayframe or retrain the model")
+        raise WayframeError(
+            f"{where}: written by a newer Wayframe (format {version}; this one reads "
+            f"up to {FORMAT_VERSION}); upgrade wayframe or retrain the model"
+        )
     system = meta.get("system")
     if system not in SYSTEMS:
         raise WayframeError(f"{where}: unknown system {system!r} (known: {', '.join(SYSTEMS)})")
     if meta.get("feature_version") != FEATURE_VERSION:
-        raise WayframeError(f"{where}: token features version {meta.get('feature_version')!r}, this wayframe "
-                            f"computes version {FEATURE_VERSION}; retrain the model")
+        raise WayframeError(
+            f"{where}: token features version {meta.get('feature_version')!r}, this wayframe "
+            f"computes version {FEATURE_VERSION}; retrain the model"
+        )
     if not isinstance(meta.get("wayframe_version"), str):
         raise WayframeError(f"{where}: metadata has no wayframe_version")
     training = meta.get("training")
     if training is not None:
-        if not isinstance(training, dict) or not isinstance(training.get("content_hash"), str) \
-                or not isinstance(training.get("size"), int) or set(training) - {
-                    "content_hash", "size", "dataset", "dataset_hash"}:
+        if (
+            not isinstance(training, dict)
+            or not isinstance(training.get("content_hash"), str)
+            or not isinstance(training.get("size"), int)
+            or set(training) - {"content_hash", "size", "dataset", "dataset_hash"}
+        ):
             raise WayframeError(f"{where}: training metadata must hold content_hash (text) and size (integer)")
     if not isinstance(meta.get("model"), dict) or not isinstance(meta.get("arrays"), dict):
         raise WayframeError(f"{where}: metadata lacks the model description or the array list")
@@ -214,7 +233,7 @@ def _parse_meta(raw: np.ndarray, where: str) -> dict[str, Any]:
 
 def _read_arrays(npz: Any, names: set[str], meta: Mapping[str, Any], where: str) -> dict[str, np.ndarray]:
     listed = meta["arrays"]
-    present = {n[len(ARRAY_PREFIX):] for n in names if n.startswith(ARRAY_PREFIX)}
+    present = {n[len(ARRAY_PREFIX) :] for n in names if n.startswith(ARRAY_PREFIX)}
     extra = names - {META_KEY} - {ARRAY_PREFIX + n for n in present}
     if present != set(listed) or extra:
         odd = sorted((present ^ set(listed)) | extra)
@@ -223,8 +242,10 @@ def _read_arrays(npz: Any, names: set[str], meta: Mapping[str, Any], where: str)
     for name, info in listed.items():
         a = npz[ARRAY_PREFIX + name]
         if not isinstance(info, dict) or a.dtype.str != info.get("dtype") or list(a.shape) != info.get("shape"):
-            raise WayframeError(f"{where}: corrupt model file (array {name!r} is {a.dtype.str} {list(a.shape)}, "
-                                f"the metadata say {info})")
+            raise WayframeError(
+                f"{where}: corrupt model file (array {name!r} is {a.dtype.str} {list(a.shape)}, "
+                f"the metadata say {info})"
+            )
         if _digest(a) != info.get("sha256"):
             raise WayframeError(f"{where}: corrupt model file (array {name!r} fails its checksum)")
         arrays[name] = a

@@ -1,6 +1,7 @@
 """A tiny document model for the reports: sections of paragraphs, tables, pre-formatted blocks and
 PNG figures, rendered both to Markdown (figures as files beside it) and to one self-contained
 HTML page (figures embedded as base64), so the two always say the same thing."""
+
 from __future__ import annotations
 
 import base64
@@ -90,8 +91,12 @@ def _inline(text: str) -> str:
 
 
 def to_html(title: str, sections: Sequence[Section]) -> str:
-    out = ["<!DOCTYPE html>", "<html lang='en'><head><meta charset='utf-8'>",
-           f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>", f"<h1>{html.escape(title)}</h1>"]
+    out = [
+        "<!DOCTYPE html>",
+        "<html lang='en'><head><meta charset='utf-8'>",
+        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+    ]
     for s in sections:
         h = min(s.level, 6)
         out.append(f"<h{h}>{html.escape(s.title)}</h{h}>")
@@ -107,8 +112,10 @@ def to_html(title: str, sections: Sequence[Section]) -> str:
                 out.append("</table>")
             elif isinstance(b, Figure):
                 data = base64.b64encode(b.png).decode("ascii")
-                out.append(f"<figure><img alt='{html.escape(b.caption)}' src='data:image/png;base64,{data}'>"
-                           f"<figcaption>{html.escape(b.caption)}</figcaption></figure>")
+                out.append(
+                    f"<figure><img alt='{html.escape(b.caption)}' src='data:image/png;base64,{data}'>"
+                    f"<figcaption>{html.escape(b.caption)}</figcaption></figure>"
+                )
             else:
                 out.append(f"<pre>{html.escape(b.text)}</pre>")
     out.append("</body></html>")

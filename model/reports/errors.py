@@ -12,6 +12,7 @@ one and the cause is `one slot wrong: <slot>` (one frame differs, in one slot), 
 (several slots)` or `several frames wrong`. Its *outcome* is `infeasible frame` (following stopped
 at a frame impossible from the pose reached) or `feasible but wrong place`.
 """
+
 from __future__ import annotations
 
 import re
@@ -134,21 +135,37 @@ def _rate(xs: Sequence[bool]) -> str:
     return f"{100 * float(np.mean(xs)):.1f}" if len(xs) else "–"
 
 
-def breakdown(rows: Sequence[Mapping[str, Any]], other: Mapping[str, Mapping[str, Any]], key: str,
-              system: str, against: str, *, sort_by_value: bool = True):
+def breakdown(
+    rows: Sequence[Mapping[str, Any]],
+    other: Mapping[str, Mapping[str, Any]],
+    key: str,
+    system: str,
+    against: str,
+    *,
+    sort_by_value: bool = True,
+):
     """Success of both systems grouped by one property of the instruction."""
     keyf = {
-        "giver": lambda r: r["giver"], "route": lambda r: r["route"], "start area": lambda r: r["area"],
-        "length": lambda r: length_bin(len(r["tokens"])), "actions": lambda r: f"{len(r['gold_segments'])} action(s)",
+        "giver": lambda r: r["giver"],
+        "route": lambda r: r["route"],
+        "start area": lambda r: r["area"],
+        "length": lambda r: length_bin(len(r["tokens"])),
+        "actions": lambda r: f"{len(r['gold_segments'])} action(s)",
     }[key]
     groups: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
         groups.setdefault(keyf(r), []).append(r)
     numeric = key in ("length", "actions")  # "11-20 tokens", "41+ tokens", "2 action(s)": by the leading number
     order = sorted(groups, key=lambda k: (int(re.match(r"\d+", k).group()), k) if numeric else (0, k))  # type: ignore[union-attr]
-    out = [(k, len(groups[k]), _rate([r["success"] for r in groups[k]]),
-            _rate([other[r["instruction_id"]]["success"] for r in groups[k] if r["instruction_id"] in other]))
-           for k in order]
+    out = [
+        (
+            k,
+            len(groups[k]),
+            _rate([r["success"] for r in groups[k]]),
+            _rate([other[r["instruction_id"]]["success"] for r in groups[k] if r["instruction_id"] in other]),
+        )
+        for k in order
+    ]
     return table((key, "instructions", f"{system} %", f"{against} %"), out, f"Follow-through by {key}")
 
 
@@ -156,20 +173,25 @@ def worst(rows: Sequence[Mapping[str, Any]], key: str, limit: int = 5, min_n: in
     groups: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
         groups.setdefault(r[key], []).append(r)
-    ranked = sorted((k for k, v in groups.items() if len(v) >= min_n),
-                    key=lambda k: (np.mean([r["success"] for r in groups[k]]), -len(groups[k]), k))[:limit]
+    ranked = sorted(
+        (k for k, v in groups.items() if len(v) >= min_n),
+        key=lambda k: (np.mean([r["success"] for r in groups[k]]), -len(groups[k]), k),
+    )[:limit]
     out = []
     for k in ranked:
         failed = [r for r in groups[k] if not r["success"]]
         causes = Counter(cause(_segs(r, "gold_segments"), _segs(r, "pred_segments")) for r in failed)
         top = ", ".join(f"{c} ({n})" for c, n in causes.most_common(2)) or "–"
         out.append((k, len(groups[k]), _rate([r["success"] for r in groups[k]]), top))
-    return table((key, "instructions", "follow-through %", "most common causes"), out,
-                 f"Worst {key}s (at least {min_n} instructions)")
+    return table(
+        (key, "instructions", "follow-through %", "most common causes"),
+        out,
+        f"Worst {key}s (at least {min_n} instructions)",
+    )
 
 
 def show_segments(tokens: Sequence[str], segments: Sequence[Segment]) -> str:
-    return "  ".join(f"[{' '.join(tokens[s.start:s.end])}] {s.frame}" for s in segments) or "(no segments)"
+    return "  ".join(f"[{' '.join(tokens[s.start : s.end])}] {s.frame}" for s in segments) or "(no segments)"
 
 
 def route_nodes(sim: Any, start: Any, frames: Sequence[Any]) -> list[str]:
@@ -182,27 +204,41 @@ def drawn(graph: nx.Graph, sim: Any, row: Mapping[str, Any], frames: Sequence[An
     from wayframe.model.evaluation.runs import pose_of
 
     start = pose_of(row["start"])
-    return render_map(graph, width=width, height=height, pose=start, route=route_nodes(sim, start, frames),
-                      goal=row["goal"]).text
+    return render_map(
+        graph, width=width, height=height, pose=start, route=route_nodes(sim, start, frames), goal=row["goal"]
+    ).text
 
 
-def contrast_section(title: str, wrong_rows: Sequence[Mapping[str, Any]], other: Mapping[str, Mapping[str, Any]],
-                     system: str, against: str, maps: Mapping[str, nx.Graph], limit: int, width: int, height: int) -> Section:
+def contrast_section(
+    title: str,
+    wrong_rows: Sequence[Mapping[str, Any]],
+    other: Mapping[str, Mapping[str, Any]],
+    system: str,
+    against: str,
+    maps: Mapping[str, nx.Graph],
+    limit: int,
+    width: int,
+    height: int,
+) -> Section:
     from wayframe.corpus.world.simulator import Simulator
 
     sec = Section(title)
-    sec.add(f"{len(wrong_rows)} instruction(s); showing {min(limit, len(wrong_rows))} (by instruction id). "
-            "Maps: the arrow is the start pose, heavy lines the route walked, the goal is marked.")
+    sec.add(
+        f"{len(wrong_rows)} instruction(s); showing {min(limit, len(wrong_rows))} (by instruction id). "
+        "Maps: the arrow is the start pose, heavy lines the route walked, the goal is marked."
+    )
     sims: dict[str, Simulator] = {}
     for r in wrong_rows[:limit]:
         o = other[r["instruction_id"]]
         toks = r["tokens"]
         sub = Section(f"{r['instruction_id']} — giver {r['giver']}, route {r['route']}, area {r['area']}", level=3)
-        sub.add(f"Text: {r['text']}",
-                f"Gold: `{show_segments(toks, _segs(r, 'gold_segments'))}` (goal {r['goal']})",
-                f"{system}: `{show_segments(toks, _segs(r, 'pred_segments'))}` → {_where(r)}; cause: "
-                f"{cause(_segs(r, 'gold_segments'), _segs(r, 'pred_segments')) if not r['success'] else '–'}",
-                f"{against}: `{show_segments(toks, _segs(o, 'pred_segments'))}` → {_where(o)}")
+        sub.add(
+            f"Text: {r['text']}",
+            f"Gold: `{show_segments(toks, _segs(r, 'gold_segments'))}` (goal {r['goal']})",
+            f"{system}: `{show_segments(toks, _segs(r, 'pred_segments'))}` → {_where(r)}; cause: "
+            f"{cause(_segs(r, 'gold_segments'), _segs(r, 'pred_segments')) if not r['success'] else '–'}",
+            f"{against}: `{show_segments(toks, _segs(o, 'pred_segments'))}` → {_where(o)}",
+        )
         graph = maps.get(r["map_id"])
         if graph is not None:
             sim = sims.get(r["map_id"]) or sims.setdefault(r["map_id"], Simulator(graph))
@@ -230,8 +266,16 @@ def _flatten(sections: Sequence[Section]) -> list[Section]:
     return out
 
 
-def build_sections(loaded: LoadedResults, system: str, against: str, partition: str | None = None,
-                   *, limit: int = 8, width: int = 110, height: int = 34) -> tuple[list[Section], str]:
+def build_sections(
+    loaded: LoadedResults,
+    system: str,
+    against: str,
+    partition: str | None = None,
+    *,
+    limit: int = 8,
+    width: int = 110,
+    height: int = 34,
+) -> tuple[list[Section], str]:
     """The error report's sections and the partition analysed."""
     from wayframe.model.reports.evaluation_report import PARTITION_TITLES, SYNTHETIC_NOTE, plot_confusion, rows_by
     from wayframe.schema.errors import WayframeError
@@ -244,8 +288,9 @@ def build_sections(loaded: LoadedResults, system: str, against: str, partition: 
         raise WayframeError(f"--partition {part}: not in the results (they hold {', '.join(parts) or 'nothing'})")
     for name, flag in ((system, "--system"), (against, "--against")):
         if (part, name) not in groups:
-            raise WayframeError(f"{flag} {name}: not in the results for partition {part} "
-                                f"(they hold {', '.join(systems)})")
+            raise WayframeError(
+                f"{flag} {name}: not in the results for partition {part} (they hold {', '.join(systems)})"
+            )
     if system == against:
         raise WayframeError(f"--system and --against are both {system}; choose two different systems")
     rows, other_rows = groups[(part, system)], groups[(part, against)]
@@ -257,23 +302,45 @@ def build_sections(loaded: LoadedResults, system: str, against: str, partition: 
         f"`{system}` against `{against}` on the {PARTITION_TITLES.get(part, part)} "
         f"({info.folds} folds, seed {info.seed}, dataset `{info.dataset}`, hash `{info.dataset_hash[:16]}…`): "
         f"{system} reaches the goal on {ok}/{n} ({100 * ok / max(n, 1):.1f}%), {against} on "
-        f"{sum(r['success'] for r in other_rows)}/{len(other_rows)}.")
+        f"{sum(r['success'] for r in other_rows)}/{len(other_rows)}.",
+    )
     matrix, labels = confusion(rows)
     conf = Section("Frame confusion").add(
-        table(("gold \\ predicted", *labels), [(lab, *(str(int(v)) if v else "·" for v in matrix[i]))
-                                             for i, lab in enumerate(labels)],
-              f"{system}: gold frame (rows) vs predicted frame (columns) over overlapping segments"),
-        plot_confusion(matrix, labels, f"Frame confusion of {system} ({part}), log colour scale", "error_confusion"))
+        table(
+            ("gold \\ predicted", *labels),
+            [(lab, *(str(int(v)) if v else "·" for v in matrix[i])) for i, lab in enumerate(labels)],
+            f"{system}: gold frame (rows) vs predicted frame (columns) over overlapping segments",
+        ),
+        plot_confusion(matrix, labels, f"Frame confusion of {system} ({part}), log colour scale", "error_confusion"),
+    )
     se, so = slot_errors(rows), slot_errors(other_rows)
     slots = Section("Per-slot error rates").add(
         "Over each gold segment paired with the predicted segment sharing most tokens with it: how often "
         "each slot is wrong, and how often it is the only wrong slot ('alone'). Row 'frame': any slot wrong "
         "(its 'alone' column: exactly one slot wrong). Action and entity can only change together "
         "(G goes with H, E with D), so neither is ever wrong alone.",
-        table(("slot", f"{system} wrong %", f"{system} alone %", f"{against} wrong %", f"{against} alone %",
-               "matched segments"),
-              [(s, _pct(se[s][0], se[s][2]), _pct(se[s][1], se[s][2]), _pct(so[s][0], so[s][2]),
-                _pct(so[s][1], so[s][2]), f"{se[s][2]} / {so[s][2]}") for s in se]))
+        table(
+            (
+                "slot",
+                f"{system} wrong %",
+                f"{system} alone %",
+                f"{against} wrong %",
+                f"{against} alone %",
+                "matched segments",
+            ),
+            [
+                (
+                    s,
+                    _pct(se[s][0], se[s][2]),
+                    _pct(se[s][1], se[s][2]),
+                    _pct(so[s][0], so[s][2]),
+                    _pct(so[s][1], so[s][2]),
+                    f"{se[s][2]} / {so[s][2]}",
+                )
+                for s in se
+            ],
+        ),
+    )
     cats: dict[str, Counter[str]] = {}
     for name, rs in ((system, rows), (against, other_rows)):
         c: Counter[str] = Counter()
@@ -286,20 +353,25 @@ def build_sections(loaded: LoadedResults, system: str, against: str, partition: 
     failures = Section("Failure categories").add(
         "Causes (one per failed instruction, first that applies: split, merged, missing, extra segment, "
         "then wrong slots) and outcomes (→ rows).",
-        table(("category", system, against), [(k, cats[system][k], cats[against][k]) for k in keys]))
+        table(("category", system, against), [(k, cats[system][k], cats[against][k]) for k in keys]),
+    )
     by = Section("Success by instruction property")
     for key in ("giver", "route", "start area", "length", "actions"):
         by.add(breakdown(rows, other, key, system, against))
     wrong_right = [r for r in rows if not r["success"] and other.get(r["instruction_id"], {}).get("success")]
-    right_wrong = [o for o in other_rows if not o["success"] and
-                   {r["instruction_id"]: r for r in rows}.get(o["instruction_id"], {}).get("success")]
+    right_wrong = [
+        o
+        for o in other_rows
+        if not o["success"] and {r["instruction_id"]: r for r in rows}.get(o["instruction_id"], {}).get("success")
+    ]
     mine = {r["instruction_id"]: r for r in rows}
-    c1 = contrast_section(f"{system} wrong, {against} right", wrong_right, other, system, against,
-                          loaded.maps, limit, width, height)
-    c2 = contrast_section(f"{against} wrong, {system} right", right_wrong, mine, against, system,
-                          loaded.maps, limit, width, height)
-    worst_sec = Section("Worst givers and routes (to guide annotation)").add(
-        worst(rows, "giver"), worst(rows, "route"))
+    c1 = contrast_section(
+        f"{system} wrong, {against} right", wrong_right, other, system, against, loaded.maps, limit, width, height
+    )
+    c2 = contrast_section(
+        f"{against} wrong, {system} right", right_wrong, mine, against, system, loaded.maps, limit, width, height
+    )
+    worst_sec = Section("Worst givers and routes (to guide annotation)").add(worst(rows, "giver"), worst(rows, "route"))
     return _flatten([intro, conf, slots, failures, by, worst_sec, c1, c2]), part
 
 
@@ -307,8 +379,15 @@ def _pct(a: int, b: int) -> str:
     return f"{100 * a / b:.1f}" if b else "–"
 
 
-def write_error_report(loaded: LoadedResults, out: str | Path, system: str = "fs-backend", against: str = "crf",
-                       partition: str | None = None, *, limit: int = 8) -> tuple[Path, Path]:
+def write_error_report(
+    loaded: LoadedResults,
+    out: str | Path,
+    system: str = "fs-backend",
+    against: str = "crf",
+    partition: str | None = None,
+    *,
+    limit: int = 8,
+) -> tuple[Path, Path]:
     """Write `errors.md` (+ plots) and the self-contained `errors.html` into `out`."""
     sections, part = build_sections(loaded, system, against, partition, limit=limit)
     return write_report(Path(out), "errors", f"Error analysis: {system} vs {against} ({part} partition)", sections)

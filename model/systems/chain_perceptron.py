@@ -5,6 +5,7 @@ and in prediction, so the weights learn to rank only among paths the map allows.
 Weight vector layout (one flat `w`, F features, T = 37 tags): `state[F, T] | trans[T, T] | start[T]`.
 The label set is O plus the frames seen in training (and any frame an online `learn` step sees).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
@@ -14,8 +15,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wayframe.model.decode.analysis import Analysis
-from wayframe.model.features.tokens import Vocabulary, token_features
 from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, tags_to_ids
+from wayframe.model.features.tokens import Vocabulary, token_features
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment, segments_to_bio
@@ -56,22 +57,31 @@ def chain_phi(encoded: tuple[np.ndarray, np.ndarray], y: Sequence[int], n_featur
         return np.zeros(0, np.int64), np.zeros(0)
     per_nnz = np.repeat(tags, np.diff(indptr))
     base = n_features * N_TAGS
-    idx = np.concatenate([
-        indices * N_TAGS + per_nnz,
-        base + tags[:-1] * N_TAGS + tags[1:],
-        [base + N_TAGS * N_TAGS + tags[0]],
-    ])
+    idx = np.concatenate(
+        [
+            indices * N_TAGS + per_nnz,
+            base + tags[:-1] * N_TAGS + tags[1:],
+            [base + N_TAGS * N_TAGS + tags[0]],
+        ]
+    )
     return idx, np.ones(idx.size)
 
 
 class ChainPerceptron:
     """Averaged-perceptron linear chain; `backend=True` is `perceptron-backend`."""
 
-    def __init__(self, vocabulary: Vocabulary, state: PerceptronState, labels: np.ndarray,
-                 backend: bool, epochs: int = DEFAULT_EPOCHS) -> None:
+    def __init__(
+        self,
+        vocabulary: Vocabulary,
+        state: PerceptronState,
+        labels: np.ndarray,
+        backend: bool,
+        epochs: int = DEFAULT_EPOCHS,
+    ) -> None:
         if state.w.shape != (weight_dim(len(vocabulary)),):
-            raise ValueError(f"perceptron weights: {state.w.shape[0]} values do not fit "
-                             f"{len(vocabulary)} features x {N_TAGS} tags")
+            raise ValueError(
+                f"perceptron weights: {state.w.shape[0]} values do not fit {len(vocabulary)} features x {N_TAGS} tags"
+            )
         self.vocabulary = vocabulary
         self.state = state
         self.labels = np.asarray(labels, dtype=bool)
@@ -86,9 +96,16 @@ class ChainPerceptron:
     # ---- training ---------------------------------------------------------------------------
 
     @classmethod
-    def train(cls, examples: Sequence[Example], maps: Mapping[str, nx.Graph], *, seed: int = 0,
-              epochs: int | None = None, backend: bool = False,
-              progress: Callable[[int, int], None] | None = None) -> ChainPerceptron:
+    def train(
+        cls,
+        examples: Sequence[Example],
+        maps: Mapping[str, nx.Graph],
+        *,
+        seed: int = 0,
+        epochs: int | None = None,
+        backend: bool = False,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> ChainPerceptron:
         from wayframe.model.systems.pose_tables import example_pose_tables
 
         epochs = DEFAULT_EPOCHS if epochs is None else int(epochs)
@@ -100,8 +117,16 @@ class ChainPerceptron:
             items.append(_Item(vocabulary.encode(f), y, succ))
         labels = frames_to_mask({s.frame.index for ex in examples for s in ex.segments})
         model = cls(vocabulary, PerceptronState.zeros(weight_dim(len(vocabulary))), labels, backend, epochs)
-        train_perceptron(items, weight_dim(len(vocabulary)), model._decode_raw, model._phi,
-                         epochs=epochs, seed=seed, state=model.state, progress=progress)
+        train_perceptron(
+            items,
+            weight_dim(len(vocabulary)),
+            model._decode_raw,
+            model._phi,
+            epochs=epochs,
+            seed=seed,
+            state=model.state,
+            progress=progress,
+        )
         return model
 
     def _scorer(self, w: np.ndarray) -> ChainScorer:
@@ -127,8 +152,7 @@ class ChainPerceptron:
         for s in gold:
             self.labels[1 + 2 * s.frame.index] = self.labels[2 + 2 * s.frame.index] = True
         succ = sim.pose_graph(start).succ if self.backend else None
-        item = _Item(self.vocabulary.encode_tokens(tokens),
-                     tags_to_ids(segments_to_bio(gold, len(tokens))), succ)
+        item = _Item(self.vocabulary.encode_tokens(tokens), tags_to_ids(segments_to_bio(gold, len(tokens))), succ)
         self._averaged = None
         pred = self._decode_raw(self.state.w, item)
         if pred == item.y:
@@ -141,8 +165,7 @@ class ChainPerceptron:
     def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         arrays = self.state.to_arrays()
         arrays["labels"] = self.labels.copy()
-        return arrays, {"vocabulary": self.vocabulary.to_json(), "backend": self.backend,
-                        "epochs": self.epochs}
+        return arrays, {"vocabulary": self.vocabulary.to_json(), "backend": self.backend, "epochs": self.epochs}
 
     @classmethod
     def from_arrays(cls, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> ChainPerceptron:
@@ -150,5 +173,10 @@ class ChainPerceptron:
         labels = np.asarray(arrays["labels"])
         if labels.shape != (N_TAGS,) or labels.dtype != bool:
             raise ValueError(f"labels: expected {N_TAGS} booleans, got {labels.dtype} {labels.shape}")
-        return cls(vocabulary, PerceptronState.from_arrays(dict(arrays)), labels.copy(),
-                   bool(meta["backend"]), int(meta.get("epochs", DEFAULT_EPOCHS)))
+        return cls(
+            vocabulary,
+            PerceptronState.from_arrays(dict(arrays)),
+            labels.copy(),
+            bool(meta["backend"]),
+            int(meta.get("epochs", DEFAULT_EPOCHS)),
+        )

@@ -7,6 +7,7 @@ pose into the search with exactly the same weights. CRFsuite has no start-transi
 Decoding is IOB2-constrained (CRFsuite's own tagger is not; a test checks both agree wherever
 the tagger's output is well formed, and that the unconstrained decoder equals the tagger always).
 """
+
 from __future__ import annotations
 
 import tempfile
@@ -17,8 +18,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wayframe.model.decode.analysis import Analysis
-from wayframe.model.features.tokens import Vocabulary, token_features
 from wayframe.model.decode.chain import N_TAGS, TAG_ID, ChainScorer
+from wayframe.model.features.tokens import Vocabulary, token_features
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import segments_to_bio
 
@@ -34,8 +35,13 @@ DEFAULT_ITERATIONS = 100
 """L-BFGS iterations (`--epochs` overrides)."""
 
 
-def train_crfsuite(sequences: Sequence[tuple[list[list[str]], list[str]]], path: str | Path, *,
-                   c2: float = DEFAULT_C2, max_iterations: int = DEFAULT_ITERATIONS) -> Path:
+def train_crfsuite(
+    sequences: Sequence[tuple[list[list[str]], list[str]]],
+    path: str | Path,
+    *,
+    c2: float = DEFAULT_C2,
+    max_iterations: int = DEFAULT_ITERATIONS,
+) -> Path:
     """Train CRFsuite (L-BFGS + L2) on (token feature strings, tags) pairs; writes its model file."""
     import pycrfsuite
 
@@ -93,8 +99,16 @@ class CRFModel:
         return "crf-backend" if self.backend else "crf"
 
     @classmethod
-    def train(cls, examples: Sequence[Example], maps: Mapping[str, nx.Graph], *, seed: int = 0,
-              epochs: int | None = None, backend: bool = False, c2: float = DEFAULT_C2) -> CRFModel:
+    def train(
+        cls,
+        examples: Sequence[Example],
+        maps: Mapping[str, nx.Graph],
+        *,
+        seed: int = 0,
+        epochs: int | None = None,
+        backend: bool = False,
+        c2: float = DEFAULT_C2,
+    ) -> CRFModel:
         """L-BFGS is deterministic, so `seed` changes nothing; `epochs` = L-BFGS iterations."""
         iterations = DEFAULT_ITERATIONS if epochs is None else int(epochs)
         sequences = crf_sequences(examples)
@@ -117,7 +131,11 @@ class CRFModel:
         labels = np.asarray(arrays["labels"])
         if labels.dtype != bool:
             raise ValueError(f"labels: expected booleans, got {labels.dtype}")
-        scorer = ChainScorer(Vocabulary.from_json(meta["vocabulary"]),
-                             np.asarray(arrays["state"], np.float64), np.asarray(arrays["trans"], np.float64),
-                             np.asarray(arrays["start"], np.float64), labels.copy())
+        scorer = ChainScorer(
+            Vocabulary.from_json(meta["vocabulary"]),
+            np.asarray(arrays["state"], np.float64),
+            np.asarray(arrays["trans"], np.float64),
+            np.asarray(arrays["start"], np.float64),
+            labels.copy(),
+        )
         return cls(scorer, bool(meta["backend"]), meta.get("params"))

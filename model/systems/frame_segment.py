@@ -24,6 +24,7 @@ Weight layout (F token features, S segment features):
 `state[F, 12] | trans_fill[11] | seg_state[S] | seg_trans[3, 3]` (columns G E H D L R S 1 2 3 Z O;
 seg_trans rows O, I, START and columns O, I, END).
 """
+
 from __future__ import annotations
 
 from typing import ClassVar
@@ -31,9 +32,9 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
-from wayframe.model.systems.perceptron import SparseVector
 from wayframe.model.decode.segments import Items
 from wayframe.model.features.segments import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
+from wayframe.model.systems.perceptron import SparseVector
 from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel
 from wayframe.schema.frames import FILLERS, SLOTS, VALID_FRAMES
 
@@ -42,17 +43,16 @@ FILLER_COLUMNS: tuple[str, ...] = tuple(f for slot in SLOTS for f in FILLERS[slo
 N_FILLERS = len(FILLER_COLUMNS)
 O_COLUMN = N_FILLERS
 N_COLUMNS = N_FILLERS + 1
-FRAME_COLUMNS = np.array(
-    [[FILLER_COLUMNS.index(f.slot(slot)) for slot in SLOTS] for f in VALID_FRAMES], dtype=np.int64
-)
+FRAME_COLUMNS = np.array([[FILLER_COLUMNS.index(f.slot(slot)) for slot in SLOTS] for f in VALID_FRAMES], dtype=np.int64)
 """(18, 4): the filler column of each frame's slots."""
 CLASSES = np.array([0] + [1] * len(VALID_FRAMES), dtype=np.int64)
 """Label -> segment class: O -> 0, any frame -> I (1)."""
 
 
 @njit(cache=True)
-def frame_segment_scores(state: np.ndarray, trans_fill: np.ndarray, seg_state: np.ndarray,
-                         frame_columns: np.ndarray) -> np.ndarray:
+def frame_segment_scores(
+    state: np.ndarray, trans_fill: np.ndarray, seg_state: np.ndarray, frame_columns: np.ndarray
+) -> np.ndarray:
     """(n, D, 19) item scores from token state scores (n, 12), filler transitions (11,) and segment
     scores (n, D): prefix sums per filler column, then each valid frame's four slot chains."""
     n, dmax = seg_state.shape
@@ -71,8 +71,13 @@ def frame_segment_scores(state: np.ndarray, trans_fill: np.ndarray, seg_state: n
                 chain[c] = cum[r, c] - cum[q, c] + (d - 1) * trans_fill[c]
             base = seg_state[q, d - 1]
             for f in range(frame_columns.shape[0]):
-                out[q, d - 1, 1 + f] = (base + chain[frame_columns[f, 0]] + chain[frame_columns[f, 1]]
-                                        + chain[frame_columns[f, 2]] + chain[frame_columns[f, 3]])
+                out[q, d - 1, 1 + f] = (
+                    base
+                    + chain[frame_columns[f, 0]]
+                    + chain[frame_columns[f, 1]]
+                    + chain[frame_columns[f, 2]]
+                    + chain[frame_columns[f, 3]]
+                )
     return out
 
 
@@ -95,14 +100,26 @@ class FrameSegmentModel(SegmentModel):
         state = csr_rows_sum(*x.tokens, w[:a].reshape(-1, N_COLUMNS))
         seg_state = segment_scores(x.segments, w[b:c].reshape(-1, 1), self.max_len)[:, :, 0]
         seg = frame_segment_scores(state, w[a:b], np.ascontiguousarray(seg_state), FRAME_COLUMNS)
-        return seg, CLASSES, w[c:c + 9].reshape(3, 3)
+        return seg, CLASSES, w[c : c + 9].reshape(3, 3)
 
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         a, b, c = self._offsets()
         arr = np.array(items, dtype=np.int64).reshape(-1, 3)
         sx = x.segments
-        return _phi(arr, x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix,
-                    sx.n_boundary, a, b, c, FRAME_COLUMNS)
+        return _phi(
+            arr,
+            x.tokens[0],
+            x.tokens[1],
+            sx.bptr,
+            sx.bidx,
+            sx.has_prefix,
+            sx.period_prefix,
+            sx.n_boundary,
+            a,
+            b,
+            c,
+            FRAME_COLUMNS,
+        )
 
 
 @njit(cache=True)

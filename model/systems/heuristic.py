@@ -21,6 +21,7 @@
 
 A segment spans its clause(s) without the leading joiner and the trailing punctuation.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -77,8 +78,14 @@ class _Clause:
     def has_action(self) -> bool:
         if self.passing:
             return False
-        door_action = self.door and (self.enters or self.side is not None or self.ordinal is not None
-                                     or self.at_end or self.straight or self.down > 0)
+        door_action = self.door and (
+            self.enters
+            or self.side is not None
+            or self.ordinal is not None
+            or self.at_end
+            or self.straight
+            or self.down > 0
+        )
         return door_action or self.side is not None
 
     @property
@@ -110,22 +117,25 @@ def _clauses(words: Sequence[str]) -> list[_Clause]:
         ordinal = next((ORDINALS[w] for w in ws if w in ORDINALS), None)
         passing = any(w in PASSING_WORDS for w in ws)
         counted = next((COUNTS[w] for w in ws if w in COUNTS), 0)
-        if "two" in ws and ws[ws.index("two") - 1:ws.index("two")] == ["first"]:
+        if "two" in ws and ws[ws.index("two") - 1 : ws.index("two")] == ["first"]:
             counted = 2  # "skip the first two doors"
         is_door = any(w in DOOR_WORDS for w in ws)
-        out.append(_Clause(
-            start=a, end=b,
-            door=is_door,
-            hall=any(w in HALL_WORDS for w in ws),
-            side=side,
-            straight=any(w in STRAIGHT_WORDS for w in ws),
-            ordinal=ordinal,
-            at_end=any(w in END_WORDS for w in ws),
-            enters=any(w in ENTER_WORDS for w in ws),
-            passing=passing,
-            passed=counted if passing else 0,
-            down=counted if "down" in ws and is_door and not passing else 0,
-        ))
+        out.append(
+            _Clause(
+                start=a,
+                end=b,
+                door=is_door,
+                hall=any(w in HALL_WORDS for w in ws),
+                side=side,
+                straight=any(w in STRAIGHT_WORDS for w in ws),
+                ordinal=ordinal,
+                at_end=any(w in END_WORDS for w in ws),
+                enters=any(w in ENTER_WORDS for w in ws),
+                passing=passing,
+                passed=counted if passing else 0,
+                down=counted if "down" in ws and is_door and not passing else 0,
+            )
+        )
     return out
 
 
@@ -143,10 +153,11 @@ def _spelled(word: str) -> str:
 def _one_edit(a: str, b: str) -> bool:
     if len(a) == len(b):
         diff = [i for i in range(len(a)) if a[i] != b[i]]
-        return len(diff) == 1 or (len(diff) == 2 and diff[1] == diff[0] + 1
-                                  and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]])
+        return len(diff) == 1 or (
+            len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]
+        )
     short, long_ = (a, b) if len(a) < len(b) else (b, a)
-    return any(long_[:i] + long_[i + 1:] == short for i in range(len(long_)))
+    return any(long_[:i] + long_[i + 1 :] == short for i in range(len(long_)))
 
 
 def _frame(cl: list[_Clause], passed: int = 0) -> Frame | None:
@@ -176,8 +187,14 @@ class Heuristic:
     system = "heuristic"
 
     @classmethod
-    def train(cls, examples: Sequence[Example] = (), maps: Mapping[str, nx.Graph] | None = None, *,
-              seed: int = 0, epochs: int | None = None) -> Heuristic:
+    def train(
+        cls,
+        examples: Sequence[Example] = (),
+        maps: Mapping[str, nx.Graph] | None = None,
+        *,
+        seed: int = 0,
+        epochs: int | None = None,
+    ) -> Heuristic:
         """Nothing to learn: the same rules whatever the data."""
         return cls()
 

@@ -6,6 +6,7 @@ examples seen `c`. Then the average of the weight vectors in force after each ex
 `w - u / c`, and nothing is copied per example. The state can be saved and training resumed
 (online learning in the annotation UI) without losing the average.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence

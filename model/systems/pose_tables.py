@@ -1,4 +1,5 @@
 """The map side of training a backend system: each example's pose table, one Simulator per map."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence

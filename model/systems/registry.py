@@ -2,6 +2,7 @@
 
 Classes are imported lazily so that importing the registry stays cheap (numba, CRFsuite).
 """
+
 from __future__ import annotations
 
 import importlib
@@ -54,24 +55,75 @@ class SystemSpec:
         return getattr(importlib.import_module(self.module), self.cls)
 
 
-SYSTEMS: dict[str, SystemSpec] = {s.name: s for s in (
-    SystemSpec("heuristic", "wayframe.model.systems.heuristic", "Heuristic", False, False,
-               "keyword rules and clause splitting, no learning"),
-    SystemSpec("crf", "wayframe.model.systems.crf", "CRFModel", False, False,
-               "linear-chain CRF over IOB2 tags (CRFsuite, L-BFGS + L2)"),
-    SystemSpec("crf-backend", "wayframe.model.systems.crf", "CRFModel", True, False,
-               "the CRF's weights, decoded only along paths feasible on the map"),
-    SystemSpec("perceptron", "wayframe.model.systems.chain_perceptron", "ChainPerceptron", False, True,
-               "the same linear chain trained with the averaged perceptron"),
-    SystemSpec("perceptron-backend", "wayframe.model.systems.chain_perceptron", "ChainPerceptron", True, True,
-               "linear-chain perceptron with the map-aware decoder in training and prediction"),
-    SystemSpec("semimarkov", "wayframe.model.systems.semimarkov", "SemiMarkovModel", False, True,
-               "semi-Markov model with segment features and atomic frames (Cohen & Sarawagi 2004)"),
-    SystemSpec("fs", "wayframe.model.systems.frame_segment", "FrameSegmentModel", False, True,
-               "frame-segment model: segments + one Markov chain per slot (the paper's section 4)"),
-    SystemSpec("fs-backend", "wayframe.model.systems.frame_segment", "FrameSegmentModel", True, True,
-               "frame-segment model searching only frame sequences feasible on the map"),
-)}
+SYSTEMS: dict[str, SystemSpec] = {
+    s.name: s
+    for s in (
+        SystemSpec(
+            "heuristic",
+            "wayframe.model.systems.heuristic",
+            "Heuristic",
+            False,
+            False,
+            "keyword rules and clause splitting, no learning",
+        ),
+        SystemSpec(
+            "crf",
+            "wayframe.model.systems.crf",
+            "CRFModel",
+            False,
+            False,
+            "linear-chain CRF over IOB2 tags (CRFsuite, L-BFGS + L2)",
+        ),
+        SystemSpec(
+            "crf-backend",
+            "wayframe.model.systems.crf",
+            "CRFModel",
+            True,
+            False,
+            "the CRF's weights, decoded only along paths feasible on the map",
+        ),
+        SystemSpec(
+            "perceptron",
+            "wayframe.model.systems.chain_perceptron",
+            "ChainPerceptron",
+            False,
+            True,
+            "the same linear chain trained with the averaged perceptron",
+        ),
+        SystemSpec(
+            "perceptron-backend",
+            "wayframe.model.systems.chain_perceptron",
+            "ChainPerceptron",
+            True,
+            True,
+            "linear-chain perceptron with the map-aware decoder in training and prediction",
+        ),
+        SystemSpec(
+            "semimarkov",
+            "wayframe.model.systems.semimarkov",
+            "SemiMarkovModel",
+            False,
+            True,
+            "semi-Markov model with segment features and atomic frames (Cohen & Sarawagi 2004)",
+        ),
+        SystemSpec(
+            "fs",
+            "wayframe.model.systems.frame_segment",
+            "FrameSegmentModel",
+            False,
+            True,
+            "frame-segment model: segments + one Markov chain per slot (the paper's section 4)",
+        ),
+        SystemSpec(
+            "fs-backend",
+            "wayframe.model.systems.frame_segment",
+            "FrameSegmentModel",
+            True,
+            True,
+            "frame-segment model searching only frame sequences feasible on the map",
+        ),
+    )
+}
 
 
 def system_spec(name: str) -> SystemSpec:

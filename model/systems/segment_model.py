@@ -10,6 +10,7 @@ Segment length cap: the decoders consider segments of at most `max_len` tokens, 
 as the longest training segment plus a margin of a quarter (at least 4 tokens) and saved in the
 model file; longer segments cannot be predicted (gold ones are still learned from).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
@@ -19,10 +20,10 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from wayframe.model.decode.analysis import Analysis
-from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary, token_features
-from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
 from wayframe.model.decode.segments import Items, decode
 from wayframe.model.features.segments import SEGMENT_FEATURE_VERSION, SegmentInputs, SegmentLayout, segment_inputs
+from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary, token_features
+from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
 from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
@@ -85,8 +86,14 @@ class SegmentModel:
     """System name without `-backend`."""
     has_backend: ClassVar[bool] = True
 
-    def __init__(self, token_vocab: Vocabulary, state: PerceptronState, max_len: int, backend: bool = False,
-                 epochs: int = DEFAULT_EPOCHS) -> None:
+    def __init__(
+        self,
+        token_vocab: Vocabulary,
+        state: PerceptronState,
+        max_len: int,
+        backend: bool = False,
+        epochs: int = DEFAULT_EPOCHS,
+    ) -> None:
         self.token_vocab = token_vocab
         self.layout = SegmentLayout.of(token_vocab)
         self.state = state
@@ -181,9 +188,16 @@ class SegmentModel:
     # ---- training --------------------------------------------------------------------------------
 
     @classmethod
-    def train(cls, examples: Sequence[Example], maps: Mapping[str, nx.Graph], *, seed: int = 0,
-              epochs: int | None = None, backend: bool = False,
-              progress: Callable[[int, int], None] | None = None) -> SegmentModel:
+    def train(
+        cls,
+        examples: Sequence[Example],
+        maps: Mapping[str, nx.Graph],
+        *,
+        seed: int = 0,
+        epochs: int | None = None,
+        backend: bool = False,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> SegmentModel:
         """Averaged perceptron with the same decoder as prediction (the map in the loop for a backend)."""
         from wayframe.model.systems.pose_tables import example_pose_tables
 
@@ -196,8 +210,16 @@ class SegmentModel:
         items = []
         for ex, f, succ in zip(examples, feats, example_pose_tables(examples, maps, backend)):
             items.append(_Item(model.encode_features(f), tuple(sorted(ex.segments)), succ))
-        train_perceptron(items, model.dim, model._decode_item, model._phi_item, epochs=epochs, seed=seed,
-                         state=model.state, progress=progress)
+        train_perceptron(
+            items,
+            model.dim,
+            model._decode_item,
+            model._phi_item,
+            epochs=epochs,
+            seed=seed,
+            state=model.state,
+            progress=progress,
+        )
         model._averaged = None
         return model
 
@@ -230,8 +252,10 @@ class SegmentModel:
 
     @classmethod
     def from_arrays(cls, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> SegmentModel:
-        for key, want in (("token_feature_version", FEATURE_VERSION),
-                          ("segment_feature_version", SEGMENT_FEATURE_VERSION)):
+        for key, want in (
+            ("token_feature_version", FEATURE_VERSION),
+            ("segment_feature_version", SEGMENT_FEATURE_VERSION),
+        ):
             if meta.get(key) != want:
                 raise ValueError(f"{key} is {meta.get(key)!r}, this wayframe reads {want}")
         for key in ("token_vocabulary", "max_len", "backend"):
@@ -243,5 +267,10 @@ class SegmentModel:
                 raise ValueError(f"{key} must be an integer, not {value!r}")
         if not isinstance(meta["backend"], bool):
             raise ValueError(f"backend must be true or false, not {meta['backend']!r}")
-        return cls(Vocabulary.from_json(meta["token_vocabulary"]), PerceptronState.from_arrays(dict(arrays)),
-                   meta["max_len"], meta["backend"], epochs)
+        return cls(
+            Vocabulary.from_json(meta["token_vocabulary"]),
+            PerceptronState.from_arrays(dict(arrays)),
+            meta["max_len"],
+            meta["backend"],
+            epochs,
+        )

@@ -12,6 +12,7 @@ Labels are `O` (non-action text: one-token items) and the 18 frames as atomic la
 Weight layout (F token features, S segment features, 19 labels):
 `inside[F, 19] | seg_state[S, 19] | seg_trans[20, 20]` (row 19 START, column 19 END).
 """
+
 from __future__ import annotations
 
 from typing import ClassVar
@@ -19,9 +20,9 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
-from wayframe.model.systems.perceptron import SparseVector
 from wayframe.model.decode.segments import NEG, Items
 from wayframe.model.features.segments import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
+from wayframe.model.systems.perceptron import SparseVector
 from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel
 
 CLASSES = np.arange(N_LABELS, dtype=np.int64)
@@ -53,14 +54,15 @@ class SemiMarkovModel(SegmentModel):
         r = np.minimum(q + np.arange(1, dmax + 1)[None, :], n)
         seg = seg + (cum[r] - cum[q])  # -inf past the end stays -inf
         seg[:, 1:, 0] = NEG
-        return seg, CLASSES, w[b:b + N_TRANS * N_TRANS].reshape(N_TRANS, N_TRANS)
+        return seg, CLASSES, w[b : b + N_TRANS * N_TRANS].reshape(N_TRANS, N_TRANS)
 
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         a, b = self._offsets()
         arr = np.array(items, dtype=np.int64).reshape(-1, 3)
         sx = x.segments
-        return _phi(arr, x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix,
-                    sx.n_boundary, a, b)
+        return _phi(
+            arr, x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix, sx.n_boundary, a, b
+        )
 
 
 @njit(cache=True)

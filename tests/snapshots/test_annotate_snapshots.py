@@ -2,20 +2,25 @@
 state, on the tiny hand-made workspace with the stand-in model: fixed size, fixed clocks, no random.
 The SVGs live in tests/snapshots/__snapshots__/; regenerate with `pytest --snapshot-update` and
 check them by eye."""
+
 from __future__ import annotations
 
 from datetime import date
 from pathlib import Path
 
+from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 from wayframe.annotate.app import AnnotateApp
 from wayframe.corpus.annotation.workspace import Workspace
-from tests.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
 
 
 def make_app(tmp_path: Path) -> AnnotateApp:
     ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "ana")
-    return AnnotateApp(ws, model_loader=lambda say: (StandInModel(), "stand-in"),
-                       monotonic=lambda: 100.0, today=lambda: date(2026, 1, 5))
+    return AnnotateApp(
+        ws,
+        model_loader=lambda say: (StandInModel(), "stand-in"),
+        monotonic=lambda: 100.0,
+        today=lambda: date(2026, 1, 5),
+    )
 
 
 SEEN: dict[str, object] = {}
@@ -40,7 +45,7 @@ def keys(*presses: str):
 def test_main_screen_120x36_suggestion_reaches_goal(snap_compare, tmp_path: Path) -> None:
     app = make_app(tmp_path)
     assert snap_compare(app, terminal_size=(120, 36), run_before=keys())
-    assert SEEN['verdict'].kind == "ok"
+    assert SEEN["verdict"].kind == "ok"
 
 
 def test_main_screen_100x30_with_selection(snap_compare, tmp_path: Path) -> None:
@@ -59,19 +64,19 @@ def test_help_screen_frame_guidelines(snap_compare, tmp_path: Path) -> None:
 def test_verdict_reaches_another_room(snap_compare, tmp_path: Path) -> None:
     app = make_app(tmp_path)
     assert snap_compare(app, terminal_size=(120, 36), run_before=keys("2"))
-    assert SEEN['verdict'].text.startswith("reaches room 101 instead of room 102")
+    assert SEEN["verdict"].text.startswith("reaches room 101 instead of room 102")
 
 
 def test_verdict_impossible_frame(snap_compare, tmp_path: Path) -> None:
     app = make_app(tmp_path)
     assert snap_compare(app, terminal_size=(120, 36), run_before=keys("f", "e", "d", "l", "3", "enter"))
-    assert SEEN['verdict'].text.startswith("frame 1 (EDL3) is impossible here: only two doors on the left")
+    assert SEEN["verdict"].text.startswith("frame 1 (EDL3) is impossible here: only two doors on the left")
 
 
 def test_verdict_without_goal(snap_compare, tmp_path: Path) -> None:
     app = make_app(tmp_path)
     assert snap_compare(app, terminal_size=(120, 36), run_before=keys("g", "t", "3", "enter"))
-    assert SEEN['verdict'].kind == "nogoal"
+    assert SEEN["verdict"].kind == "nogoal"
 
 
 def test_frame_entry_dialog(snap_compare, tmp_path: Path) -> None:

@@ -1,4 +1,5 @@
 """`wayframe annotate [WORKSPACE]`: the keyboard-only annotation UI, plus `--compact` to fold journals."""
+
 from __future__ import annotations
 
 import argparse
@@ -19,20 +20,33 @@ def register(subparsers: Any) -> None:
             "quitting compacts the journals into annotations.parquet. Press ? in the UI for every key."
         ),
     )
-    parser.add_argument("workspace", nargs="?", default="workspace", metavar="WORKSPACE",
-                        help="workspace folder (default: ./workspace)")
+    parser.add_argument(
+        "workspace", nargs="?", default="workspace", metavar="WORKSPACE", help="workspace folder (default: ./workspace)"
+    )
     parser.add_argument("--annotator", metavar="NAME", help="whose journal to write (default: the login name)")
-    parser.add_argument("--model", metavar="PATH",
-                        help="model file for suggestions (default: the bundled fs-backend model)")
-    parser.add_argument("--order", choices=("corpus", "uncertainty"),
-                        help="queue order (default: the last one used, else corpus); o switches it in the UI")
-    parser.add_argument("--queue", metavar="FILE",
-                        help="annotate only the instructions of a queue file (JSON lines with an id), in its "
-                        "order; 'adjudication' means WORKSPACE/queues/adjudication.jsonl from `dataset adjudicate`")
-    parser.add_argument("--from", dest="source", metavar="DATASET",
-                        help="dataset folder or NAME@vN to create a new workspace from (default: the bundled corpus)")
-    parser.add_argument("--compact", action="store_true",
-                        help="do not open the UI: fold every journal into the Parquet tables and exit")
+    parser.add_argument(
+        "--model", metavar="PATH", help="model file for suggestions (default: the bundled fs-backend model)"
+    )
+    parser.add_argument(
+        "--order",
+        choices=("corpus", "uncertainty"),
+        help="queue order (default: the last one used, else corpus); o switches it in the UI",
+    )
+    parser.add_argument(
+        "--queue",
+        metavar="FILE",
+        help="annotate only the instructions of a queue file (JSON lines with an id), in its "
+        "order; 'adjudication' means WORKSPACE/queues/adjudication.jsonl from `dataset adjudicate`",
+    )
+    parser.add_argument(
+        "--from",
+        dest="source",
+        metavar="DATASET",
+        help="dataset folder or NAME@vN to create a new workspace from (default: the bundled corpus)",
+    )
+    parser.add_argument(
+        "--compact", action="store_true", help="do not open the UI: fold every journal into the Parquet tables and exit"
+    )
     parser.set_defaults(run=run)
 
 
@@ -43,9 +57,11 @@ def run(args: argparse.Namespace) -> int:
         if not is_workspace(args.workspace):
             raise WayframeError(f"{args.workspace}: not a workspace (no instructions.parquet)")
         result = compact(args.workspace)
-        print(f"{args.workspace}: {result.rows} annotation rows written "
-              f"({result.from_journals} from journals of {', '.join(result.annotators) or 'nobody'}); "
-              f"{result.goals} goal(s) set")
+        print(
+            f"{args.workspace}: {result.rows} annotation rows written "
+            f"({result.from_journals} from journals of {', '.join(result.annotators) or 'nobody'}); "
+            f"{result.goals} goal(s) set"
+        )
         return 0
 
     from wayframe.annotate.app import AnnotateApp
@@ -58,8 +74,9 @@ def run(args: argparse.Namespace) -> int:
     only = read_queue_ids(args.queue, args.workspace) if args.queue else None
     ws = Workspace.open(args.workspace, args.annotator, create_from=args.source)
     try:
-        app = AnnotateApp(ws, model_loader=lambda say: load_suggestion_model(args.model, say), order=args.order,
-                          only=only)
+        app = AnnotateApp(
+            ws, model_loader=lambda say: load_suggestion_model(args.model, say), order=args.order, only=only
+        )
     except BaseException:
         ws.close(compact_now=False)
         raise

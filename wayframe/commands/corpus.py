@@ -1,4 +1,5 @@
 """`wayframe corpus ...`: synthesize the default corpus, print its statistics, validate data, import."""
+
 from __future__ import annotations
 
 import argparse
@@ -16,12 +17,16 @@ _KNOB_HELP = {
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser("corpus", help="synthesize, inspect, validate and import corpora",
-                                   description="Synthesize, inspect, validate and import corpora.")
+    parser = subparsers.add_parser(
+        "corpus",
+        help="synthesize, inspect, validate and import corpora",
+        description="Synthesize, inspect, validate and import corpora.",
+    )
     sub = parser.add_subparsers(dest="corpus_command", metavar="SUBCOMMAND", required=True)
 
     syn = sub.add_parser(
-        "synthesize", help="write a synthetic corpus (default: the bundled one, from seed 0)",
+        "synthesize",
+        help="write a synthetic corpus (default: the bundled one, from seed 0)",
         description="Write a synthetic corpus: routes from the planner, text from giver styles. Without --out, "
         "the default configuration rewrites the bundled corpus (corpus/data/default). Defaults of every "
         "option are those of corpus.synthesize.SynthesisConfig (listed in docs/corpus.md).",
@@ -36,16 +41,23 @@ def register(subparsers: Any) -> None:
         syn.add_argument(f"--{knob.replace('_', '-')}", type=float, metavar="X", help=text)
     syn.set_defaults(run=run_synthesize)
 
-    stats = sub.add_parser("stats", help="Table 1's columns and the corpus figures, next to the paper's",
-                           description="Statistics of a dataset next to the paper's corpus (Table 1, section 3).")
-    stats.add_argument("dataset", nargs="?", metavar="DATASET",
-                       help="a dataset folder or NAME@vN (default: the bundled corpus)")
+    stats = sub.add_parser(
+        "stats",
+        help="Table 1's columns and the corpus figures, next to the paper's",
+        description="Statistics of a dataset next to the paper's corpus (Table 1, section 3).",
+    )
+    stats.add_argument(
+        "dataset", nargs="?", metavar="DATASET", help="a dataset folder or NAME@vN (default: the bundled corpus)"
+    )
     stats.set_defaults(run=run_stats)
 
-    val = sub.add_parser("validate", help="list every problem of a dataset, a table or a map",
-                         description="Validate a dataset folder, one Parquet table, or a map file/folder "
-                         "(the bundled corpus when PATH is omitted); prints every problem, one per line, "
-                         "and exits 1 when there are any.")
+    val = sub.add_parser(
+        "validate",
+        help="list every problem of a dataset, a table or a map",
+        description="Validate a dataset folder, one Parquet table, or a map file/folder "
+        "(the bundled corpus when PATH is omitted); prints every problem, one per line, "
+        "and exits 1 when there are any.",
+    )
     val.add_argument("path", nargs="?", metavar="PATH", help="what to check (default: the bundled corpus)")
     val.set_defaults(run=run_validate)
 
@@ -73,8 +85,10 @@ def run_synthesize(args: argparse.Namespace) -> int:
     config = replace(SynthesisConfig(), **{k: getattr(args, k) for k in names if getattr(args, k) is not None})
     out = DEFAULT_FOLDER if args.out is None else Path(args.out)
     if config != SynthesisConfig() and out.resolve() == DEFAULT_FOLDER.resolve():
-        raise WayframeError("corpus synthesize: a non-default configuration needs --out DIR other than the "
-                            "bundled corpus (it is written only from the default one)")
+        raise WayframeError(
+            "corpus synthesize: a non-default configuration needs --out DIR other than the "
+            "bundled corpus (it is written only from the default one)"
+        )
     if Path(out).exists() and not Path(out).is_dir():
         raise WayframeError(f"corpus synthesize: --out {out}: is a file, not a dataset folder")
     t0 = time.perf_counter()
@@ -82,8 +96,10 @@ def run_synthesize(args: argparse.Namespace) -> int:
     folder = save_dataset(result.dataset, out)
     seconds = time.perf_counter() - t0
     ds = result.dataset
-    print(f"wrote {len(ds.instructions)} instructions ({result.segments} segments, {len(result.routes)} routes, "
-          f"{len(result.givers)} givers) to {folder} in {seconds:.1f}s")
+    print(
+        f"wrote {len(ds.instructions)} instructions ({result.segments} segments, {len(result.routes)} routes, "
+        f"{len(result.givers)} givers) to {folder} in {seconds:.1f}s"
+    )
     print(f"content hash {ds.content_hash()}")
     rates = phenomenon_rates(result)
     per_instruction = ", ".join(f"{k} {v:.2f}" for k, v in rates.items() if k in PER_INSTRUCTION)
@@ -102,8 +118,10 @@ def run_stats(args: argparse.Namespace) -> int:
     # The two tables, checked column-wise (layout, references, gold follow-able): building the
     # Python objects of load_dataset took 20-40 s at 100,000 instructions.
     instructions, annotations, _ = read_checked(folder)
-    title = (f"dataset {folder}: {instructions.num_rows} instructions\n"
-             "paper = Shimizu & Haas (2009), Table 1 and section 3, on their own corpus\n")
+    title = (
+        f"dataset {folder}: {instructions.num_rows} instructions\n"
+        "paper = Shimizu & Haas (2009), Table 1 and section 3, on their own corpus\n"
+    )
     print(format_stats(table_stats(instructions, annotations), title=title))
     return 0
 

@@ -1,5 +1,6 @@
 """`wayframe dataset ...`: versions (export, versions, show, diff, verify), agreement, adjudication,
 format conversion."""
+
 from __future__ import annotations
 
 import argparse
@@ -12,20 +13,30 @@ DEFAULT_WORKSPACE = "workspace"
 
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
-        "dataset", help="dataset versions, agreement, adjudication, format conversion",
+        "dataset",
+        help="dataset versions, agreement, adjudication, format conversion",
         description="Freeze workspaces as immutable dataset versions (exports/NAME/vN), compare and verify "
-        "them, measure agreement between annotators, adjudicate gold, convert between formats.")
+        "them, measure agreement between annotators, adjudicate gold, convert between formats.",
+    )
     sub = parser.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND", required=True)
     roots = argparse.ArgumentParser(add_help=False)
-    roots.add_argument("--exports", metavar="DIR",
-                       help="exports root (default: $WAYFRAME_EXPORTS, else ./exports)")
+    roots.add_argument("--exports", metavar="DIR", help="exports root (default: $WAYFRAME_EXPORTS, else ./exports)")
 
-    p = sub.add_parser("export", parents=[roots], help="freeze a workspace as the next version NAME@vN",
-                       description="Compact the workspace's journals and freeze its instructions, maps and "
-                       "annotations as exports/NAME/vN (Parquet, maps, manifest.json). Nothing is written "
-                       "when the content equals the latest version.")
-    p.add_argument("workspace", nargs="?", default=DEFAULT_WORKSPACE, metavar="WORKSPACE",
-                   help=f"workspace or dataset folder (default: ./{DEFAULT_WORKSPACE})")
+    p = sub.add_parser(
+        "export",
+        parents=[roots],
+        help="freeze a workspace as the next version NAME@vN",
+        description="Compact the workspace's journals and freeze its instructions, maps and "
+        "annotations as exports/NAME/vN (Parquet, maps, manifest.json). Nothing is written "
+        "when the content equals the latest version.",
+    )
+    p.add_argument(
+        "workspace",
+        nargs="?",
+        default=DEFAULT_WORKSPACE,
+        metavar="WORKSPACE",
+        help=f"workspace or dataset folder (default: ./{DEFAULT_WORKSPACE})",
+    )
     p.add_argument("--name", help="dataset name (default: the folder's name)")
     p.add_argument("--message", "-m", default="", help="what changed, kept in the manifest")
     p.set_defaults(run=run_export)
@@ -42,7 +53,9 @@ def register(subparsers: Any) -> None:
     p = sub.add_parser("diff", parents=[roots], help="instructions added, removed, re-annotated between two datasets")
     p.add_argument("a", metavar="OLD", help="NAME@vN or a dataset folder")
     p.add_argument("b", metavar="NEW", help="NAME@vN or a dataset folder")
-    p.add_argument("--limit", type=_count, default=50, metavar="N", help="list at most N items per section (default 50; 0: all)")
+    p.add_argument(
+        "--limit", type=_count, default=50, metavar="N", help="list at most N items per section (default 50; 0: all)"
+    )
     p.add_argument("--json", action="store_true", help="the whole difference as JSON")
     p.set_defaults(run=run_diff)
 
@@ -50,39 +63,65 @@ def register(subparsers: Any) -> None:
     p.add_argument("spec", metavar="NAME@vN")
     p.set_defaults(run=run_verify)
 
-    p = sub.add_parser("agreement", help="inter-annotator agreement of a workspace",
-                       description="For instructions finished (status done) by two or more annotators: segment "
-                       "F1 (exact, overlap), token Cohen's kappa (Fleiss' for 3+), frame confusion, agreement on "
-                       "the reached destination; per pair and overall.")
-    p.add_argument("workspace", nargs="?", default=DEFAULT_WORKSPACE, metavar="WORKSPACE",
-                   help=f"workspace, dataset folder or NAME@vN (default: ./{DEFAULT_WORKSPACE})")
+    p = sub.add_parser(
+        "agreement",
+        help="inter-annotator agreement of a workspace",
+        description="For instructions finished (status done) by two or more annotators: segment "
+        "F1 (exact, overlap), token Cohen's kappa (Fleiss' for 3+), frame confusion, agreement on "
+        "the reached destination; per pair and overall.",
+    )
+    p.add_argument(
+        "workspace",
+        nargs="?",
+        default=DEFAULT_WORKSPACE,
+        metavar="WORKSPACE",
+        help=f"workspace, dataset folder or NAME@vN (default: ./{DEFAULT_WORKSPACE})",
+    )
     p.add_argument("--exports", metavar="DIR", help="exports root for NAME@vN")
-    p.add_argument("--include-adjudicator", action="store_true",
-                   help="count the adjudicator's annotations as an annotator's")
+    p.add_argument(
+        "--include-adjudicator", action="store_true", help="count the adjudicator's annotations as an annotator's"
+    )
     p.add_argument("--json", action="store_true", help="the report as JSON (with the full confusion matrix)")
     p.set_defaults(run=run_agreement)
 
-    p = sub.add_parser("adjudicate", help="decide gold per instruction; queue the disagreements",
-                       description="For instructions finished by two or more annotators: the adjudicator's "
-                       "annotation wins, else the rule decides; the winner must reach the goal. Gold flags are "
-                       "written to annotations.parquet; the rest goes to WORKSPACE/queues/adjudication.jsonl, "
-                       "which the annotation UI opens as a queue.")
+    p = sub.add_parser(
+        "adjudicate",
+        help="decide gold per instruction; queue the disagreements",
+        description="For instructions finished by two or more annotators: the adjudicator's "
+        "annotation wins, else the rule decides; the winner must reach the goal. Gold flags are "
+        "written to annotations.parquet; the rest goes to WORKSPACE/queues/adjudication.jsonl, "
+        "which the annotation UI opens as a queue.",
+    )
     p.add_argument("workspace", nargs="?", default=DEFAULT_WORKSPACE, metavar="WORKSPACE")
-    p.add_argument("--rule", choices=("unanimous", "majority"), default="unanimous",
-                   help="unanimous (default): every annotator identical; majority: more than half")
-    p.add_argument("--adjudicator", default="adjudicator", metavar="NAME",
-                   help="annotator whose annotation settles an instruction (default: adjudicator)")
+    p.add_argument(
+        "--rule",
+        choices=("unanimous", "majority"),
+        default="unanimous",
+        help="unanimous (default): every annotator identical; majority: more than half",
+    )
+    p.add_argument(
+        "--adjudicator",
+        default="adjudicator",
+        metavar="NAME",
+        help="annotator whose annotation settles an instruction (default: adjudicator)",
+    )
     p.add_argument("--queue", metavar="PATH", help="queue file (default: WORKSPACE/queues/adjudication.jsonl)")
     p.add_argument("--dry-run", action="store_true", help="report, write nothing")
     p.set_defaults(run=run_adjudicate)
 
-    p = sub.add_parser("convert", parents=[roots], help="write a dataset or file as conll, jsonl, raw CSV or parquet",
-                       description="SOURCE is NAME@vN, a dataset folder, or a CoNLL/JSONL/raw file. CoNLL and JSONL "
-                       "are lossless; raw CSV keeps only the instructions; parquet writes a dataset folder.")
+    p = sub.add_parser(
+        "convert",
+        parents=[roots],
+        help="write a dataset or file as conll, jsonl, raw CSV or parquet",
+        description="SOURCE is NAME@vN, a dataset folder, or a CoNLL/JSONL/raw file. CoNLL and JSONL "
+        "are lossless; raw CSV keeps only the instructions; parquet writes a dataset folder.",
+    )
     p.add_argument("source", metavar="SOURCE")
     p.add_argument("--to", required=True, choices=("conll", "jsonl", "raw", "parquet"))
     p.add_argument("--out", required=True, metavar="PATH")
-    p.add_argument("--format", choices=("conll", "jsonl", "raw"), help="format of a SOURCE file (default: from its suffix)")
+    p.add_argument(
+        "--format", choices=("conll", "jsonl", "raw"), help="format of a SOURCE file (default: from its suffix)"
+    )
     p.set_defaults(run=run_convert)
 
 
@@ -110,8 +149,10 @@ def run_export(args: argparse.Namespace) -> int:
         print(f"no change since {r.spec} ({r.path}); nothing written")
         return 0
     print(f"exported {r.spec} to {r.path}")
-    print(f"  {rows['instructions']} instructions, {rows['annotations']} annotations ({rows['gold']} gold), "
-          f"{rows['maps']} map(s); parent {r.manifest['parent'] or '-'}")
+    print(
+        f"  {rows['instructions']} instructions, {rows['annotations']} annotations ({rows['gold']} gold), "
+        f"{rows['maps']} map(s); parent {r.manifest['parent'] or '-'}"
+    )
     print(f"  content hash {r.manifest['content_hash']}")
     return 0
 
@@ -128,15 +169,17 @@ def run_versions(args: argparse.Namespace) -> int:
     width = max(len(v.spec) for v in found)
     print(f"{'version':<{width}}  {'created':<25}  {'instr':>7}  {'annot':>7}  {'gold':>7}  hash          message")
     for v in found:
-        print(f"{v.spec:<{width}}  {v.created:<25}  {v.instructions:>7}  {v.annotations:>7}  {v.gold:>7}  "
-              f"{v.content_hash[:12]}  {v.message}")
+        print(
+            f"{v.spec:<{width}}  {v.created:<25}  {v.instructions:>7}  {v.annotations:>7}  {v.gold:>7}  "
+            f"{v.content_hash[:12]}  {v.message}"
+        )
     return 0
 
 
 def run_show(args: argparse.Namespace) -> int:
     from wayframe.corpus.datasets.stats import format_stats, table_stats
-    from wayframe.corpus.store import read_table
     from wayframe.corpus.datasets.versions import read_manifest, resolve
+    from wayframe.corpus.store import read_table
 
     folder = resolve(args.spec, args.exports)
     m = read_manifest(folder)
@@ -148,15 +191,21 @@ def run_show(args: argparse.Namespace) -> int:
     print(f"  created   {m['created']}   parent {m['parent'] or '-'}")
     print(f"  message   {m['message'] or '-'}")
     print(f"  wayframe  {m['wayframe_version']}   schema version {m['schema_version']}")
-    print(f"  rows      {rows['instructions']} instructions, {rows['annotations']} annotations, "
-          f"{rows['gold']} gold ({rows['gold_segments']} segments), {rows['maps']} map(s)")
+    print(
+        f"  rows      {rows['instructions']} instructions, {rows['annotations']} annotations, "
+        f"{rows['gold']} gold ({rows['gold_segments']} segments), {rows['maps']} map(s)"
+    )
     print("  annotators " + ", ".join(f"{k} {v}" for k, v in m["annotators"].items()))
     print(f"  content   {m['content_hash']}  (versions.table_hash, not Dataset.content_hash)")
-    print("  files     " + "\n            ".join(f"{rel}  {e['bytes']:>10} B  {e['sha256'][:16]}"
-                                              for rel, e in m["files"].items()))
+    print(
+        "  files     "
+        + "\n            ".join(f"{rel}  {e['bytes']:>10} B  {e['sha256'][:16]}" for rel, e in m["files"].items())
+    )
     print()
-    stats = table_stats(read_table(folder / "instructions.parquet", "instructions"),
-                        read_table(folder / "annotations.parquet", "annotations"))
+    stats = table_stats(
+        read_table(folder / "instructions.parquet", "instructions"),
+        read_table(folder / "annotations.parquet", "annotations"),
+    )
     print(format_stats(stats, title=f"{m['spec']}: Table 1 and corpus figures"))
     return 0
 
@@ -182,8 +231,10 @@ def run_diff(args: argparse.Namespace) -> int:
         print(json.dumps(d.to_dict(), indent=2, ensure_ascii=False))
         return 0
     limit = args.limit or None
-    print(f"{args.a} -> {args.b}: {len(d.added)} added, {len(d.removed)} removed, {len(d.edited)} edited, "
-          f"{len(d.reannotated)} annotation change(s)")
+    print(
+        f"{args.a} -> {args.b}: {len(d.added)} added, {len(d.removed)} removed, {len(d.edited)} edited, "
+        f"{len(d.reannotated)} annotation change(s)"
+    )
 
     def section(title: str, lines: list[str]) -> None:
         if not lines:
@@ -220,8 +271,8 @@ def run_agreement(args: argparse.Namespace) -> int:
     import pyarrow.compute as pc
 
     from wayframe.corpus.annotation.agreement import agreement, folder_maps
-    from wayframe.corpus.store import read_table
     from wayframe.corpus.datasets.versions import dataset_folder
+    from wayframe.corpus.store import read_table
 
     folder = Path(dataset_folder(args.workspace, args.exports))
     _compact_if_workspace(str(folder))
@@ -239,8 +290,10 @@ def run_agreement(args: argparse.Namespace) -> int:
 
 def format_agreement(report: Any, where: str) -> str:
     finished = ", ".join(f"{k} {v}" for k, v in sorted(report.counts.items())) or "none"
-    lines = [f"agreement in {where}: {report.multi_annotated} instruction(s) finished by 2+ annotators "
-             f"(finished per annotator: {finished})"]
+    lines = [
+        f"agreement in {where}: {report.multi_annotated} instruction(s) finished by 2+ annotators "
+        f"(finished per annotator: {finished})"
+    ]
     if report.overall is None:
         lines.append("nothing to compare: no instruction has two finished annotations")
         return "\n".join(lines)
@@ -249,14 +302,20 @@ def format_agreement(report: Any, where: str) -> str:
     for p in (*report.pairs, report.overall):
         name = "overall" if p is report.overall else f"{p.a} ~ {p.b}"
         reach = p.both_reach_goal / p.with_goal if p.with_goal else float("nan")
-        lines.append(f"{name:<20} {p.instructions:>6} {_pct(p.identical / p.instructions):>9} {_pct(p.exact_f1):>8} "
-                     f"{_pct(p.overlap_f1):>10} {p.kappa:>6.3f} {_pct(p.destination_agreement):>9} {_pct(reach):>10}")
+        lines.append(
+            f"{name:<20} {p.instructions:>6} {_pct(p.identical / p.instructions):>9} {_pct(p.exact_f1):>8} "
+            f"{_pct(p.overlap_f1):>10} {p.kappa:>6.3f} {_pct(p.destination_agreement):>9} {_pct(reach):>10}"
+        )
     if report.fleiss is not None:
-        lines.append(f"\nFleiss' kappa over all annotators ({report.fleiss_instructions} instructions): {report.fleiss:.3f}")
+        lines.append(
+            f"\nFleiss' kappa over all annotators ({report.fleiss_instructions} instructions): {report.fleiss:.3f}"
+        )
     conf = report.confusion
     off = [(int(conf.loc[r, c]), r, c) for r in conf.index for c in conf.columns if r != c and conf.loc[r, c]]
     if off:
-        lines.append("\nframe confusion between annotators (first of a pair -> second; '-' = no segment), most frequent:")
+        lines.append(
+            "\nframe confusion between annotators (first of a pair -> second; '-' = no segment), most frequent:"
+        )
         for n, r, c in sorted(off, key=lambda t: (-t[0], t[1], t[2]))[:15]:
             lines.append(f"  {r:>4} -> {c:<4} {n:>6}")
     return "\n".join(lines)
@@ -265,14 +324,18 @@ def format_agreement(report: Any, where: str) -> str:
 def run_adjudicate(args: argparse.Namespace) -> int:
     from wayframe.corpus.annotation.adjudicate import adjudicate_workspace
 
-    result, queue = adjudicate_workspace(args.workspace, rule=args.rule, adjudicator=args.adjudicator,
-                                         queue=args.queue, dry_run=args.dry_run)
+    result, queue = adjudicate_workspace(
+        args.workspace, rule=args.rule, adjudicator=args.adjudicator, queue=args.queue, dry_run=args.dry_run
+    )
     how: dict[str, int] = {}
     for d in result.decisions:
         how[d.how] = how.get(d.how, 0) + 1
     print(f"{result.considered} instruction(s) with 2+ finished annotations; rule {result.rule}")
-    print(f"  gold decided: {len(result.decisions)} (" + ", ".join(f"{k} {v}" for k, v in sorted(how.items())) + ")"
-          if result.decisions else "  gold decided: 0")
+    print(
+        f"  gold decided: {len(result.decisions)} (" + ", ".join(f"{k} {v}" for k, v in sorted(how.items())) + ")"
+        if result.decisions
+        else "  gold decided: 0"
+    )
     print(f"  to resolve:   {len(result.disagreements)}" + ("" if args.dry_run else f" -> {queue}"))
     print(f"  gold flags changed: {result.changed}" + (" (dry run: nothing written)" if args.dry_run else ""))
     for d in result.disagreements[:10]:

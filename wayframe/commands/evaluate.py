@@ -1,10 +1,12 @@
 """`wayframe evaluate`: partitioned cross-validation of the systems and the evaluation report."""
+
 from __future__ import annotations
 
 import argparse
 import dataclasses
 import shlex
 import sys
+from datetime import UTC
 from pathlib import Path
 
 
@@ -13,26 +15,49 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "evaluate",
         help="cross-validate systems on the mixed, giver and start partitions and write a report",
         description="Four-fold cross-validation of the chosen systems on each chosen partition. Writes "
-                    "results.parquet (one row per partition, fold, system and instruction), report.md and a "
-                    "self-contained report.html, and prints the main table. Figures are identical whatever "
-                    "--jobs is.",
+        "results.parquet (one row per partition, fold, system and instruction), report.md and a "
+        "self-contained report.html, and prints the main table. Figures are identical whatever "
+        "--jobs is.",
     )
-    p.add_argument("--dataset", metavar="PATH|NAME@vN", default=None,
-                   help="a dataset folder or an exported version (default: the bundled corpus)")
+    p.add_argument(
+        "--dataset",
+        metavar="PATH|NAME@vN",
+        default=None,
+        help="a dataset folder or an exported version (default: the bundled corpus)",
+    )
     p.add_argument("--systems", default="all", metavar="all|A,B,...", help="systems to evaluate (default all eight)")
-    p.add_argument("--partitions", default="mixed,giver,start", metavar="P,...",
-                   help="partitions among mixed, giver, start (default all three)")
+    p.add_argument(
+        "--partitions",
+        default="mixed,giver,start",
+        metavar="P,...",
+        help="partitions among mixed, giver, start (default all three)",
+    )
     p.add_argument("--folds", type=int, default=4, metavar="N", help="folds per partition (default 4)")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the partitions and training (default 0)")
-    p.add_argument("--epochs", type=int, default=None, metavar="N",
-                   help="perceptron epochs / CRF iterations for every system (default: each system's own)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N", help="folds trained in parallel (default 1; -1 = all cores)")
-    p.add_argument("--out", default=None, metavar="DIR",
-                   help="report folder (default exports/reports/<UTC timestamp>/)")
-    p.add_argument("--learning-curve", action="store_true",
-                   help="also train on 10%%, 25%% and 50%% of each training fold (first partition) and plot the curve")
-    p.add_argument("--compare", default="crf:fs", metavar="A:B,...",
-                   help="system pairs for the per-frame table (Table 2 layout; default crf:fs)")
+    p.add_argument(
+        "--epochs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="perceptron epochs / CRF iterations for every system (default: each system's own)",
+    )
+    p.add_argument(
+        "--jobs", type=int, default=1, metavar="N", help="folds trained in parallel (default 1; -1 = all cores)"
+    )
+    p.add_argument(
+        "--out", default=None, metavar="DIR", help="report folder (default exports/reports/<UTC timestamp>/)"
+    )
+    p.add_argument(
+        "--learning-curve",
+        action="store_true",
+        help="also train on 10%%, 25%% and 50%% of each training fold (first partition) and plot the curve",
+    )
+    p.add_argument(
+        "--compare",
+        default="crf:fs",
+        metavar="A:B,...",
+        help="system pairs for the per-frame table (Table 2 layout; default crf:fs)",
+    )
     p.set_defaults(run=run)
 
 
@@ -63,9 +88,9 @@ def parse_pairs(text: str) -> tuple[tuple[str, str], ...]:
 
 
 def default_out(root: Path | None = None) -> Path:
-    from datetime import datetime, timezone
+    from datetime import datetime
 
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+    stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
     return (root or Path("exports") / "reports") / stamp
 
 
@@ -74,8 +99,16 @@ def command_line(args: argparse.Namespace, out: Path) -> str:
     parts = ["wayframe", "evaluate"]
     if args.dataset:
         parts += ["--dataset", args.dataset]
-    parts += ["--systems", args.systems, "--partitions", args.partitions, "--folds", str(args.folds),
-              "--seed", str(args.seed)]
+    parts += [
+        "--systems",
+        args.systems,
+        "--partitions",
+        args.partitions,
+        "--folds",
+        str(args.folds),
+        "--seed",
+        str(args.seed),
+    ]
     if args.epochs is not None:
         parts += ["--epochs", str(args.epochs)]
     parts += ["--jobs", str(args.jobs)]
@@ -106,17 +139,25 @@ def run(args: argparse.Namespace) -> int:
     if out.is_dir() and any(out.iterdir()):
         raise WayframeError(f"--out {out}: folder is not empty; choose a new one")
     config = EvalConfig(
-        systems, partitions, folds=args.folds, seed=args.seed, epochs=args.epochs,
+        systems,
+        partitions,
+        folds=args.folds,
+        seed=args.seed,
+        epochs=args.epochs,
         learning_fractions=LEARNING_FRACTIONS if args.learning_curve else (),
         learning_partition=partitions[0] if partitions else "mixed",
     )
     config.check()
     dataset = load_dataset(args.dataset)
     n_jobs = len(plan_jobs(config))
-    print(f"evaluating {len(systems)} system(s) x {len(partitions)} partition(s) x {args.folds} folds"
-          f"{' + learning curve' if args.learning_curve else ''} on {len(dataset.examples())} instructions "
-          f"({args.dataset or 'bundled corpus'}), {args.jobs} job(s)", flush=True)
+    print(
+        f"evaluating {len(systems)} system(s) x {len(partitions)} partition(s) x {args.folds} folds"
+        f"{' + learning curve' if args.learning_curve else ''} on {len(dataset.examples())} instructions "
+        f"({args.dataset or 'bundled corpus'}), {args.jobs} job(s)",
+        flush=True,
+    )
     with tqdm(total=n_jobs, unit="model", file=sys.stderr, dynamic_ncols=True) as bar:
+
         def progress(job) -> None:
             bar.set_postfix_str(f"{job.partition}/{job.system}/fold {job.fold + 1}", refresh=False)
             bar.update(1)

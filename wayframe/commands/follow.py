@@ -1,4 +1,5 @@
 """`wayframe follow`: segment one instruction into action frames and follow them on the map."""
+
 from __future__ import annotations
 
 import argparse
@@ -12,20 +13,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "follow",
         help="segment an instruction into action frames and follow it on the map",
         description="Print the segments the model finds with their frames, the route on the map and "
-                    "the destination room, or at which frame following fails and why (exit status 1). "
-                    "Without --model the default model is used: fs-backend trained on the bundled corpus "
-                    "(shipped with wayframe; other systems are trained once and cached under "
-                    "$WAYFRAME_CACHE or ~/.cache/wayframe).",
+        "the destination room, or at which frame following fails and why (exit status 1). "
+        "Without --model the default model is used: fs-backend trained on the bundled corpus "
+        "(shipped with wayframe; other systems are trained once and cached under "
+        "$WAYFRAME_CACHE or ~/.cache/wayframe).",
     )
     p.add_argument("text", help='the instruction, e.g. "take the second door on the left"')
-    p.add_argument("--pose", metavar="NODE@HEADING", default=None,
-                   help=f"start pose, heading in degrees counter-clockwise from east "
-                        f"(default {DEFAULT_POSE} on the default floor: the central junction facing east)")
+    p.add_argument(
+        "--pose",
+        metavar="NODE@HEADING",
+        default=None,
+        help=f"start pose, heading in degrees counter-clockwise from east "
+        f"(default {DEFAULT_POSE} on the default floor: the central junction facing east)",
+    )
     p.add_argument("--map", metavar="PATH", default=None, help="a map file or folder (default: the default floor)")
     source = p.add_mutually_exclusive_group()
     source.add_argument("--model", metavar="PATH", default=None, help="a model file written by `wayframe train`")
-    source.add_argument("--system", metavar="NAME", default=None,
-                        help="use the default model of this system (trained on the bundled corpus, cached)")
+    source.add_argument(
+        "--system",
+        metavar="NAME",
+        default=None,
+        help="use the default model of this system (trained on the bundled corpus, cached)",
+    )
     p.add_argument("-k", type=int, default=1, metavar="N", help="also list the N best analyses (1..5)")
     p.add_argument("--width", type=int, default=100, help="map width in characters (default 100)")
     p.add_argument("--height", type=int, default=40, help="map height in characters (default 40)")
@@ -36,9 +45,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
+    from wayframe.corpus.datasets.tokenizer import token_texts
     from wayframe.corpus.world.floor import default_map, load_map
     from wayframe.corpus.world.simulator import Simulator
-    from wayframe.corpus.datasets.tokenizer import token_texts
     from wayframe.model.io.default_model import DEFAULT_SYSTEM, default_model
     from wayframe.model.io.modelfile import load_model
     from wayframe.schema.errors import WayframeError
@@ -51,8 +60,10 @@ def run(args: argparse.Namespace) -> int:
 
         if not (MIN_WIDTH <= args.width <= MAX_WIDTH and MIN_HEIGHT <= args.height <= MAX_HEIGHT):
             # checked before any work, so that no partial answer is printed above the error
-            raise WayframeError(f"--width {args.width} --height {args.height}: map rendering needs at least "
-                                f"{MIN_WIDTH}x{MIN_HEIGHT} and at most {MAX_WIDTH}x{MAX_HEIGHT} characters")
+            raise WayframeError(
+                f"--width {args.width} --height {args.height}: map rendering needs at least "
+                f"{MIN_WIDTH}x{MIN_HEIGHT} and at most {MAX_WIDTH}x{MAX_HEIGHT} characters"
+            )
     tokens = list(token_texts(args.text))
     if not tokens:
         raise WayframeError("the instruction is empty: nothing to follow")
@@ -67,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     if args.model is not None:
         model = load_model(args.model)
     else:
+
         def say(message: str) -> None:
             print(message, file=sys.stderr, flush=True)
 
@@ -74,33 +86,40 @@ def run(args: argparse.Namespace) -> int:
     sim = Simulator(graph)
     analyses = model.predict(tokens, pose, sim, k=args.k)
     best = analyses[0]
-    print(f"{model.system} from {pose}" + (" (default start: central junction, facing east)"
-                                           if args.pose is None else ""))
+    print(
+        f"{model.system} from {pose}" + (" (default start: central junction, facing east)" if args.pose is None else "")
+    )
     print("segments:")
     if not best.segments:
         print("  (none: no action found in the instruction)")
     for seg in best.segments:
-        print(f"  {seg.frame}  {' '.join(tokens[seg.start:seg.end])!r:60}  {seg.frame.describe()}")
+        print(f"  {seg.frame}  {' '.join(tokens[seg.start : seg.end])!r:60}  {seg.frame.describe()}")
     result = sim.follow(pose, best.frames)
     route = list(result.route)
     if not args.no_map:
         from wayframe.corpus.world.render import render_map
 
-        picture = render_map(graph, width=args.width, height=args.height, pose=pose, route=route,
-                             goal=result.destination if result.ok else None)
+        picture = render_map(
+            graph,
+            width=args.width,
+            height=args.height,
+            pose=pose,
+            route=route,
+            goal=result.destination if result.ok else None,
+        )
         print("\n".join(picture.lines))
     print(f"route: {' -> '.join(route)}")
     if result.ok:
         print(f"destination: {_place(graph, result.destination)}")
     else:
         seg = best.segments[result.failed_at]
-        print(f"following fails at {result.reason} [{' '.join(tokens[seg.start:seg.end])!r}]")
+        print(f"following fails at {result.reason} [{' '.join(tokens[seg.start : seg.end])!r}]")
     if args.k > 1:
         print(f"{len(analyses)} best analyses:")
         for i, a in enumerate(analyses, 1):
             r = sim.follow(pose, a.frames)
             where = _place(graph, r.destination) if r.ok else f"fails at {r.reason}"
-            parts = " | ".join(f"{s.frame} {' '.join(tokens[s.start:s.end])!r}" for s in a.segments) or "(no action)"
+            parts = " | ".join(f"{s.frame} {' '.join(tokens[s.start : s.end])!r}" for s in a.segments) or "(no action)"
             print(f"  {i}. score {a.score:10.3f}  {parts}  -> {where}")
     return 0 if result.ok else 1
 

@@ -1,4 +1,5 @@
 """`wayframe map show`: draw a building map in the terminal, optionally following frames on it."""
+
 from __future__ import annotations
 
 import argparse
@@ -78,8 +79,11 @@ def run_show(args: argparse.Namespace) -> int:
     areas = sorted({str(a) for _, a in graph.nodes(data="area") if a})
     print(f"map {name}: {graph.number_of_nodes()} nodes, {rooms} rooms, areas {' '.join(areas) or '-'}")
     print(rendered.text)
-    print("door ╨╥╞╡ (stub toward its room), o on a diagonal; · room, label hidden"
-          + ("; > pose" if pose else "") + ("; ━ route; ◆ goal" if route else ""))
+    print(
+        "door ╨╥╞╡ (stub toward its room), o on a diagonal; · room, label hidden"
+        + ("; > pose" if pose else "")
+        + ("; ━ route; ◆ goal" if route else "")
+    )
     if verdict:
         print(verdict)
     return status

@@ -1,4 +1,5 @@
 """`wayframe report`: reports from a finished evaluation's results.parquet, without retraining."""
+
 from __future__ import annotations
 
 import argparse
@@ -13,15 +14,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "errors",
         help="error analysis of one system against another",
         description="Frame confusion, per-slot error rates, failure categories, success by giver/route/start "
-                    "area/length/actions, the instructions one system gets wrong and the other right (with both "
-                    "routes drawn on the map), and the worst givers and routes. Writes errors.md and errors.html.",
+        "area/length/actions, the instructions one system gets wrong and the other right (with both "
+        "routes drawn on the map), and the worst givers and routes. Writes errors.md and errors.html.",
     )
     e.add_argument("results", metavar="RESULTS", help="a results.parquet, or the report folder holding it")
     e.add_argument("--system", default="fs-backend", metavar="NAME", help="the system analysed (default fs-backend)")
     e.add_argument("--against", default="crf", metavar="NAME", help="the system compared with (default crf)")
     e.add_argument("--partition", default=None, metavar="P", help="partition to analyse (default mixed)")
-    e.add_argument("--limit", type=int, default=8, metavar="N",
-                   help="instructions shown per contrast list (default 8)")
+    e.add_argument("--limit", type=int, default=8, metavar="N", help="instructions shown per contrast list (default 8)")
     e.add_argument("--out", default=None, metavar="DIR", help="output folder (default: beside RESULTS)")
     e.set_defaults(run=run_errors)
 
@@ -29,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "build",
         help="rebuild report.md/report.html from results.parquet",
         description="Recompute every table and plot of the evaluation report from a results.parquet "
-                    "(and learning_curve.parquet beside it, if any).",
+        "(and learning_curve.parquet beside it, if any).",
     )
     b.add_argument("results", metavar="RESULTS", help="a results.parquet, or the report folder holding it")
     b.add_argument("--compare", default="crf:fs", metavar="A:B,...", help="pairs for the per-frame table")
@@ -44,8 +44,8 @@ def _folder(results: str, out: str | None) -> tuple[Path, Path]:
 
 
 def run_errors(args: argparse.Namespace) -> int:
-    from wayframe.model.reports.errors import write_error_report
     from wayframe.model.evaluation.runs import read_results
+    from wayframe.model.reports.errors import write_error_report
     from wayframe.schema.errors import WayframeError
 
     if args.limit < 0:
@@ -58,16 +58,17 @@ def run_errors(args: argparse.Namespace) -> int:
 
 
 def run_build(args: argparse.Namespace) -> int:
+    from wayframe.commands.evaluate import parse_pairs
     from wayframe.model.evaluation.runs import LEARNING_FILE, read_results
     from wayframe.model.reports.evaluation_report import main_table_text, scores, write_evaluation_report
-    from wayframe.commands.evaluate import parse_pairs
 
     src, out = _folder(args.results, args.out)
     loaded = read_results(src)
     curve_path = (src if src.is_dir() else src.parent) / LEARNING_FILE
     learning = read_results(curve_path).table if curve_path.exists() else None
-    md, page = write_evaluation_report(out, loaded.table, loaded.info, learning=learning,
-                                       pairs=parse_pairs(args.compare))
+    md, page = write_evaluation_report(
+        out, loaded.table, loaded.info, learning=learning, pairs=parse_pairs(args.compare)
+    )
     print(main_table_text(scores(loaded.table)))
     print(f"wrote {md} and {page}")
     return 0

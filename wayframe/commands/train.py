@@ -1,4 +1,5 @@
 """`wayframe train`: train one segmentation system on a dataset and write a model file."""
+
 from __future__ import annotations
 
 import argparse
@@ -11,15 +12,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "train",
         help="train a segmentation system and save it as a model file",
         description="Train a system (heuristic, crf, crf-backend, perceptron, perceptron-backend, "
-                    "semimarkov, fs, fs-backend) on the gold annotations of a dataset and write a model "
-                    "file. Prints the training size, the time and the training-set follow-through.",
+        "semimarkov, fs, fs-backend) on the gold annotations of a dataset and write a model "
+        "file. Prints the training size, the time and the training-set follow-through.",
     )
     p.add_argument("--system", required=True, metavar="NAME", help="the system to train")
-    p.add_argument("--dataset", metavar="PATH|NAME@vN", default=None,
-                   help="a dataset folder or an exported version (default: the bundled corpus)")
+    p.add_argument(
+        "--dataset",
+        metavar="PATH|NAME@vN",
+        default=None,
+        help="a dataset folder or an exported version (default: the bundled corpus)",
+    )
     p.add_argument("--out", required=True, metavar="PATH", help="the model file to write (.npz)")
-    p.add_argument("--epochs", type=int, default=None, metavar="N",
-                   help="perceptron epochs, or L-BFGS iterations for crf* (default: the system's own)")
+    p.add_argument(
+        "--epochs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="perceptron epochs, or L-BFGS iterations for crf* (default: the system's own)",
+    )
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the per-epoch shuffle (default 0)")
     p.set_defaults(run=run)
 
@@ -51,15 +61,16 @@ def run(args: argparse.Namespace) -> int:
         print(f"  epoch {epoch}: {mistakes} training mistakes", file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    model = train_system(args.system, examples, dataset.maps, seed=args.seed, epochs=args.epochs,
-                         progress=progress)
+    model = train_system(args.system, examples, dataset.maps, seed=args.seed, epochs=args.epochs, progress=progress)
     elapsed = time.perf_counter() - t0
     save_model(model, out, TrainingInfo.of(examples, name, dataset.content_hash()))
     reached, exact = training_fit(model, examples, dataset.maps)
     n = max(len(examples), 1)
     print(f"trained in {elapsed:.1f} s")
-    print(f"training-set follow-through: {reached}/{len(examples)} = {100 * reached / n:.1f}%"
-          f"  (exact segmentation {100 * exact / n:.1f}%)")
+    print(
+        f"training-set follow-through: {reached}/{len(examples)} = {100 * reached / n:.1f}%"
+        f"  (exact segmentation {100 * exact / n:.1f}%)"
+    )
     print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
     return 0
 
