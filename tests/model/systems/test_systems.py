@@ -1,0 +1,91 @@
+"""The system registry: all eight systems train, predict k distinct analyses best first, and the
+backend systems only ever answer with frames feasible from the start pose."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.model.systems.test_systems_toydata import START, toy_examples, toy_map
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.systems.registry import SYSTEMS, system_spec, train_system
+from wayframe.schema.errors import WayframeError
+from wayframe.schema.frames import VALID_FRAMES
+from wayframe.schema.pose import Pose
+
+MAPS = {"toy": toy_map()}
+
+
+def test_registry_in_spec_order() -> None:
+    assert list(SYSTEMS) == [
+        "heuristic",
+        "crf",
+        "crf-backend",
+        "perceptron",
+        "perceptron-backend",
+        "semimarkov",
+        "fs",
+        "fs-backend",
+    ]
+    assert [n for n, s in SYSTEMS.items() if s.backend] == ["crf-backend", "perceptron-backend", "fs-backend"]
+    for name, spec in SYSTEMS.items():
+        assert hasattr(spec.load(), "from_arrays")
+        assert spec.online == hasattr(spec.load(), "learn")
+
+
+@pytest.fixture(scope="module")
+def trained():
+    examples = toy_examples(80, seed=0)
+    return {name: train_system(name, examples, MAPS, seed=1) for name in SYSTEMS}
+
+
+@pytest.mark.parametrize("name", list(SYSTEMS))
+def test_every_system_trains_and_answers(name, trained) -> None:
+    model = trained[name]
+    assert model.system == name
+    sim = Simulator(toy_map())
+    test = toy_examples(30, seed=2)
+    exact = 0
+    for ex in test:
+        answers = model.predict(ex.words, START, sim, k=5)
+        assert 1 <= len(answers) <= 5
+        assert len({a.segments for a in answers}) == len(answers)
+        assert [a.score for a in answers] == sorted((a.score for a in answers), reverse=True)
+        for a in answers:
+            assert all(0 <= s.start < s.end <= len(ex.words) for s in a.segments)
+            assert all(s.frame in VALID_FRAMES for s in a.segments)
+            assert all(x.end <= y.start for x, y in zip(a.segments, a.segments[1:]))
+            if SYSTEMS[name].backend:
+                assert sim.follow(START, a.frames).ok, (name, a)
+        exact += answers[0].segments == ex.segments
+    assert exact >= 15, f"{name}: {exact}/30"
+
+
+@pytest.mark.parametrize("name", [n for n, s in SYSTEMS.items() if s.backend])
+def test_backend_answers_depend_on_the_start_pose(name, trained) -> None:
+    """Up the north side hall from J1 there is one door on the left: the plain system reads
+    'the 3rd door on the left' as EDL3, infeasible there; the backend system must not."""
+    sim = Simulator(toy_map())
+    tokens = "take the 3rd door on the left".split()
+    north = Pose("J1", 90.0)
+    plain = trained[name.removesuffix("-backend")].predict(tokens, north, sim)[0]
+    assert [str(f) for f in plain.frames] == ["EDL3"] and not sim.follow(north, plain.frames).ok
+    answers = trained[name].predict(tokens, north, sim, k=5)
+    assert answers and all(sim.follow(north, a.frames).ok for a in answers)
+    assert answers[0].score < plain.score
+
+
+def test_training_is_deterministic_per_seed() -> None:
+    examples = toy_examples(40, seed=0)
+    for name in ("perceptron", "fs"):
+        a = train_system(name, examples, MAPS, seed=4, epochs=3)
+        b = train_system(name, examples, MAPS, seed=4, epochs=3)
+        assert (a.state.w == b.state.w).all()
+
+
+def test_train_system_errors() -> None:
+    with pytest.raises(WayframeError, match="unknown; choose one of"):
+        system_spec("svm")
+    with pytest.raises(WayframeError, match="no training examples"):
+        train_system("crf", [], MAPS)
+    with pytest.raises(WayframeError, match="map\\(s\\) toy"):
+        train_system("crf-backend", toy_examples(5), {})
