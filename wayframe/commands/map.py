@@ -1,4 +1,5 @@
-"""`wayframe map show`: draw a building map in the terminal, optionally following frames on it."""
+"""`wayframe map show|import|export`: draw a building map, build one from a plan or OpenStreetMap
+GeoJSON, write one back as a plan."""
 
 from __future__ import annotations
 
@@ -25,6 +26,108 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     show.add_argument("--width", type=int, default=100, help="characters per line (default 100)")
     show.add_argument("--height", type=int, default=40, help="lines of map (default 40)")
     show.set_defaults(run=run_show)
+
+    imp = sub.add_parser(
+        "import",
+        help="build a map from a floor plan (docs/maps.md) or OpenStreetMap indoor GeoJSON",
+        description=(
+            "Build a map from SOURCE, validate it and write it to --out (node-link .json, or a Parquet "
+            "folder for any other name); an existing --out is never replaced. --format plan (the default, "
+            "except for a .geojson file) reads the floor-plan text format; --format osm reads GeoJSON "
+            "following OpenStreetMap's Simple Indoor Tagging (one --level). Every problem is listed, "
+            "with its line in a plan."
+        ),
+    )
+    imp.add_argument("source", metavar="SOURCE", help="a .plan file, or a .geojson file with --format osm")
+    imp.add_argument("--out", required=True, metavar="MAP", help="the map file (.json) or folder to write")
+    imp.add_argument("--format", choices=("plan", "osm"), help="what SOURCE is (default: osm for .geojson, else plan)")
+    imp.add_argument("--level", metavar="N", help="osm: the floor to import (needed when the data has several)")
+    imp.add_argument("--name", metavar="ID", help="the map id (default: the plan's 'map' line, else the file name)")
+    imp.set_defaults(run=run_import)
+
+    exp = sub.add_parser(
+        "export",
+        help="write a map as a floor plan (the bundled floor when MAP is omitted)",
+        description="Write MAP in the floor-plan text format (docs/maps.md): to --out, or to standard output.",
+    )
+    exp.add_argument("map", nargs="?", metavar="MAP", help="map file or folder (default: the bundled floor)")
+    exp.add_argument("--to", choices=("plan",), default="plan", help="the format to write (plan)")
+    exp.add_argument("--out", metavar="FILE", help="the plan file to write (never replaced; default: standard output)")
+    exp.set_defaults(run=run_export)
+
+
+def _listing(err: Exception, where: str, what: str) -> Exception:
+    """Print every problem of a ValidationError to stderr; the one-line error to raise after them."""
+    from wayframe.schema.errors import ValidationError, WayframeError
+
+    if not isinstance(err, ValidationError):
+        return err
+    for problem in err.problems:
+        print(problem, file=sys.stderr)
+    return WayframeError(f"{where}: {len(err.problems)} problem(s), {what}")
+
+
+def run_import(args: argparse.Namespace) -> int:
+    from collections import Counter
+    from pathlib import Path
+
+    from wayframe.corpus.world.floor import save_map
+    from wayframe.schema.errors import WayframeError
+
+    source, out = Path(args.source), Path(args.out)
+    fmt = args.format or ("osm" if source.suffix.lower() == ".geojson" else "plan")
+    if out.exists():
+        raise WayframeError(f"--out {out}: already exists; refusing to replace it")
+    if fmt == "plan" and args.level is not None:
+        raise WayframeError("--level is for --format osm (a plan holds one floor)")
+    notes: tuple[str, ...] = ()
+    try:
+        if fmt == "plan":
+            from wayframe.corpus.world.plan import read_plan
+
+            graph = read_plan(source)
+            if args.name:
+                graph.graph["name"] = args.name
+        else:
+            from wayframe.corpus.world.osm import read_osm
+
+            floor = read_osm(source, level=args.level, name=args.name)
+            graph, notes = floor.graph, floor.ignored
+        save_map(graph, out)
+    except WayframeError as err:
+        raise _listing(err, str(source), "nothing written") from None
+    kinds = Counter(k for _, k in graph.nodes(data="kind"))
+    areas = sorted({str(a) for _, a in graph.nodes(data="area")})
+    print(
+        f"wrote {out}: map {graph.graph['name']}, {graph.number_of_nodes()} nodes ({kinds['room']} rooms, "
+        f"{kinds['door']} doors, {kinds['junction']} junctions, {kinds['end']} ends), "
+        f"{graph.number_of_edges()} edges, areas {' '.join(areas)}"
+    )
+    if notes:
+        print("ignored: " + "; ".join(notes))
+    return 0
+
+
+def run_export(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from wayframe.corpus.world.floor import default_map, load_map
+    from wayframe.corpus.world.plan import plan_text, write_plan
+    from wayframe.schema.errors import WayframeError
+
+    try:
+        graph = default_map() if args.map is None else load_map(args.map)
+    except WayframeError as err:
+        raise _listing(err, str(args.map), "nothing written") from None
+    if args.out is None:
+        sys.stdout.write(plan_text(graph))
+        return 0
+    out = Path(args.out)
+    if out.exists():
+        raise WayframeError(f"--out {out}: already exists; refusing to replace it")
+    write_plan(graph, out)
+    print(f"wrote {out}: map {graph.graph.get('name', '?')} as a plan")
+    return 0
 
 
 def run_show(args: argparse.Namespace) -> int:
