@@ -61,10 +61,12 @@ def main() -> None:
     args = parser.parse_args()
 
     from wayframe.corpus.annotation.adjudicate import adjudicate_workspace
-    from wayframe.corpus.annotation.agreement import agreement, folder_maps
+    from wayframe.corpus.annotation.agreement import agreement
+    from wayframe.corpus.annotation.release import export_version
     from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER
+    from wayframe.corpus.datasets.folder import folder_maps
     from wayframe.corpus.datasets.stats import table_stats
-    from wayframe.corpus.datasets.versions import diff_datasets, export_version, verify_version
+    from wayframe.corpus.datasets.versions import diff_datasets, verify_version
     from wayframe.corpus.store import read_table, write_table
 
     inst = tile(read_table(DEFAULT_FOLDER / "instructions.parquet", "instructions"), "id", args.copies)

@@ -33,6 +33,11 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
+from wayframe.corpus.annotation.locks import compact_lock
+from wayframe.corpus.annotation.workspace import compact
+from wayframe.corpus.datasets.columns import annotation_rows, destinations, join_groups
+from wayframe.corpus.datasets.folder import folder_maps
+from wayframe.corpus.store import atomic_write_files, read_table, table_to_bytes
 from wayframe.schema.errors import WayframeError
 
 RULES = ("unanimous", "majority")
@@ -77,8 +82,6 @@ def adjudicate(
 ) -> Adjudication:
     """Decide gold for every instruction finished by two or more annotators (see the module doc).
     Column-wise: one row per instruction and condition arrays, no per-instruction DataFrame work."""
-    from wayframe.corpus.annotation.agreement import annotation_rows, destinations, join_groups
-
     if rule not in RULES:
         raise WayframeError(f"adjudication rule {rule!r}: choose one of {', '.join(RULES)}")
     rows, _ = annotation_rows(instructions, annotations)
@@ -217,10 +220,6 @@ def adjudicate_workspace(
 ) -> tuple[Adjudication, Path]:
     """Compact the workspace's journals, adjudicate, write the gold flags and the queue (atomically,
     under the compaction lock). `dry_run` writes nothing."""
-    from wayframe.corpus.annotation.agreement import folder_maps
-    from wayframe.corpus.annotation.workspace import _compact_lock, compact
-    from wayframe.corpus.store import atomic_write_files, read_table, table_to_bytes
-
     ws = Path(workspace)
     if not (ws / "instructions.parquet").is_file():
         raise WayframeError(f"{ws}: not a workspace (no instructions.parquet)")
@@ -231,7 +230,7 @@ def adjudicate_workspace(
     if not ann_path.exists():
         raise WayframeError(f"{ws}: has no annotations.parquet (nothing annotated yet)")
     maps = folder_maps(ws)
-    with _compact_lock(ws):
+    with compact_lock(ws):
         instructions = read_table(ws / "instructions.parquet", "instructions")
         annotations = read_table(ann_path, "annotations")
         result = adjudicate(instructions, annotations, maps, rule=rule, adjudicator=adjudicator)

@@ -34,7 +34,6 @@ import json
 import os
 import re
 import shutil
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -42,6 +41,7 @@ from typing import Any
 
 import pyarrow as pa
 
+from wayframe.corpus.annotation.locks import compact_lock
 from wayframe.corpus.store import atomic_folder, read_table, write_table
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.frames import Frame
@@ -327,19 +327,6 @@ def is_workspace(folder: str | os.PathLike[str]) -> bool:
     return (Path(folder) / "instructions.parquet").is_file()
 
 
-@contextlib.contextmanager
-def _compact_lock(folder: Path) -> Iterator[None]:
-    """Serialises writers of the workspace's Parquet tables (compaction, adjudication), across
-    processes: an flock on WORKSPACE/.compact.lock. Not re-entrant."""
-    fd = os.open(folder / ".compact.lock", os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
-        yield
-    finally:
-        fcntl.flock(fd, fcntl.LOCK_UN)
-        os.close(fd)
-
-
 @dataclass(frozen=True, slots=True)
 class CompactResult:
     rows: int  # annotation rows written
@@ -362,7 +349,7 @@ def compact(folder: str | os.PathLike[str]) -> CompactResult:
     ws = Path(folder)
     if not is_workspace(ws):
         raise WayframeError(f"{ws}: not a workspace (no instructions.parquet)")
-    with _compact_lock(ws):
+    with compact_lock(ws):
         views = read_journals(ws)
         instructions = read_table(ws / "instructions.parquet", "instructions")
         ann_path = ws / "annotations.parquet"

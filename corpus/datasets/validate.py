@@ -8,7 +8,7 @@ is follow-able: its frames, followed from the start pose on the instruction's ma
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -17,7 +17,7 @@ import networkx as nx
 import pyarrow as pa
 import pyarrow.compute as pc
 
-from wayframe.corpus.datasets.dataset import (
+from wayframe.corpus.datasets.records import (
     ANNOTATIONS_FILE,
     INSTRUCTIONS_FILE,
     MAPS_FOLDER,
@@ -72,7 +72,6 @@ def _rows(table: pa.Table, rows: Sequence[int]) -> pa.Table:
 
 
 def _read(root: Path) -> _Reading:
-    i_where, a_where = str(root / INSTRUCTIONS_FILE), str(root / ANNOTATIONS_FILE)
     instructions, problems = open_table(root / INSTRUCTIONS_FILE, "instructions")
     annotations, a_problems = open_table(root / ANNOTATIONS_FILE, "annotations")
     problems += a_problems
@@ -89,9 +88,6 @@ def _read(root: Path) -> _Reading:
                 maps[path.stem] = graph
     if instructions is None or annotations is None:
         return _Reading(None, problems)
-    i_problems = check_instructions(instructions, i_where)
-    a_problems = check_annotations(annotations, a_where, _token_counts(instructions))
-    problems += i_problems + a_problems
     if (
         DEFAULT_MAP_ID not in maps
         and DEFAULT_MAP_ID not in broken_maps
@@ -100,7 +96,21 @@ def _read(root: Path) -> _Reading:
         from wayframe.corpus.world import floor
 
         maps[DEFAULT_MAP_ID] = floor.default_map()  # the bundled floor need not be copied into every folder
-    # Keep the clean rows, so that references and follow-ability are checked for them too.
+    reading = _check_rows(instructions, annotations, maps, broken_maps, root)
+    return _Reading(reading.dataset, problems + reading.problems, reading.instruction_rows, reading.annotation_rows)
+
+
+def _check_rows(
+    instructions: pa.Table, annotations: pa.Table, maps: dict[str, nx.Graph], broken_maps: set[str], root: Path | None
+) -> _Reading:
+    """The row and reference checks of a dataset's two tables and its (already checked) maps; the
+    clean rows as a Dataset, so that references and follow-ability are checked for them too."""
+    i_where = str(root / INSTRUCTIONS_FILE) if root else INSTRUCTIONS_FILE
+    a_where = str(root / ANNOTATIONS_FILE) if root else ANNOTATIONS_FILE
+    maps_where = str(root / MAPS_FOLDER) if root else MAPS_FOLDER
+    i_problems = check_instructions(instructions, i_where)
+    a_problems = check_annotations(annotations, a_where, _token_counts(instructions))
+    problems = i_problems + a_problems
     bad_i = rows_with_problems(i_problems, i_where)
     map_ids = instructions.column("map_id").to_pylist()
     bad_i |= {r for r, m in enumerate(map_ids) if m in broken_maps}  # its map's problems are reported
@@ -114,8 +124,34 @@ def _read(root: Path) -> _Reading:
         annotations_from_table(_rows(annotations, a_rows)),
         maps,
     )
-    problems += reference_problems(ds, i_where, str(maps_dir), rows=i_rows)
+    problems += reference_problems(ds, i_where, maps_where, rows=i_rows)
     return _Reading(ds, problems, i_rows, a_rows)
+
+
+def check_tables(
+    instructions: pa.Table, annotations: pa.Table, maps: Mapping[str, nx.Graph], where: str = ""
+) -> list[Problem]:
+    """Every problem of a dataset given as its two tables and its maps (a folder's tables read with
+    `corpus.store.read_table`, whose layout is already checked): the same checks as loading it and
+    `wayframe corpus validate` (rows, maps, references, gold follow-ability of every clean row).
+    Places are prefixed with `where` (the folder), as `<where>/annotations.parquet row 3 ...`."""
+    from wayframe.corpus.world import floor
+
+    root = Path(where) if where else None
+    maps_where = str(root / MAPS_FOLDER) if root else MAPS_FOLDER
+    problems: list[Problem] = []
+    broken: set[str] = set()
+    for map_id in sorted(maps):
+        map_problems = floor.validate_map(maps[map_id], f"{maps_where}/{map_id}.json")
+        if map_problems:
+            broken.add(map_id)
+        problems += map_problems
+    reading = _check_rows(instructions, annotations, dict(maps), broken, root)
+    problems += reading.problems
+    if reading.dataset is not None:
+        a_where = str(root / ANNOTATIONS_FILE) if root else ANNOTATIONS_FILE
+        problems += follow_problems(reading.dataset, a_where, rows=reading.annotation_rows)
+    return problems
 
 
 def read_folder(folder: str | os.PathLike[str]) -> tuple[Dataset | None, list[Problem]]:

@@ -7,11 +7,10 @@ exports/<name>/v3/
                     distribution, annotators, the SHA-256 of every file, one content hash
 ```
 
-A version is written into a hidden folder beside its final place and renamed into place in one
-step (`corpus.store.atomic_folder`), so a crash leaves the complete version or nothing; its files
-are then made read-only. Exporting content identical to the latest version (same
-`table_hash`) makes no new version. `verify` recomputes every file's hash and names
-each file changed, missing or added since export. The exports root is `./exports` unless
+Versions are written by `corpus.annotation.release.export_version` (it needs the workspace); this
+module names, finds, reads, hashes, verifies and compares them. `verify` recomputes every file's
+hash and names each file changed, missing or added since export; when the files match, it checks
+the manifest's content hash and row counts, and the tables themselves with the dataset validator. The exports root is `./exports` unless
 `WAYFRAME_EXPORTS` or an explicit root says otherwise. A version is named `NAME@vN`
 (`NAME@latest` for the newest).
 """
@@ -22,18 +21,17 @@ import hashlib
 import json
 import os
 import re
-import stat
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from wayframe.schema.errors import Problem, ValidationError, WayframeError
-from wayframe.schema.frames import VALID_FRAMES
+from wayframe.corpus.datasets.columns import annotation_rows
+from wayframe.corpus.datasets.folder import MANIFEST, folder_maps, read_annotations
+from wayframe.corpus.datasets.validate import check_tables
+from wayframe.schema.errors import Problem, WayframeError
 
 EXPORTS_ENV = "WAYFRAME_EXPORTS"
-MANIFEST = "manifest.json"
 MANIFEST_FORMAT = "wayframe-dataset-version/1"
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][\w.-]*$")
 SPEC_PATTERN = re.compile(r"^(?P<name>[A-Za-z0-9][\w.-]*)@(?:v(?P<n>\d+)|(?P<latest>latest))$")
@@ -185,7 +183,7 @@ def file_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def _data_files(folder: Path) -> Iterator[str]:
+def data_files(folder: Path) -> Iterator[str]:
     """Relative paths (POSIX) of the files of a version, the manifest excluded."""
     for p in sorted(folder.rglob("*")):
         if p.is_file() and p.name != MANIFEST:
@@ -200,332 +198,7 @@ def files_hash(files: dict[str, dict[str, Any]]) -> str:
     return h.hexdigest()
 
 
-# ----------------------------------------------------------------------------- export
-
-
-@dataclass(frozen=True, slots=True)
-class ExportResult:
-    spec: str
-    path: Path
-    created: bool  # False: the content equals the latest version, nothing was written
-    manifest: dict[str, Any]
-
-
-def export_version(
-    workspace: str | os.PathLike[str],
-    *,
-    name: str | None = None,
-    message: str = "",
-    root: str | os.PathLike[str] | None = None,
-    now: datetime | None = None,
-) -> ExportResult:
-    """Freeze a workspace (its journals compacted first) or dataset folder as the next version of
-    `name` (default: the folder's name). Column-wise throughout (100,000 instructions in seconds):
-    the tables are checked (`check_tables`), hashed (`table_hash`) and rewritten; nothing is
-    written when they have problems or equal the latest version."""
-    from wayframe.corpus.store import atomic_folder, atomic_write_text
-
-    source = Path(workspace)
-    if not (source / "instructions.parquet").is_file():
-        raise WayframeError(f"{source}: no such workspace or dataset folder (no instructions.parquet)")
-    if (source / "journals").is_dir():
-        from wayframe.corpus.annotation.workspace import compact
-
-        compact(source)
-    name = check_name(name or source.resolve().name)
-    instructions, annotations, maps = read_checked(source, "not exported")
-    content = table_hash(instructions, annotations, maps)
-    base = exports_root(root)
-    numbers = version_numbers(name, root)
-    if numbers:
-        latest = base / name / f"v{numbers[-1]}"
-        previous = read_manifest(latest)
-        if previous.get("content_hash") == content:
-            return ExportResult(previous["spec"], latest, False, previous)
-    number = numbers[-1] + 1 if numbers else 1
-    try:
-        (base / name).mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise WayframeError(
-            f"{base / name}: cannot create the version's folder ({err.strerror}; exports root {base})"
-        ) from None
-    target = base / name / f"v{number}"
-    with atomic_folder(target) as build:
-        write_dataset_files(build, instructions, annotations, maps)
-        files = {
-            rel: {"sha256": file_sha256(build / rel), "bytes": (build / rel).stat().st_size}
-            for rel in _data_files(build)
-        }
-        manifest = _manifest(
-            instructions,
-            annotations,
-            maps,
-            name=name,
-            number=number,
-            parent=f"{name}@v{numbers[-1]}" if numbers else None,
-            message=message,
-            source=source,
-            files=files,
-            content=content,
-            now=now,
-        )
-        atomic_write_text(build / MANIFEST, json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
-        _make_read_only(build)
-        build.chmod(0o755)  # the temporary folder it was built in is private
-    return ExportResult(f"{name}@v{number}", target, True, manifest)
-
-
-def write_dataset_files(folder: Path, instructions: Any, annotations: Any, maps: dict[str, Any]) -> None:
-    """Write the two tables and `maps/<id>.json` into `folder` (a folder being built: not atomic itself)."""
-    from wayframe.corpus.store import write_table
-    from wayframe.corpus.world.floor import save_map
-
-    write_table(instructions, folder / "instructions.parquet", "instructions")
-    write_table(annotations, folder / "annotations.parquet", "annotations")
-    (folder / "maps").mkdir()
-    for map_id, graph in sorted(maps.items()):
-        save_map(graph, folder / "maps" / f"{map_id}.json")
-
-
-def read_checked(folder: str | os.PathLike[str], refusal: str = "invalid dataset") -> tuple[Any, Any, dict[str, Any]]:
-    """A dataset folder's instructions and annotations tables and its maps, checked column-wise
-    (`check_tables`); ValidationError listing every problem, prefixed `<folder>: <refusal>`."""
-    from wayframe.corpus.annotation.agreement import folder_maps
-    from wayframe.corpus.store import read_table
-
-    source = Path(folder)
-    instructions = read_table(source / "instructions.parquet", "instructions")
-    annotations = read_annotations(source)
-    maps = folder_maps(source)
-    problems = check_tables(instructions, annotations, maps, str(source))
-    if problems:
-        raise ValidationError(problems, f"{source}: {refusal}")
-    return instructions, annotations, maps
-
-
-def read_annotations(folder: Path) -> Any:
-    """A folder's annotations table. A workspace may have none yet (an empty table); a version
-    always has one, so there a missing file is an error naming it, not an empty table."""
-    from wayframe.corpus.datasets.dataset import annotations_to_table
-    from wayframe.corpus.store import read_table
-
-    path = folder / "annotations.parquet"
-    if path.exists() or (folder / MANIFEST).exists():
-        return read_table(path, "annotations")
-    return annotations_to_table([])
-
-
-def _manifest(
-    instructions: Any,
-    annotations: Any,
-    maps: dict[str, Any],
-    *,
-    name: str,
-    number: int,
-    parent: str | None,
-    message: str,
-    source: Path,
-    files: dict[str, dict[str, Any]],
-    content: str,
-    now: datetime | None,
-) -> dict[str, Any]:
-    import pyarrow.compute as pc
-
-    from wayframe.schema.tables import SCHEMA_VERSION
-
-    gold = annotations.filter(annotations.column("gold"))
-    frames_col = pc.struct_field(pc.list_flatten(gold.column("segments")), "frame")
-    frames = {d["values"]: d["counts"] for d in pc.value_counts(frames_col).to_pylist()} if len(frames_col) else {}
-    annotators = (
-        {d["values"]: d["counts"] for d in pc.value_counts(annotations.column("annotator")).to_pylist()}
-        if annotations.num_rows
-        else {}
-    )
-    return {
-        "format": MANIFEST_FORMAT,
-        "name": name,
-        "version": number,
-        "spec": f"{name}@v{number}",
-        "parent": parent,
-        "created": (now or datetime.now(UTC)).astimezone(UTC).isoformat(timespec="seconds"),
-        "message": message,
-        "source": str(source.resolve()),
-        "schema_version": SCHEMA_VERSION,
-        "wayframe_version": _wayframe_version(),
-        "rows": {
-            "instructions": instructions.num_rows,
-            "annotations": annotations.num_rows,
-            "gold": gold.num_rows,
-            "gold_segments": len(frames_col),
-            "maps": len(maps),
-        },
-        "frames": {str(f): frames[str(f)] for f in VALID_FRAMES if frames.get(str(f))},
-        "annotators": dict(sorted(annotators.items())),
-        "files": files,
-        "files_hash": files_hash(files),
-        "content_hash": content,
-        "content_hash_method": CONTENT_HASH_METHOD,
-    }
-
-
-def _wayframe_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("wayframe")
-    except PackageNotFoundError:
-        return "0+unknown"
-
-
-def _make_read_only(folder: Path) -> None:
-    for p in folder.rglob("*"):
-        if p.is_file():
-            p.chmod(p.stat().st_mode & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
-
-
-# ----------------------------------------------------------------------------- checks and hashes of tables
-
-
-def check_tables(instructions: Any, annotations: Any, maps: dict[str, Any], where: str = "") -> list[Problem]:
-    """Every problem that would make the tables an invalid dataset, found column-wise: duplicate
-    ids, token lists of unequal length, unknown maps/nodes/goals, annotations of unknown
-    instructions, an annotator twice on one instruction, two gold annotations, segments out of
-    range, overlapping or with invalid frames, and gold annotations that do not reach the goal.
-    (Token offsets against the text are checked row by row on import and by `corpus validate`.)"""
-    import numpy as np
-    import pandas as pd
-    import pyarrow.compute as pc
-
-    from wayframe.corpus.annotation.agreement import annotation_rows, destinations
-
-    ip = f"{where}/instructions.parquet" if where else "instructions.parquet"
-    ap = f"{where}/annotations.parquet" if where else "annotations.parquet"
-    problems: list[Problem] = []
-    ids = pd.Series(instructions.column("id").to_pylist(), dtype=object)
-    first = {}
-    for row in np.flatnonzero(ids.duplicated(keep=False).to_numpy()):
-        iid = ids.iat[row]
-        if iid in first:
-            problems.append(
-                Problem(f"{ip} row {row} (id {iid}), field id", f"duplicate id (first at row {first[iid]})")
-            )
-        else:
-            first[iid] = row
-    lengths = [
-        pc.list_value_length(instructions.column(c)).to_numpy(zero_copy_only=False)
-        for c in ("tokens", "token_starts", "token_ends")
-    ]
-    for row in np.flatnonzero((lengths[0] != lengths[1]) | (lengths[0] != lengths[2])):
-        problems.append(
-            Problem(
-                f"{ip} row {row} (id {ids.iat[row]}), field tokens",
-                "tokens, token_starts and token_ends differ in length",
-            )
-        )
-    map_ids = instructions.column("map_id").to_numpy(zero_copy_only=False)
-    nodes = instructions.column("start_node").to_numpy(zero_copy_only=False)
-    goals = np.asarray(instructions.column("goal").to_pylist(), dtype=object)
-    for map_id in pd.unique(map_ids):
-        rows = np.flatnonzero(map_ids == map_id)
-        graph = maps.get(map_id)
-        if graph is None:
-            for row in rows:
-                problems.append(
-                    Problem(
-                        f"{ip} row {row} (id {ids.iat[row]}), field map_id",
-                        f"map {map_id!r} is not in the dataset (maps/{map_id}.json)",
-                    )
-                )
-            continue
-        known = pd.Index(list(graph.nodes))
-        rooms = pd.Index([n for n, d in graph.nodes(data=True) if d.get("kind") == "room"])
-        for row in rows[~pd.Index(nodes[rows]).isin(known)]:
-            problems.append(
-                Problem(
-                    f"{ip} row {row} (id {ids.iat[row]}), field start_node",
-                    f"node {nodes[row]!r} is not on map {map_id}",
-                )
-            )
-        for row in rows[pd.Index(nodes[rows]).isin(rooms)]:
-            problems.append(
-                Problem(
-                    f"{ip} row {row} (id {ids.iat[row]}), field start_node",
-                    f"node {nodes[row]!r} is a room; a start pose is on a hallway node",
-                )
-            )
-        g = goals[rows]
-        for row in rows[pd.notna(g) & ~pd.Index(g).isin(known)]:
-            problems.append(
-                Problem(
-                    f"{ip} row {row} (id {ids.iat[row]}), field goal", f"node {goals[row]!r} is not on map {map_id}"
-                )
-            )
-
-    rows, segs = annotation_rows(instructions, annotations, statuses=None)
-    label = (" (instruction " + rows["instruction_id"].astype(str) + ")").to_numpy()
-    for k in np.flatnonzero(rows["n_tokens"].isna().to_numpy()):
-        problems.append(
-            Problem(
-                f"{ap} row {rows['row'].iat[k]}{label[k]}, field instruction_id",
-                "no such instruction in instructions.parquet",
-            )
-        )
-    for k in np.flatnonzero(rows.duplicated(["instruction_id", "annotator"]).to_numpy()):
-        problems.append(
-            Problem(
-                f"{ap} row {rows['row'].iat[k]}{label[k]}, field annotator",
-                f"{rows['annotator'].iat[k]!r} annotates this instruction twice",
-            )
-        )
-    golds = rows[rows["gold"]]
-    for k in np.flatnonzero(golds.duplicated("instruction_id").to_numpy()):
-        problems.append(
-            Problem(
-                f"{ap} row {golds['row'].iat[k]} (instruction {golds['instruction_id'].iat[k]}), field gold",
-                "a second gold annotation of this instruction",
-            )
-        )
-    bad_rows: set[int] = set()
-    if len(segs):
-        n_tok = rows.set_index("row")["n_tokens"].reindex(segs["row"]).to_numpy()
-        k = segs.groupby("row").cumcount().to_numpy()
-        prev_end = segs.groupby("row")["end"].shift().to_numpy()
-        valid_frame = segs["frame"].isin([str(f) for f in VALID_FRAMES]).to_numpy()
-        out_of_range = (
-            (segs["start"].to_numpy() < 0)
-            | (segs["end"].to_numpy() <= segs["start"].to_numpy())
-            | (segs["end"].to_numpy() > np.nan_to_num(n_tok, nan=-1))
-        )
-        overlap = segs["start"].to_numpy() < np.nan_to_num(prev_end, nan=-1)
-        for j in np.flatnonzero(~valid_frame | out_of_range | overlap):
-            r, iid = int(segs["row"].iat[j]), segs["instruction_id"].iat[j]
-            place = f"{ap} row {r} (instruction {iid}), field segments[{k[j]}]"
-            s0, e0, f0 = segs["start"].iat[j], segs["end"].iat[j], segs["frame"].iat[j]
-            if not valid_frame[j]:
-                problems.append(Problem(f"{place}.frame", f"{f0!r} is not a valid frame"))
-            if out_of_range[j] and not np.isnan(n_tok[j]):
-                problems.append(Problem(place, f"tokens {s0}..{e0} are not inside the {int(n_tok[j])} tokens"))
-            if overlap[j]:
-                problems.append(Problem(place, f"tokens {s0}..{e0} overlap the previous segment"))
-            bad_rows.add(r)
-    checkable = golds[golds["n_tokens"].notna() & ~golds["row"].isin(bad_rows) & golds["map_id"].isin(list(maps))]
-    if len(checkable):
-        reached = destinations(checkable, maps).to_numpy()
-        for k in range(len(checkable)):
-            goal, dest = checkable["goal"].iat[k], reached[k]
-            if goal is not None and dest == goal:
-                continue
-            place = (
-                f"{ap} row {checkable['row'].iat[k]} (instruction {checkable['instruction_id'].iat[k]}), field segments"
-            )
-            shown = checkable["frames"].iat[k] or "(none)"
-            if goal is None:
-                problems.append(Problem(place, "gold annotation, but the instruction has no goal to verify it against"))
-            elif dest is None:
-                problems.append(Problem(place, f"gold frames {shown} are not follow-able from the start pose"))
-            else:
-                problems.append(Problem(place, f"gold frames {shown} end at {dest}, not at the goal {goal}"))
-    return problems
+# ----------------------------------------------------------------------------- hashes of tables
 
 
 def table_hash(instructions: Any, annotations: Any, maps: dict[str, Any]) -> str:
@@ -602,16 +275,18 @@ class VerifyResult:
     missing: tuple[str, ...] = ()
     added: tuple[str, ...] = ()
     manifest_problems: tuple[str, ...] = field(default=())
+    content_problems: tuple[Problem, ...] = field(default=())  # the dataset validator's, files unchanged
 
     @property
     def ok(self) -> bool:
-        return not (self.changed or self.missing or self.added or self.manifest_problems)
+        return not (self.changed or self.missing or self.added or self.manifest_problems or self.content_problems)
 
     def problems(self) -> list[str]:
         out = [f"{self.path / rel}: changed since export (SHA-256 differs)" for rel in self.changed]
         out += [f"{self.path / rel}: missing (listed in the manifest)" for rel in self.missing]
         out += [f"{self.path / rel}: added after export (not in the manifest)" for rel in self.added]
         out += [f"{self.path / MANIFEST}: {p}" for p in self.manifest_problems]
+        out += [str(p) for p in self.content_problems]
         return out
 
 
@@ -627,21 +302,33 @@ def verify_version(spec: str, root: str | os.PathLike[str] | None = None) -> Ver
             missing.append(rel)
         elif p.stat().st_size != entry.get("bytes") or file_sha256(p) != entry.get("sha256"):
             changed.append(rel)
-    added = [rel for rel in _data_files(folder) if rel not in listed]
+    added = [rel for rel in data_files(folder) if rel not in listed]
     manifest_problems = []
+    content_problems: list[Problem] = []
     if files_hash(listed) != m.get("files_hash"):
         manifest_problems.append("the file list does not match the manifest's files_hash (manifest edited?)")
     elif not (changed or missing):
         manifest_problems += _content_problems(folder, m)
+        if not manifest_problems:  # the files are as exported: check what they hold
+            from wayframe.corpus.store import read_table
+
+            instructions = read_table(folder / "instructions.parquet", "instructions")
+            content_problems = check_tables(instructions, read_annotations(folder), folder_maps(folder), str(folder))
     return VerifyResult(
-        m["spec"], folder, len(listed), tuple(changed), tuple(missing), tuple(added), tuple(manifest_problems)
+        m["spec"],
+        folder,
+        len(listed),
+        tuple(changed),
+        tuple(missing),
+        tuple(added),
+        tuple(manifest_problems),
+        tuple(content_problems),
     )
 
 
 def _content_problems(folder: Path, m: dict[str, Any]) -> list[str]:
     """The manifest's content hash and row counts against the (unchanged) files: catches a manifest
     edited by hand outside its file list (files_hash covers only that)."""
-    from wayframe.corpus.annotation.agreement import folder_maps
     from wayframe.corpus.store import read_table
 
     instructions = read_table(folder / "instructions.parquet", "instructions")
@@ -755,7 +442,6 @@ def diff_datasets(
     import numpy as np
     import pandas as pd
 
-    from wayframe.corpus.annotation.agreement import annotation_rows
     from wayframe.corpus.store import read_table
 
     fa, fb = dataset_folder(a, root), dataset_folder(b, root)

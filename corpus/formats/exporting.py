@@ -10,15 +10,13 @@ instructions (text, start, goal, metadata) for annotating afresh.
 
 from __future__ import annotations
 
-import contextlib
 import os
-import tempfile
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
 
 from wayframe.corpus.datasets.dataset import Annotation, Instruction
+from wayframe.corpus.store import atomic_text_file
 from wayframe.schema.errors import Problem, ValidationError, WayframeError
 
 FORMATS = ("conll", "jsonl", "raw", "parquet")
@@ -32,29 +30,6 @@ class ConvertResult:
     out: Path
     fmt: str
     instructions: int
-
-
-@contextlib.contextmanager
-def atomic_text_file(path: str | os.PathLike[str]) -> Iterator[TextIO]:
-    """Write a text file in place of `path` only when the block succeeds (temp file in the same
-    folder, fsync, rename)."""
-    target = Path(path)
-    if not target.parent.is_dir():
-        raise WayframeError(f"{target}: cannot write, folder {target.parent} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
 
 
 def write_items(items: Items, fmt: str, out: str | os.PathLike[str]) -> int:
@@ -112,7 +87,7 @@ def convert(
     root: str | os.PathLike[str] | None = None,
 ) -> ConvertResult:
     """Convert `source` (a dataset version, a dataset folder, or a CoNLL/JSONL/raw file) to `to`.
-    A dataset is checked column-wise first (`corpus.versions.check_tables`); nothing is written
+    A dataset is checked first (`corpus.datasets.validate.check_tables`); nothing is written
     when it has problems."""
     if to not in FORMATS:
         raise WayframeError(f"format {to!r}: choose one of {', '.join(FORMATS)}")
@@ -120,12 +95,13 @@ def convert(
     src = Path(source)
     if src.is_file():
         return _convert_file(src, target, to, source_format)
-    from wayframe.corpus.datasets.versions import dataset_folder, read_checked
+    from wayframe.corpus.datasets.folder import read_checked
+    from wayframe.corpus.datasets.versions import dataset_folder
 
     folder = dataset_folder(source, root)
     instructions, annotations, maps = read_checked(folder, "not converted")
     if to == "parquet":
-        from wayframe.corpus.datasets.versions import write_dataset_files
+        from wayframe.corpus.datasets.folder import write_dataset_files
         from wayframe.corpus.store import atomic_folder
 
         if target.parent != Path() and not target.parent.is_dir():

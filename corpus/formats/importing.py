@@ -1,4 +1,4 @@
-"""`wayframe corpus import FILE`: bring instructions from CoNLL, JSONL or raw CSV/JSONL files into
+"""Importing (`wayframe corpus import FILE`): bring instructions from CoNLL, JSONL or raw CSV/JSONL files into
 a workspace, streaming (memory holds one batch of records, plus the set of instruction ids).
 
 Each record is checked on its own (format, tokens, segments, frames, IOB2) and against the
@@ -13,10 +13,8 @@ the workspace's compaction lock so that an annotator's compaction cannot interle
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import os
-import sys
 import tempfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
@@ -24,9 +22,10 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+from wayframe.corpus.annotation.locks import compact_lock
 from wayframe.schema.errors import Problem, ValidationError, WayframeError
 
-if TYPE_CHECKING:  # kept light: `wayframe --help` imports this module to register `corpus import`
+if TYPE_CHECKING:  # kept light: `wayframe --help` imports this module for the choices of `corpus import`
     import networkx as nx
 
     from wayframe.corpus.formats.jsonl import Record, Rejected
@@ -45,56 +44,6 @@ _SUFFIX_FORMAT = {
     ".ndjson": "jsonl",
     ".csv": "raw",
 }
-
-
-def add_import_arguments(parser: argparse.ArgumentParser) -> None:
-    """The arguments of `wayframe corpus import`."""
-    parser.add_argument("file", metavar="FILE", help="the file to import (CoNLL, JSONL, or raw CSV/JSONL)")
-    parser.add_argument(
-        "--format",
-        choices=FORMATS,
-        help="file format (default: from the suffix: .conll/.bio/.txt conll, .jsonl jsonl, .csv raw)",
-    )
-    parser.add_argument(
-        "--into",
-        metavar="WORKSPACE",
-        default=DEFAULT_WORKSPACE,
-        help=f"workspace (dataset folder) to import into; created if missing (default: ./{DEFAULT_WORKSPACE})",
-    )
-    mode = parser.add_mutually_exclusive_group()
-    mode.add_argument(
-        "--strict", dest="skip_bad", action="store_false", help="import nothing when any record is bad (the default)"
-    )
-    mode.add_argument(
-        "--skip-bad",
-        dest="skip_bad",
-        action="store_true",
-        help="import the good records and write the bad ones to the rejects file",
-    )
-    parser.set_defaults(skip_bad=False)
-    parser.add_argument(
-        "--rejects", metavar="PATH", help="rejects file for --skip-bad (default: FILE.rejects.<ext> beside FILE)"
-    )
-
-
-def run_import(args: argparse.Namespace) -> int:
-    """Run `corpus import`; every bad record is printed to stderr (one line each)."""
-    result = import_file(
-        args.file,
-        args.into,
-        fmt=args.format,
-        skip_bad=args.skip_bad,
-        rejects=args.rejects,
-        report=lambda p: print(f"wayframe: {p}", file=sys.stderr),
-    )
-    made = " (new workspace)" if result.created_workspace else ""
-    print(
-        f"imported {result.instructions} instruction(s) and {result.annotations} annotation(s) "
-        f"from {result.source} into {result.workspace}{made}"
-    )
-    if result.rejected:
-        print(f"skipped {result.rejected} bad record(s); written to {result.rejects}")
-    return 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,8 +103,8 @@ def import_file(
 ) -> ImportResult:
     """Import `file` into `workspace` (see the module doc). Strict: raises ValidationError with
     every problem and changes nothing when a record is bad."""
-    from wayframe.corpus.formats.exporting import atomic_text_file
     from wayframe.corpus.formats.jsonl import Record, Rejected
+    from wayframe.corpus.store import atomic_text_file
 
     source = Path(file)
     if not source.is_file():
@@ -380,9 +329,7 @@ def _concatenate(target: Path, parts: list[Path], name: str, batch: int = BATCH)
 
 def _merge_into(ws: Path, staged: _Staged) -> None:
     """Append the staged rows to the workspace's tables, instructions first, under its compaction lock."""
-    from wayframe.corpus.annotation.workspace import _compact_lock
-
-    with _compact_lock(ws):
+    with compact_lock(ws):
         for name in staged.NAMES:
             new = staged.path(name)
             if not new.exists():

@@ -15,6 +15,7 @@ Regenerate the shipped file after changing the corpus, the features or a model:
 from __future__ import annotations
 
 import os
+import sys
 import threading
 from collections.abc import Callable
 from pathlib import Path
@@ -136,21 +137,29 @@ def write_shipped(system: str = DEFAULT_SYSTEM) -> Path:
     return save_model(model, shipped_path(system), training)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """`python -m model.default_model --write | --check`."""
-    import argparse
+_USAGE = "usage: python -m wayframe.model.io.default_model (--write | --check)"
+_HELP = f"""{_USAGE}
 
+Regenerate or check the shipped default model.
+
+  --write  retrain and write the shipped model file
+  --check  say whether the shipped file is current"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m wayframe.model.io.default_model --write | --check` (one flag: no parser needed)."""
     from wayframe.corpus.datasets.dataset import load_dataset
 
-    parser = argparse.ArgumentParser(
-        prog="python -m model.default_model", description="Regenerate or check the shipped default model."
-    )
-    group = parser.add_mutually_exclusive_group(required=True)
-    group.add_argument("--write", action="store_true", help=f"retrain and write {shipped_path()}")
-    group.add_argument("--check", action="store_true", help="say whether the shipped file is current")
-    args = parser.parse_args(argv)
+    args = sys.argv[1:] if argv is None else argv
+    if args in (["-h"], ["--help"]):
+        print(_HELP)
+        return 0
+    if args not in (["--write"], ["--check"]):
+        print(f"{_USAGE}\ndefault_model: error: give exactly one of --write, --check", file=sys.stderr)
+        return 2
+    write = args == ["--write"]
     path = shipped_path()
-    if args.write:
+    if write:
         write_shipped()
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
         return 0

@@ -23,8 +23,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from wayframe.model.reports.confusion import confusion
+from wayframe.model.reports.confusion import result_segments as _segs
 from wayframe.model.reports.document import Pre, Section, table, write_report
-from wayframe.schema.frames import SLOTS, VALID_FRAMES
+from wayframe.schema.frames import SLOTS
 from wayframe.schema.segments import Segment
 
 if TYPE_CHECKING:
@@ -32,39 +34,12 @@ if TYPE_CHECKING:
 
     from wayframe.model.evaluation.runs import LoadedResults
 
-NONE = "none"
 LENGTH_BINS: tuple[tuple[int, int], ...] = ((1, 10), (11, 20), (21, 30), (31, 40), (41, 10**9))
-
-
-def _segs(row: Mapping[str, Any], column: str) -> tuple[Segment, ...]:
-    from wayframe.model.evaluation.runs import segments_of
-
-    return segments_of(row[column])
 
 
 def shared(a: Segment, b: Segment) -> int:
     """Tokens two segments share."""
     return max(0, min(a.end, b.end) - max(a.start, b.start))
-
-
-def confusion(rows: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, list[str]]:
-    """Gold (rows) x predicted (columns) frame counts over overlapping segment pairs, with a `none`
-    row for predicted segments overlapping no gold one and a `none` column for missed gold ones.
-    Labels: the frames that occur, in VALID_FRAMES order, then `none`."""
-    pairs: list[tuple[str, str]] = []
-    for r in rows:
-        gold, pred = _segs(r, "gold_segments"), _segs(r, "pred_segments")
-        for g in gold:
-            hits = [p for p in pred if g.overlaps(p)]
-            pairs += [(str(g.frame), str(p.frame)) for p in hits] or [(str(g.frame), NONE)]
-        pairs += [(NONE, str(p.frame)) for p in pred if not any(p.overlaps(g) for g in gold)]
-    seen = {x for pair in pairs for x in pair}
-    labels = [str(f) for f in VALID_FRAMES if str(f) in seen] + [NONE]
-    index = {lab: i for i, lab in enumerate(labels)}
-    matrix = np.zeros((len(labels), len(labels)), dtype=np.int64)
-    for g, p in pairs:
-        matrix[index[g], index[p]] += 1
-    return matrix, labels
 
 
 def best_matches(gold: Sequence[Segment], pred: Sequence[Segment]) -> list[tuple[Segment, Segment]]:

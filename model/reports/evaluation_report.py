@@ -16,6 +16,7 @@ import numpy as np
 
 from wayframe.model.evaluation.metrics import Counts, exact_counts, overlap_counts, pooled_per_frame, total
 from wayframe.model.evaluation.significance import compare
+from wayframe.model.reports.confusion import confusion
 from wayframe.model.reports.document import Figure, Section, table, write_report
 from wayframe.schema.frames import VALID_FRAMES, Frame
 
@@ -481,8 +482,6 @@ def build_sections(
     pairs: Sequence[tuple[str, str]] = (("crf", "fs"),),
     command: str = "",
 ) -> list[Section]:
-    from wayframe.model.reports.errors import confusion
-
     groups = rows_by(main)
     sc = {k: score(*k, rows) for k, rows in groups.items()}
     parts = ordered_partitions(sorted({k[0] for k in sc}))

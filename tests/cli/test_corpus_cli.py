@@ -107,7 +107,7 @@ def test_validate_a_missing_path(capsys, tmp_path) -> None:
 def test_import_is_registered_from_corpus_importing() -> None:
     parser = build_parser()
     args = parser.parse_args(["corpus", "import", "some.conll"])
-    from wayframe.corpus.formats.importing import run_import
+    from wayframe.commands.corpus import run_import
 
     assert args.run is run_import
 

@@ -10,9 +10,9 @@ import pytest
 import wayframe.corpus.datasets.dataset as dataset_module
 from tests.helpers.datasets import make_dataset, write_dataset
 from wayframe.cli import main
+from wayframe.corpus.annotation.release import export_version
 from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER, load_dataset
 from wayframe.corpus.datasets.stats import corpus_stats, format_stats
-from wayframe.corpus.datasets.versions import export_version
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:

@@ -141,7 +141,7 @@ def _pct(x: float) -> str:
 
 
 def run_export(args: argparse.Namespace) -> int:
-    from wayframe.corpus.datasets.versions import export_version
+    from wayframe.corpus.annotation.release import export_version
 
     r = export_version(args.workspace, name=args.name, message=args.message, root=args.exports)
     rows = r.manifest["rows"]
@@ -270,7 +270,8 @@ def run_agreement(args: argparse.Namespace) -> int:
 
     import pyarrow.compute as pc
 
-    from wayframe.corpus.annotation.agreement import agreement, folder_maps
+    from wayframe.corpus.annotation.agreement import agreement
+    from wayframe.corpus.datasets.folder import folder_maps
     from wayframe.corpus.datasets.versions import dataset_folder
     from wayframe.corpus.store import read_table
 

@@ -7,6 +7,8 @@ import pyarrow.parquet as pq
 import pytest
 
 import wayframe.corpus.datasets.dataset as dataset_module
+from tests.helpers.datasets import seg
+from wayframe.corpus.datasets import versions
 from wayframe.corpus.datasets.dataset import (
     Annotation,
     Dataset,
@@ -21,7 +23,6 @@ from wayframe.corpus.datasets.tokenizer import Token
 from wayframe.schema.errors import ValidationError, WayframeError
 from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
-from wayframe.schema.segments import Segment
 
 T0 = datetime(2026, 3, 1, 9, 30, 15, 250000, tzinfo=UTC)
 
@@ -45,10 +46,6 @@ def hall_map() -> nx.Graph:
     for u, v in [("D1", "R1"), ("D2", "R2"), ("D3", "R3")]:
         g.add_edge(u, v, kind="doorway")
     return g
-
-
-def seg(start: int, end: int, frame: str) -> Segment:
-    return Segment(start, end, Frame.parse(frame))
 
 
 def small_dataset() -> Dataset:
@@ -245,22 +242,17 @@ def test_specs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     (tmp_path / "file.txt").write_text("x")
     with pytest.raises(WayframeError, match="is a file"):
         load_dataset(tmp_path / "file.txt")
-    import wayframe.corpus.datasets as corpus_datasets
-
-    monkeypatch.delattr(corpus_datasets, "versions", raising=False)
-    monkeypatch.setitem(sys.modules, "wayframe.corpus.datasets.versions", None)
-    with pytest.raises(WayframeError, match="corpus@v1: dataset versions are not available"):
+    monkeypatch.setenv("WAYFRAME_EXPORTS", str(tmp_path / "exports"))
+    with pytest.raises(WayframeError, match="corpus@v1: no dataset named 'corpus'"):
         load_dataset("corpus@v1")
 
 
 def test_version_spec_is_resolved_by_versions_module(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     save_dataset(small_dataset(), tmp_path / "v3")
     fake = type(sys)("wayframe.corpus.datasets.versions")
+    fake.is_spec = versions.is_spec  # type: ignore[attr-defined]
     fake.resolve = lambda spec: tmp_path / "v3" if spec == "mine@v3" else None  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "wayframe.corpus.datasets.versions", fake)
-    import wayframe.corpus.datasets as corpus_datasets
-
-    monkeypatch.setattr(corpus_datasets, "versions", fake, raising=False)
+    monkeypatch.setattr(dataset_module, "versions", fake)
     assert load_dataset("mine@v3").content_hash() == small_dataset().content_hash()
     fake.resolve = lambda spec: tmp_path / "v3" if spec == "mine@latest" else None  # type: ignore[attr-defined]
     assert load_dataset("mine@latest").content_hash() == small_dataset().content_hash()

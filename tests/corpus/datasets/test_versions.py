@@ -11,11 +11,13 @@ from pathlib import Path
 import pytest
 
 from tests.helpers.datasets import make_dataset, write_dataset
+from wayframe.corpus.annotation import release
+from wayframe.corpus.annotation.release import export_version
 from wayframe.corpus.datasets import versions
 from wayframe.corpus.datasets.dataset import load_dataset, save_dataset
+from wayframe.corpus.datasets.validate import check_tables
 from wayframe.corpus.datasets.versions import (
     diff_datasets,
-    export_version,
     list_versions,
     resolve,
     verify_version,
@@ -86,7 +88,7 @@ def test_a_crash_during_export_leaves_nothing(ws: Path, tmp_path: Path, monkeypa
             raise OSError("disk on fire")
         return "0" * 64
 
-    monkeypatch.setattr(versions, "file_sha256", crash)
+    monkeypatch.setattr(release, "file_sha256", crash)
     with pytest.raises(OSError, match="disk on fire"):
         export_version(ws, root=root)
     assert list((root / "ws").iterdir()) == []  # neither v1 nor a half-built hidden folder
@@ -232,7 +234,7 @@ def test_check_tables_names_every_problem_with_its_row() -> None:
     ds = make_dataset(4, ("alice", "bob"))
     i0, i1 = ds.instructions[0], ds.instructions[1]
     bad = type(ds)(
-        ds.instructions + (replace(i1, start=replace(i1.start, node="nowhere")),),
+        ds.instructions + (i1, replace(i1, id="i0009", start=replace(i1.start, node="nowhere"))),
         ds.annotations
         + (
             replace(ds.annotations[0], instruction_id="ghost"),
@@ -241,21 +243,17 @@ def test_check_tables_names_every_problem_with_its_row() -> None:
         ),
         ds.maps,
     )
-    problems = [
-        str(p) for p in versions.check_tables(bad.instructions_table(), bad.annotations_table(), bad.maps, "ws")
-    ]
+    problems = [str(p) for p in check_tables(bad.instructions_table(), bad.annotations_table(), bad.maps, "ws")]
     expected = [
         "ws/instructions.parquet row 4 (id i0001), field id: duplicate id (first at row 1)",
-        "ws/instructions.parquet row 4 (id i0001), field start_node: node 'nowhere' is not on map default",
-        "ws/annotations.parquet row 8 (instruction ghost), field instruction_id: no such instruction in instructions.parquet",
-        "ws/annotations.parquet row 9 (instruction i0000), field gold: a second gold annotation of this instruction",
+        "ws/instructions.parquet row 5 (id i0009), field start_node: no node 'nowhere' in map 'default'",
+        "ws/annotations.parquet row 8 (instruction ghost), field instruction_id: no instruction with id 'ghost'",
     ]
     for line in expected:
         assert line in problems, problems
-    assert any(
-        p.startswith(
-            "ws/annotations.parquet row 10 (instruction i0001), field segments[0]: tokens 0..99 are not inside"
-        )
-        for p in problems
-    ), problems
-    assert versions.check_tables(ds.instructions_table(), ds.annotations_table(), ds.maps) == []
+    for start in (
+        "ws/annotations.parquet row 9 (instruction i0000), field gold: a second gold annotation for this instruction",
+        "ws/annotations.parquet row 10 (instruction i0001), field segments[0]: tokens 0..99 run past the instruction's",
+    ):
+        assert any(p.startswith(start) for p in problems), problems
+    assert check_tables(ds.instructions_table(), ds.annotations_table(), ds.maps) == []
