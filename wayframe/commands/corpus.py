@@ -66,12 +66,6 @@ def register(subparsers: Any) -> None:
     val.add_argument("path", nargs="?", metavar="PATH", help="what to check (default: the bundled corpus)")
     val.set_defaults(run=run_validate)
 
-    try:
-        from wayframe.corpus.formats.importing import add_import_arguments, run_import
-    except ModuleNotFoundError as err:
-        if err.name != "wayframe.corpus.formats.importing":
-            raise
-        return
     imp = sub.add_parser("import", help="import instructions or annotations from other formats")
     add_import_arguments(imp)
     imp.set_defaults(run=run_import)
@@ -125,8 +119,8 @@ def run_synthesize(args: argparse.Namespace) -> int:
 
 def run_stats(args: argparse.Namespace) -> int:
     from wayframe.corpus.datasets.dataset import resolve_spec
+    from wayframe.corpus.datasets.folder import read_checked
     from wayframe.corpus.datasets.stats import format_stats, table_stats
-    from wayframe.corpus.datasets.versions import read_checked
 
     folder = resolve_spec(args.dataset)
     # The two tables, checked column-wise (layout, references, gold follow-able): building the
@@ -171,3 +165,57 @@ def _describe(path: str) -> str:
     if p.suffix.lower() == ".parquet":
         return f"table: {pq.read_metadata(p).num_rows} rows"
     return "map"
+
+
+def add_import_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of `wayframe corpus import`."""
+    from wayframe.corpus.formats.importing import DEFAULT_WORKSPACE, FORMATS
+
+    parser.add_argument("file", metavar="FILE", help="the file to import (CoNLL, JSONL, or raw CSV/JSONL)")
+    parser.add_argument(
+        "--format",
+        choices=FORMATS,
+        help="file format (default: from the suffix: .conll/.bio/.txt conll, .jsonl jsonl, .csv raw)",
+    )
+    parser.add_argument(
+        "--into",
+        metavar="WORKSPACE",
+        default=DEFAULT_WORKSPACE,
+        help=f"workspace (dataset folder) to import into; created if missing (default: ./{DEFAULT_WORKSPACE})",
+    )
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--strict", dest="skip_bad", action="store_false", help="import nothing when any record is bad (the default)"
+    )
+    mode.add_argument(
+        "--skip-bad",
+        dest="skip_bad",
+        action="store_true",
+        help="import the good records and write the bad ones to the rejects file",
+    )
+    parser.set_defaults(skip_bad=False)
+    parser.add_argument(
+        "--rejects", metavar="PATH", help="rejects file for --skip-bad (default: FILE.rejects.<ext> beside FILE)"
+    )
+
+
+def run_import(args: argparse.Namespace) -> int:
+    """Run `corpus import`; every bad record is printed to stderr (one line each)."""
+    from wayframe.corpus.formats.importing import import_file
+
+    result = import_file(
+        args.file,
+        args.into,
+        fmt=args.format,
+        skip_bad=args.skip_bad,
+        rejects=args.rejects,
+        report=lambda p: print(f"wayframe: {p}", file=sys.stderr),
+    )
+    made = " (new workspace)" if result.created_workspace else ""
+    print(
+        f"imported {result.instructions} instruction(s) and {result.annotations} annotation(s) "
+        f"from {result.source} into {result.workspace}{made}"
+    )
+    if result.rejected:
+        print(f"skipped {result.rejected} bad record(s); written to {result.rejects}")
+    return 0

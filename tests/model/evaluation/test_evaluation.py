@@ -215,7 +215,8 @@ def test_cli_evaluate_refuses_a_non_empty_out_folder(tiny_dataset_folder, tmp_pa
 
 
 def test_cli_evaluate_on_a_version_records_its_spec_and_version_hash(tiny_dataset_folder, tmp_path, monkeypatch):
-    from wayframe.corpus.datasets.versions import export_version, version_info
+    from wayframe.corpus.annotation.release import export_version
+    from wayframe.corpus.datasets.versions import version_info
 
     monkeypatch.setenv("WAYFRAME_EXPORTS", str(tmp_path / "exports"))
     export_version(tiny_dataset_folder, name="tiny")
