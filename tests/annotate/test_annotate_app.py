@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.annotate.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
+from tests.helpers.workspace import StandInModel, make_tiny_workspace, settle
 from wayframe.annotate.app import AnnotateApp
 from wayframe.corpus.annotation.workspace import Workspace, read_journal
 from wayframe.corpus.store import read_table

@@ -12,7 +12,7 @@ import textwrap
 from datetime import date
 from pathlib import Path
 
-from tests.annotate.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
+from tests.helpers.workspace import StandInModel, make_tiny_workspace, settle
 from wayframe.annotate.app import AnnotateApp
 from wayframe.corpus.annotation.workspace import Workspace, compact, read_journal
 from wayframe.corpus.store import read_table
@@ -24,7 +24,7 @@ CHILD = textwrap.dedent(
     import asyncio, sys
     from wayframe.corpus.annotation.workspace import Workspace
     from wayframe.annotate.app import AnnotateApp
-    from tests.annotate.test_annotate_helpers import settle, stand_in_loader
+    from tests.helpers.workspace import settle, stand_in_loader
 
     async def main():
         ws = Workspace.open(sys.argv[1], "ana")

@@ -3,12 +3,13 @@ filters, guidelines."""
 
 from __future__ import annotations
 
-from tests.annotate.test_annotate_helpers import StandInModel, tiny_map
+from tests.helpers.workspace import StandInModel, tiny_map
 from wayframe.annotate.guidelines import frame_rows
 from wayframe.annotate.suggest import Suggester
 from wayframe.annotate.widgets.map_view import verdict
 from wayframe.annotate.widgets.queue import Row, matches
 from wayframe.corpus.datasets.tokenizer import tokenize
+from wayframe.corpus.world.floor import validate_map
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.schema.frames import VALID_FRAMES, Frame
 from wayframe.schema.pose import Pose
@@ -80,3 +81,7 @@ def test_raw_text_shown_only_when_spacing_says_more_than_the_tokens() -> None:
     assert raw_differs(tokenize("turn left.Then enter"))
     assert raw_differs(tokenize("walk down the hall , take"))
     assert not raw_differs(tokenize("Turn left. Then enter the right-hand door, it's 214!"))
+
+
+def test_tiny_map_is_valid() -> None:
+    assert validate_map(tiny_map(), "tiny") == []

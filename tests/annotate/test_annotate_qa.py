@@ -10,7 +10,7 @@ import functools
 from datetime import date
 from pathlib import Path
 
-from tests.annotate.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
+from tests.helpers.workspace import StandInModel, make_tiny_workspace, settle
 from wayframe.annotate.app import AnnotateApp
 from wayframe.annotate.screens.dialogs import FrameScreen, GoalScreen
 from wayframe.corpus.annotation.workspace import Workspace

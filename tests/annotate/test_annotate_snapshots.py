@@ -8,7 +8,7 @@ from __future__ import annotations
 from datetime import date
 from pathlib import Path
 
-from tests.annotate.test_annotate_helpers import StandInModel, make_tiny_workspace, settle
+from tests.helpers.workspace import StandInModel, make_tiny_workspace, settle
 from wayframe.annotate.app import AnnotateApp
 from wayframe.corpus.annotation.workspace import Workspace
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.model.systems.test_systems_toydata import toy_examples, toy_map
+from tests.helpers.toydata import toy_examples, toy_map
 from wayframe.cli import main
 from wayframe.model.io.modelfile import save_model
 from wayframe.model.systems.registry import train_system

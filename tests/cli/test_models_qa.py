@@ -68,7 +68,7 @@ def test_follow_checks_the_map_size_before_any_work(argv, words, capsys) -> None
 
 
 def test_train_system_refuses_a_negative_seed() -> None:
-    from tests.model.systems.test_systems_toydata import toy_examples, toy_map
+    from tests.helpers.toydata import toy_examples, toy_map
     from wayframe.model.systems.registry import train_system
 
     with pytest.raises(WayframeError, match="seed -1 must be a non-negative integer"):

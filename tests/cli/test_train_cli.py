@@ -2,38 +2,18 @@
 
 from __future__ import annotations
 
-from datetime import UTC, datetime
-
 import pytest
 
-from tests.model.systems.test_systems_toydata import toy_examples, toy_map
 from wayframe.cli import main
-from wayframe.corpus.datasets.dataset import Annotation, Dataset, load_dataset, save_dataset
+from wayframe.corpus.datasets.dataset import load_dataset
 from wayframe.model.io.modelfile import read_model
 
 
-def toy_dataset_folder(folder, n: int = 60, seed: int = 0):
-    examples = toy_examples(n, seed=seed)
-    created = datetime(2026, 1, 1, tzinfo=UTC)
-    ds = Dataset(
-        tuple(e.instruction for e in examples),
-        tuple(Annotation(e.instruction.id, "gold", e.segments, created, True) for e in examples),
-        {"toy": toy_map()},
-    )
-    save_dataset(ds, folder)
-    return folder
-
-
-@pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    return toy_dataset_folder(tmp_path_factory.mktemp("ds") / "toy")
-
-
 @pytest.mark.parametrize("system", ["heuristic", "crf-backend", "perceptron", "fs-backend"])
-def test_train_writes_a_model_and_reports(system, dataset, tmp_path, capsys) -> None:
+def test_train_writes_a_model_and_reports(system, toy_dataset_folder, tmp_path, capsys) -> None:
     out = tmp_path / f"{system}.npz"
     epochs = [] if system.startswith("crf") else ["--epochs", "4"]  # crf: epochs = L-BFGS iterations
-    assert main(["train", "--system", system, "--dataset", str(dataset), "--out", str(out), *epochs]) == 0
+    assert main(["train", "--system", system, "--dataset", str(toy_dataset_folder), "--out", str(out), *epochs]) == 0
     text = capsys.readouterr().out
     assert f"training {system} on 60 instructions" in text
     assert "trained in" in text and f"wrote {out}" in text
@@ -45,10 +25,10 @@ def test_train_writes_a_model_and_reports(system, dataset, tmp_path, capsys) -> 
     loaded = read_model(out)
     assert loaded.model.system == system
     assert loaded.training.size == 60
-    assert loaded.training.dataset_hash == load_dataset(dataset).content_hash()
+    assert loaded.training.dataset_hash == load_dataset(toy_dataset_folder).content_hash()
 
 
-def test_same_seed_same_file_content(dataset, tmp_path, capsys) -> None:
+def test_same_seed_same_file_content(toy_dataset_folder, tmp_path, capsys) -> None:
     for name in ("a", "b"):
         main(
             [
@@ -56,7 +36,7 @@ def test_same_seed_same_file_content(dataset, tmp_path, capsys) -> None:
                 "--system",
                 "perceptron-backend",
                 "--dataset",
-                str(dataset),
+                str(toy_dataset_folder),
                 "--out",
                 str(tmp_path / f"{name}.npz"),
                 "--seed",
@@ -79,8 +59,8 @@ def test_same_seed_same_file_content(dataset, tmp_path, capsys) -> None:
         (["--system", "perceptron", "--seed", "-1"], "--seed -1"),
     ],
 )
-def test_user_errors_are_one_line_and_write_nothing(argv, words, dataset, tmp_path, capsys) -> None:
-    full = ["train", "--dataset", str(dataset), "--out", str(tmp_path / "m.npz")]
+def test_user_errors_are_one_line_and_write_nothing(argv, words, toy_dataset_folder, tmp_path, capsys) -> None:
+    full = ["train", "--dataset", str(toy_dataset_folder), "--out", str(tmp_path / "m.npz")]
     assert main(full + argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("wayframe: error:") and words in err and "\n" not in err

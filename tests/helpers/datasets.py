@@ -1,12 +1,15 @@
-"""Small follow-able datasets on the default map for the dataset-management tests (no tests here)."""
+"""Dataset builders shared by the tests: generated follow-able datasets on the default map (`make_dataset`),
+a slice of the bundled corpus (`corpus_slice`), a dataset folder writer, and the `seg` shorthand.
+The toy floor's dataset is in toydata.py, the annotation workspace in workspace.py; fixtures in conftest.py."""
 
 from __future__ import annotations
 
 import random
 from datetime import UTC, datetime, timedelta
+from functools import cache
 from pathlib import Path
 
-from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, save_dataset
+from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, load_dataset, save_dataset
 from wayframe.corpus.datasets.tokenizer import tokenize
 from wayframe.corpus.world.floor import default_map
 from wayframe.corpus.world.simulator import Simulator
@@ -16,6 +19,11 @@ from wayframe.schema.segments import Segment
 
 T0 = datetime(2026, 12, 1, 12, 0, tzinfo=UTC)
 _SIM: Simulator | None = None
+
+
+def seg(start: int, end: int, frame: str) -> Segment:
+    """Segment(start, end, Frame.parse(frame))."""
+    return Segment(start, end, Frame.parse(frame))
 
 
 def sim() -> Simulator:
@@ -129,5 +137,15 @@ def perturb(segments: tuple[Segment, ...], rng: random.Random) -> tuple[Segment,
 
 
 def write_dataset(folder: Path, ds: Dataset) -> Path:
+    """Save `ds` as a dataset folder at `folder` (parents created); returns the folder."""
     folder.mkdir(parents=True, exist_ok=True)
     return save_dataset(ds, folder)
+
+
+@cache
+def corpus_slice(n: int = 96) -> Dataset:
+    """The first `n` instructions of the bundled corpus with their annotations and maps."""
+    ds = load_dataset()
+    keep = [i for i in ds.instructions][:n]
+    ids = {i.id for i in keep}
+    return Dataset(keep, [a for a in ds.annotations if a.instruction_id in ids], ds.maps)

@@ -1,4 +1,4 @@
-"""A small real cross-validation run on a slice of the bundled corpus, shared by the evaluation,
+"""A small real cross-validation run on a slice of the bundled corpus (`corpus_slice`), shared by the evaluation,
 report and error-analysis tests (cached per test session)."""
 
 from __future__ import annotations
@@ -6,17 +6,8 @@ from __future__ import annotations
 from functools import cache
 from pathlib import Path
 
-from wayframe.corpus.datasets.dataset import Dataset, load_dataset
+from tests.helpers.datasets import corpus_slice
 from wayframe.model.evaluation.runs import EvalConfig, EvalResult, evaluate, write_run
-
-
-@cache
-def small_dataset(n: int = 96) -> Dataset:
-    """The first `n` instructions of the bundled corpus with their annotations and maps."""
-    ds = load_dataset()
-    keep = [i for i in ds.instructions][:n]
-    ids = {i.id for i in keep}
-    return Dataset(keep, [a for a in ds.annotations if a.instruction_id in ids], ds.maps)
 
 
 @cache
@@ -25,9 +16,9 @@ def small_run(
     partitions: tuple[str, ...] = ("mixed", "giver", "start"),
     fractions: tuple[float, ...] = (0.25,),
 ) -> EvalResult:
-    """Cross-validate a few systems (two perceptron epochs) on `small_dataset()`, with a 25% learning-curve point."""
+    """Cross-validate a few systems (two perceptron epochs) on `corpus_slice()`, with a 25% learning-curve point."""
     config = EvalConfig(systems, partitions, folds=4, seed=0, epochs=2, learning_fractions=fractions)
-    return evaluate(small_dataset(), config, jobs=1)
+    return evaluate(corpus_slice(), config, jobs=1)
 
 
 def written_run(tmp: Path, **kwargs) -> Path:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.annotate.test_annotate_helpers import make_tiny_workspace
+from tests.helpers.workspace import make_tiny_workspace
 from wayframe.corpus.annotation.workspace import (
     Journal,
     check_annotator,

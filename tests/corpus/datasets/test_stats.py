@@ -7,11 +7,10 @@ from datetime import UTC, datetime
 
 import pytest
 
+from tests.helpers.datasets import seg
 from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, load_dataset
 from wayframe.corpus.datasets.stats import PAPER_COUNTS, corpus_stats, format_stats
-from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
-from wayframe.schema.segments import Segment
 
 T = datetime(2026, 1, 1, tzinfo=UTC)
 
@@ -20,10 +19,6 @@ def inst(i: str, text: str, start: str, goal: str | None, giver: str = "g1") -> 
     return Instruction.from_text(
         i, text, giver=giver, route="r", map_id="m", start=Pose.parse(start), goal=goal, area="A"
     )
-
-
-def seg(a: int, b: int, frame: str) -> Segment:
-    return Segment(a, b, Frame.parse(frame))
 
 
 @pytest.fixture()

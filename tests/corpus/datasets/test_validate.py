@@ -7,13 +7,12 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from tests.helpers.datasets import seg
 from wayframe.corpus.datasets.dataset import Annotation, Dataset, Instruction, save_dataset
 from wayframe.corpus.datasets.tokenizer import Token
 from wayframe.corpus.datasets.validate import follow_problems, validate_dataset, validate_path
 from wayframe.corpus.world.floor import map_to_json
-from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
-from wayframe.schema.segments import Segment
 
 T0 = datetime(2026, 3, 1, 9, 0, tzinfo=UTC)
 
@@ -37,10 +36,6 @@ def hall_map() -> nx.Graph:
     for u, v in [("D1", "R1"), ("D2", "R2")]:
         g.add_edge(u, v, kind="doorway")
     return g
-
-
-def seg(start: int, end: int, frame: str) -> Segment:
-    return Segment(start, end, Frame.parse(frame))
 
 
 def inst(iid: str, text: str, goal: str | None, start: str = "J0") -> Instruction:

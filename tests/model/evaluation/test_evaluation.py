@@ -8,9 +8,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from tests.helpers.runs import small_dataset, small_run, written_run
+from tests.helpers.datasets import corpus_slice
+from tests.helpers.runs import small_run, written_run
 from wayframe.cli import main
-from wayframe.corpus.datasets.dataset import save_dataset
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.evaluation.partitions import assign_folds
 from wayframe.model.evaluation.runs import (
@@ -35,9 +35,9 @@ def _figures(table: pa.Table) -> pa.Table:
 def test_each_instruction_tested_exactly_once_per_partition_and_system():
     run = small_run()
     rows = run.results.to_pylist()
-    ids = sorted(e.instruction.id for e in small_dataset().examples())
+    ids = sorted(e.instruction.id for e in corpus_slice().examples())
     for part in ("mixed", "giver", "start"):
-        folds = dict(zip(ids, assign_folds(small_dataset().examples(), part, 4, 0).tolist()))
+        folds = dict(zip(ids, assign_folds(corpus_slice().examples(), part, 4, 0).tolist()))
         for system in ("heuristic", "perceptron", "fs-backend"):
             mine = [r for r in rows if r["partition"] == part and r["system"] == system]
             assert sorted(r["instruction_id"] for r in mine) == ids
@@ -50,7 +50,7 @@ def test_each_instruction_tested_exactly_once_per_partition_and_system():
 
 def test_rows_are_consistent_with_the_simulator():
     run = small_run()
-    ds = small_dataset()
+    ds = corpus_slice()
     sim = Simulator(ds.maps["default"])
     for r in run.results.to_pylist()[::7]:
         start = pose_of(r["start"])
@@ -70,7 +70,7 @@ def test_backend_predictions_are_always_feasible():
 
 
 def test_figures_identical_whatever_jobs_is():
-    ds = small_dataset(48)
+    ds = corpus_slice(48)
     config = EvalConfig(
         ("heuristic", "perceptron"), ("mixed", "giver"), folds=4, seed=3, epochs=1, learning_fractions=(0.5,)
     )
@@ -111,9 +111,9 @@ def test_results_file_round_trip_with_run_info_and_maps(tmp_path):
     loaded = read_results(folder / "results.parquet")
     assert loaded.table.equals(run.results)
     assert loaded.info == run.info
-    assert loaded.info.dataset_hash == small_dataset().content_hash() and loaded.info.dataset_size == 96
+    assert loaded.info.dataset_hash == corpus_slice().content_hash() and loaded.info.dataset_size == 96
     assert loaded.info.systems == ("heuristic", "perceptron", "fs-backend") and loaded.info.folds == 4
-    g, h = loaded.maps["default"], small_dataset().maps["default"]
+    g, h = loaded.maps["default"], corpus_slice().maps["default"]
     assert sorted(g.nodes) == sorted(h.nodes) and g.number_of_edges() == h.number_of_edges()
     assert read_results(folder).table.num_rows == run.results.num_rows  # a folder works too
 
@@ -142,7 +142,7 @@ def test_foreign_or_broken_results_are_refused(tmp_path):
 
 
 def test_config_errors_are_one_line():
-    ds = small_dataset(48)
+    ds = corpus_slice(48)
     with pytest.raises(WayframeError, match="unknown"):
         evaluate(ds, EvalConfig(("nosuch",)))
     with pytest.raises(WayframeError, match="route"):
@@ -151,20 +151,13 @@ def test_config_errors_are_one_line():
         evaluate(ds, EvalConfig(("heuristic",), learning_fractions=(1.5,)))
 
 
-@pytest.fixture(scope="module")
-def tiny_dataset_folder(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("ds") / "tiny"
-    save_dataset(small_dataset(48), folder)
-    return folder
-
-
-def test_cli_evaluate_writes_results_and_reports(tiny_dataset_folder, tmp_path, capsys):
+def test_cli_evaluate_writes_results_and_reports(corpus_slice_folder, tmp_path, capsys):
     out = tmp_path / "report"
     code = main(
         [
             "evaluate",
             "--dataset",
-            str(tiny_dataset_folder),
+            str(corpus_slice_folder),
             "--systems",
             "heuristic,perceptron",
             "--partitions",
@@ -183,7 +176,7 @@ def test_cli_evaluate_writes_results_and_reports(tiny_dataset_folder, tmp_path, 
     for name in ("results.parquet", "report.md", "report.html", "plots/follow_through.png"):
         assert (out / name).exists(), name
     loaded = read_results(out)
-    assert loaded.info.dataset == str(tiny_dataset_folder) and loaded.info.partitions == ("mixed", "start")
+    assert loaded.info.dataset == str(corpus_slice_folder) and loaded.info.partitions == ("mixed", "start")
     assert loaded.table.num_rows == 2 * 2 * 48
     assert loaded.info.command.startswith("wayframe evaluate --dataset ") and "--epochs 1" in loaded.info.command
     md = (out / "report.md").read_text()
@@ -199,27 +192,27 @@ def test_cli_evaluate_writes_results_and_reports(tiny_dataset_folder, tmp_path, 
         (["--jobs", "0"], "--jobs 0"),
     ],
 )
-def test_cli_evaluate_user_errors(tiny_dataset_folder, tmp_path, capsys, argv, message):
-    code = main(["evaluate", "--dataset", str(tiny_dataset_folder), "--out", str(tmp_path / "o"), *argv])
+def test_cli_evaluate_user_errors(corpus_slice_folder, tmp_path, capsys, argv, message):
+    code = main(["evaluate", "--dataset", str(corpus_slice_folder), "--out", str(tmp_path / "o"), *argv])
     err = capsys.readouterr().err
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
 
 
-def test_cli_evaluate_refuses_a_non_empty_out_folder(tiny_dataset_folder, tmp_path, capsys):
+def test_cli_evaluate_refuses_a_non_empty_out_folder(corpus_slice_folder, tmp_path, capsys):
     (tmp_path / "o").mkdir()
     (tmp_path / "o" / "keep.txt").write_text("mine")
-    assert main(["evaluate", "--dataset", str(tiny_dataset_folder), "--out", str(tmp_path / "o")]) == 2
+    assert main(["evaluate", "--dataset", str(corpus_slice_folder), "--out", str(tmp_path / "o")]) == 2
     assert "not empty" in capsys.readouterr().err
     assert [p.name for p in (tmp_path / "o").iterdir()] == ["keep.txt"]
 
 
-def test_cli_evaluate_on_a_version_records_its_spec_and_version_hash(tiny_dataset_folder, tmp_path, monkeypatch):
+def test_cli_evaluate_on_a_version_records_its_spec_and_version_hash(corpus_slice_folder, tmp_path, monkeypatch):
     from wayframe.corpus.annotation.release import export_version
     from wayframe.corpus.datasets.versions import version_info
 
     monkeypatch.setenv("WAYFRAME_EXPORTS", str(tmp_path / "exports"))
-    export_version(tiny_dataset_folder, name="tiny")
+    export_version(corpus_slice_folder, name="tiny")
     out = tmp_path / "report"
     code = main(
         ["evaluate", "--dataset", "tiny@v1", "--systems", "heuristic", "--partitions", "mixed", "--out", str(out)]

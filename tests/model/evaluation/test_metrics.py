@@ -8,7 +8,8 @@ from hypothesis import strategies as st
 from seqeval.metrics import f1_score, precision_score, recall_score
 from seqeval.scheme import IOB2
 
-from tests.helpers.runs import small_dataset, small_run
+from tests.helpers.datasets import corpus_slice, seg
+from tests.helpers.runs import small_run
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.evaluation.metrics import (
     Counts,
@@ -24,10 +25,6 @@ from wayframe.schema.frames import VALID_FRAMES, Frame
 from wayframe.schema.segments import Segment, segments_to_bio
 
 F = Frame.parse
-
-
-def seg(a: int, b: int, f: str) -> Segment:
-    return Segment(a, b, F(f))
 
 
 def test_exact_match_needs_both_boundaries_and_the_frame():
@@ -76,7 +73,7 @@ def test_per_frame_counts_split_by_frame_and_pool():
 
 
 def test_follow_through_on_the_bundled_map():
-    ds = small_dataset()
+    ds = corpus_slice()
     ex = ds.examples()[0]
     sim = Simulator(ds.map_for(ex.instruction))
     ok = follow_through(sim, ex.instruction.start, ex.frames, ex.instruction.goal)

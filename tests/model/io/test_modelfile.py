@@ -9,7 +9,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from tests.model.systems.test_systems_toydata import START, toy_examples, toy_map
+from tests.helpers.toydata import START, toy_examples, toy_map
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.io.modelfile import META_KEY, TrainingInfo, load_model, read_model, save_model
 from wayframe.model.systems.registry import SYSTEMS, train_system

@@ -6,16 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tests.helpers.datasets import seg
 from tests.helpers.runs import written_run
 from wayframe.cli import main
 from wayframe.model.evaluation.runs import read_results
 from wayframe.model.reports.errors import best_matches, breakdown, cause, confusion, length_bin, outcome, slot_errors
-from wayframe.schema.frames import Frame
-from wayframe.schema.segments import Segment
-
-
-def seg(a: int, b: int, f: str) -> Segment:
-    return Segment(a, b, Frame.parse(f))
 
 
 def row(gold, pred, *, success=False, failed_at=None, **extra):

@@ -6,7 +6,7 @@ import numpy as np
 import pycrfsuite
 import pytest
 
-from tests.model.systems.test_systems_toydata import START, toy_examples, toy_map
+from tests.helpers.toydata import START, toy_examples, toy_map
 from wayframe.corpus.datasets.dataset import load_dataset
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.decode.chain import decode, ids_to_tags

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.model.systems.test_systems_toydata import START, toy_examples, toy_map
+from tests.helpers.toydata import START, toy_examples, toy_map
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.decode.chain import emissions, path_score, tags_to_ids
 from wayframe.model.features.tokens import token_features

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.model.systems.test_systems_toydata import START, toy_examples, toy_map
+from tests.helpers.toydata import START, toy_examples, toy_map
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.systems.registry import SYSTEMS, system_spec, train_system
 from wayframe.schema.errors import WayframeError

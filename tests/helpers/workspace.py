@@ -1,4 +1,5 @@
-"""A tiny hand-made workspace shared by the annotation UI and workspace tests."""
+"""A tiny hand-made workspace (map, instructions, no annotations yet) and a stand-in segmenter, shared by
+the annotation UI and workspace tests."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import pyarrow as pa
 
 from wayframe.corpus.datasets.tokenizer import tokenize
 from wayframe.corpus.store import write_table
-from wayframe.corpus.world.floor import save_map, validate_map
+from wayframe.corpus.world.floor import save_map
 
 TEXTS = {
     "t1": ("enter the second door on the left", "R102"),
@@ -68,10 +69,6 @@ def make_tiny_workspace(folder: Path, texts: dict[str, tuple[str, str | None]] =
 
     write_table(ANNOTATIONS.empty_table(), folder / "annotations.parquet", "annotations")
     return folder
-
-
-def test_tiny_map_is_valid() -> None:
-    assert validate_map(tiny_map(), "tiny") == []
 
 
 class StandInModel:

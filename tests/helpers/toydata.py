@@ -1,15 +1,16 @@
 """A small hand-drawn floor and template instructions with gold segments, for the model tests
-(before and besides the bundled corpus). The tests here check the toy data itself."""
+(before and besides the bundled corpus); tests/model/systems/test_toydata.py checks the toy data itself."""
 
 from __future__ import annotations
 
 import random
+from datetime import UTC, datetime
 from functools import lru_cache
 
 import networkx as nx
 
 from tests.helpers.sim_maps import make_map
-from wayframe.corpus.datasets.dataset import Example, Instruction
+from wayframe.corpus.datasets.dataset import Annotation, Dataset, Example, Instruction
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
@@ -130,16 +131,12 @@ def toy_examples(n: int = 60, seed: int = 0) -> list[Example]:
     return out
 
 
-def test_toy_examples_are_follow_able_and_deterministic() -> None:
-    sim = Simulator(toy_map())
-    examples = toy_examples(40, seed=3)
-    assert examples == toy_examples(40, seed=3)
-    for ex in examples:
-        result = sim.follow(ex.instruction.start, ex.frames)
-        assert result.reaches(ex.instruction.goal), ex.instruction.text
-    assert len({ex.frames for ex in examples}) > 10
-
-
-def test_toy_map_pose_graph_is_nontrivial() -> None:
-    pg = Simulator(toy_map()).pose_graph(START)
-    assert len(pg.poses) > 10 and (pg.succ[0] >= 0).sum() >= 8
+def toy_dataset(n: int = 60, seed: int = 0) -> Dataset:
+    """`toy_examples(n, seed)` as a dataset on the toy map, every annotation gold."""
+    examples = toy_examples(n, seed=seed)
+    created = datetime(2026, 1, 1, tzinfo=UTC)
+    return Dataset(
+        tuple(e.instruction for e in examples),
+        tuple(Annotation(e.instruction.id, "gold", e.segments, created, True) for e in examples),
+        {"toy": toy_map()},
+    )
