@@ -687,7 +687,7 @@ def plan_text(graph: nx.Graph) -> str:
 
     def area_mode(nodes: Iterable[str], fallback: str) -> str:
         c = Counter(graph.nodes[n]["area"] for n in nodes)
-        return max(sorted(c), key=lambda a: c[a]) if c else fallback
+        return max(sorted(c), key=lambda a: (c[a], a == fallback)) if c else fallback
 
     hall_blocks: dict[str, list[list[str]]] = defaultdict(list)
     end_doors: set[str] = set()  # door points whose room is written (at the end of one hall)

@@ -228,3 +228,18 @@ def test_a_door_into_a_room_with_a_door_needs_again() -> None:
         parse_plan(base, "p.plan")
     g = parse_plan(base.replace("101{door D9}", "101{door D9, again}"), "p.plan")
     assert sorted(g["R101"]) == ["D101", "D9"]
+
+
+def test_the_example_in_the_docs_builds_what_the_docs_say() -> None:
+    from collections import Counter
+    from pathlib import Path
+
+    page = (Path(__file__).parents[3] / "docs" / "maps.md").read_text()
+    block = page.split("### A complete example")[1].split("```text")[1].split("```")[0]
+    g = parse_plan(block, "tiny.plan")
+    assert g.number_of_nodes() == 23
+    assert Counter(k for _, k in g.nodes(data="kind")) == {"door": 11, "room": 10, "junction": 1, "end": 1}
+    sim = Simulator(g)
+    assert sim.follow(Pose("J", 180.0), [Frame.parse("EDSZ")]).destination == "R100"
+    assert sim.follow(Pose("W", 0.0), [Frame.parse("GHLZ"), Frame.parse("EDSZ")]).destination == "R201"
+    assert sim.follow(Pose("W", 0.0), [Frame.parse("GHRZ"), Frame.parse("EDR2")]).destination == "R203"
