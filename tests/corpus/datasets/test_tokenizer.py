@@ -47,11 +47,6 @@ def test_offsets_point_into_the_raw_text() -> None:
     assert all(text[t.start : t.end] == t.text for t in tokens)
 
 
-def test_deterministic() -> None:
-    text = "Turn right-hand,go to the 2nd door.You're there!!"
-    assert tokenize(text) == tokenize(text)
-
-
 def test_token_is_frozen() -> None:
     t = Token("a", 0, 1)
     with pytest.raises(AttributeError):
@@ -59,6 +54,23 @@ def test_token_is_frozen() -> None:
 
 
 _alphabet = st.sampled_from(list("abcXYZ019 .,;:!?'\u2019-()_\"\t\né\u00a0/") + ["2nd", "don't", "  "])
+
+
+def test_a_messy_instruction_gives_exactly_these_tokens() -> None:
+    text = "Turn right-hand,go to the 2nd door.You're there!!"
+    expected = [
+        ("Turn", 0), ("right", 5), ("-", 10), ("hand", 11), (",", 15), ("go", 16), ("to", 19), ("the", 22),
+        ("2nd", 26), ("door", 30), (".", 34), ("You're", 35), ("there", 42), ("!!", 47),
+    ]  # fmt: skip
+    assert tokenize(text) == tuple(Token(w, s, s + len(w)) for w, s in expected)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(_alphabet, max_size=20).map("".join), st.lists(_alphabet, max_size=20).map("".join))
+def test_whitespace_separates_tokenization(left: str, right: str) -> None:
+    """Text on either side of a space is tokenized on its own: no state carries across, nothing merges."""
+    shifted = tuple(Token(t.text, t.start + len(left) + 1, t.end + len(left) + 1) for t in tokenize(right))
+    assert tokenize(left + " " + right) == tokenize(left) + shifted
 
 
 @settings(max_examples=300, deadline=None)

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import subprocess
+import sys
 from collections import Counter
 from itertools import combinations
 
@@ -55,8 +59,18 @@ def test_committed_file_is_what_the_code_builds() -> None:
     assert DEFAULT_MAP_PATH.read_text(encoding="utf-8") == map_to_json(build_default_floor())
 
 
-def test_build_is_deterministic() -> None:
-    assert map_to_json(build_default_floor()) == map_to_json(build_default_floor())
+@pytest.mark.parametrize("hash_seed", ["0", "4242"])
+def test_a_fresh_process_builds_the_committed_file(hash_seed: str) -> None:
+    """Whatever the string-hash seed (set and dict order of names), a new interpreter builds the same bytes."""
+    code = (
+        "import hashlib, sys\n"
+        "from wayframe.corpus.world.default_floor import build_default_floor\n"
+        "from wayframe.corpus.world.floor import map_to_json\n"
+        "sys.stdout.write(hashlib.sha256(map_to_json(build_default_floor()).encode()).hexdigest())\n"
+    )
+    env = dict(os.environ, PYTHONHASHSEED=hash_seed)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    assert out == hashlib.sha256(DEFAULT_MAP_PATH.read_bytes()).hexdigest()
 
 
 def test_valid(g: nx.Graph) -> None:
