@@ -8,62 +8,38 @@ from typing import Any
 from rich.style import Style
 from rich.text import Text
 
-from wayframe.annotate.quiet import QuietStatic
-from wayframe.annotate.state import Editor
-from wayframe.schema.frames import Frame
-
-FRAME_COLOURS: tuple[str, ...] = (
-    "#5fafff",
-    "#5fd7ff",
-    "#87afff",
-    "#00afaf",  # GHL1..GHLZ
-    "#d787ff",
-    "#af87ff",
-    "#8787ff",
-    "#d7afff",  # GHR1..GHRZ
-    "#87d7af",  # GHSZ
-    "#ffaf5f",
-    "#ffd75f",
-    "#ff875f",
-    "#d7af00",  # EDL1..EDLZ
-    "#87d75f",
-    "#afd700",
-    "#5fd75f",
-    "#d7ff87",  # EDR1..EDRZ
-    "#ff87af",  # EDSZ
-)
-UNFRAMED = "#ff5f5f"
+from wayframe.annotate.state import Editor, Span
+from wayframe.annotate.theme import Palette, palette
+from wayframe.annotate.widgets.quiet import QuietStatic
 
 
-def frame_colour(frame: Frame | None) -> str:
-    return UNFRAMED if frame is None else FRAME_COLOURS[frame.index]
-
-
-def render_tokens(editor: Editor, *, focused: bool = True) -> Text:
+def render_tokens(editor: Editor, colours: Palette, *, focused: bool = True) -> Text:
     """Tokens with their spans, the cursor (reverse video) and the selection (underlined)."""
     text = Text()
     lo, hi = editor.selection() if editor.anchor is not None else (-1, -1)
-    span_of = {}
-    for span in editor.spans:
-        for i in range(span.start, span.end):
-            span_of[i] = span
+    span_of: dict[int, Span] = {}
+    for each in editor.spans:
+        for i in range(each.start, each.end):
+            span_of[i] = each
     suggested = editor.suggested
+    plain = colours.style("token-plain")
+    selected = Style(underline=True, bgcolor=colours["token-selection-background"])
     for i, tok in enumerate(editor.tokens):
         span = span_of.get(i)
         style = Style()
         if span is not None:
-            style += Style(color=frame_colour(span.frame), bold=not suggested, italic=suggested)
+            style += colours.frame(span.frame, bold=not suggested, italic=suggested)
         else:
-            style += Style(color="#9e9e9e")
+            style += plain
         if lo <= i < hi:
-            style += Style(underline=True, bgcolor="#3a3a5a")
+            style += selected
         if i == editor.cursor and focused:
             style += Style(reverse=True)
         text.append(tok, style)
         if span is not None and i == span.end - 1:
             label = "????" if span.frame is None else str(span.frame)
             mark = "?" if suggested else ""
-            text.append(f"[{label}{mark}]", Style(color=frame_colour(span.frame), dim=suggested, bold=True))
+            text.append(f"[{label}{mark}]", colours.frame(span.frame, dim=suggested, bold=True))
         if i < len(editor.tokens) - 1:
             text.append(" ")
     return text
@@ -85,44 +61,57 @@ def raw_differs(tokens: tuple[Any, ...]) -> bool:
 
 
 class InstructionView(QuietStatic, can_focus=True):
-    """Shows an `Editor`; the app sets `editor`/`raw`/`info` and calls `refresh_view` (attributes down)."""
+    """Shows the open instruction's `Editor`; its screen calls `show_instruction` (attributes down)."""
 
     relayout = True  # height follows the instruction's length (up to half the screen)
 
-    def __init__(self, **kwargs: object) -> None:
-        super().__init__("", **kwargs)  # type: ignore[arg-type]
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("", **kwargs)
         self.editor: Editor | None = None
+        self.tokens: tuple[Any, ...] = ()  # the instruction's Tokens (text and character offsets)
         self.raw = ""
-        self.offsets: tuple[Any, ...] = ()  # the instruction's Tokens (text and character offsets)
         self.info = ""
         self.message = ""
 
+    def show_instruction(
+        self, editor: Editor | None, *, tokens: tuple[Any, ...] = (), raw: str = "", info: str = "", message: str = ""
+    ) -> None:
+        """Show `editor` (None: nothing open), the raw text when it says more than the tokens, a line
+        about the instruction (`info`) and the last refusal or notice (`message`)."""
+        self.editor, self.tokens, self.raw, self.info, self.message = editor, tokens, raw, info, message
+        self.refresh_view()
+
     def refresh_view(self) -> None:
+        """Redraw from what was last shown, in the active theme's colours."""
+        colours = palette(self.app.theme_variables)
+        muted = colours.style("instruction-info")
         body = Text()
-        if self.editor is None:
+        editor = self.editor
+        if editor is None:
             body.append("no instruction open", Style(dim=True))
         else:
-            body.append_text(render_tokens(self.editor))
-            if raw_differs(self.offsets):
+            body.append_text(render_tokens(editor, colours))
+            if raw_differs(self.tokens):
                 body.append("\nraw: ", Style(dim=True))
-                body.append(self.raw, Style(color="#bcbcbc"))
+                body.append(self.raw, colours.style("instruction-raw"))
             body.append("\n")
-            i = self.editor.span_index_at(self.editor.cursor)
-            where = (
-                f"token {self.editor.cursor + 1}/{self.editor.n} {self.editor.tokens[self.editor.cursor]!r}"
-                if self.editor.n
-                else "no tokens"
-            )
-            if i is not None:
-                span = self.editor.spans[i]
-                frame = "no frame" if span.frame is None else f"{span.frame} = {span.frame.describe()}"
-                where += f" · in segment {i + 1} ({frame})"
-            if self.editor.anchor is not None:
-                a, b = self.editor.selection()
-                where += f" · selected {b - a} token(s)"
-            body.append(where, Style(color="#8a8a8a"))
+            body.append(_where(editor), muted)
         if self.info:
-            body.append("\n" + self.info, Style(color="#8a8a8a"))
+            body.append("\n" + self.info, muted)
         if self.message:
-            body.append("\n" + self.message, Style(color="#ffaf00", bold=True))
+            body.append("\n" + self.message, colours.style("instruction-message", bold=True))
         self.show(body)
+
+
+def _where(editor: Editor) -> str:
+    """The cursor line: `token 3/7 'second' · in segment 1 (EDL2 = ...) · selected 2 token(s)`."""
+    where = f"token {editor.cursor + 1}/{editor.n} {editor.tokens[editor.cursor]!r}" if editor.n else "no tokens"
+    i = editor.span_index_at(editor.cursor)
+    if i is not None:
+        span = editor.spans[i]
+        frame = "no frame" if span.frame is None else f"{span.frame} = {span.frame.describe()}"
+        where += f" · in segment {i + 1} ({frame})"
+    if editor.anchor is not None:
+        a, b = editor.selection()
+        where += f" · selected {b - a} token(s)"
+    return where

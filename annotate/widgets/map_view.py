@@ -13,20 +13,21 @@ from rich.style import Style
 from textual.strip import Strip
 from textual.widget import Widget
 
+from wayframe.annotate.theme import Palette, palette
 from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
 
-STYLE_OF: dict[str, Style] = {
-    "hall": Style(color="#808080"),
-    "door": Style(color="#d7af5f"),
-    "room": Style(color="#5f87af"),
-    "label": Style(color="#87afd7"),
-    "pose": Style(color="#ffff00", bold=True),
-    "route": Style(color="#5fff5f", bold=True),
-    "goal": Style(color="#ff5fff", bold=True),
-    "end": Style(color="#ff5f5f", bold=True),
-    "highlight": Style(color="#000000", bgcolor="#ff5fff", bold=True),
-}
+_MAP_PLAIN = ("hall", "door", "room", "label")
+_MAP_BOLD = ("pose", "route", "goal", "end")
+
+
+def map_styles(colours: Palette) -> dict[str, Style]:
+    """The renderer's style classes -> Rich styles in their theme colours (`map-hall`...), resolved
+    once per drawing."""
+    styles = {name: colours.style(f"map-{name}") for name in _MAP_PLAIN}
+    styles.update({name: colours.style(f"map-{name}", bold=True) for name in _MAP_BOLD})
+    styles["highlight"] = colours.style("map-highlight", bgcolor=colours["map-highlight-background"], bold=True)
+    return styles
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,13 +83,11 @@ def verdict(
     )
 
 
-VERDICT_STYLE = {
-    "ok": Style(color="#00ff87", bold=True),
-    "elsewhere": Style(color="#ffaf00", bold=True),
-    "impossible": Style(color="#ff5f5f", bold=True),
-    "nogoal": Style(color="#87d7ff", bold=True),
-    "empty": Style(color="#8a8a8a"),
-}
+def verdict_style(kind: str, colours: Palette) -> Style:
+    """The verdict line's style: its kind's theme colour (`verdict-ok`...), bold unless there is nothing to say."""
+    return colours.style(f"verdict-{kind}", bold=True if kind != "empty" else None)
+
+
 VERDICT_MARK = {"ok": "✓ ", "elsewhere": "✗ ", "impossible": "✗ ", "nogoal": "? ", "empty": "· "}
 
 
@@ -103,9 +102,11 @@ def floor_runs(
     route: tuple[str, ...],
     goal: str | None,
     highlight: str | None = None,
+    *,
+    styles: dict[str, Style],
 ) -> list[list[Run]]:
-    """The floor as (text, style) runs per line, coloured from the renderer's style grid (the
-    renderer knows nothing of Textual or Rich)."""
+    """The floor as (text, style) runs per line, coloured from the renderer's style grid by `styles`
+    (see `map_styles`; the renderer knows nothing of Textual or Rich)."""
     from wayframe.corpus.world.render import MIN_HEIGHT, MIN_WIDTH, render_map
 
     rendered = render_map(
@@ -119,38 +120,55 @@ def floor_runs(
     )
     plain = Style()
     return [
-        [(chunk, STYLE_OF.get(style, plain)) for chunk, style in rendered.runs(row)] for row in range(rendered.height)
+        [(chunk, styles.get(style, plain)) for chunk, style in rendered.runs(row)] for row in range(rendered.height)
     ]
 
 
 class MapView(Widget):
-    """The app sets `graph`, `start`, `goal`, `highlight`, `verdict` and calls `refresh_view`."""
+    """The floor of the open instruction, its route and the verdict line; its screen calls `show`
+    (attributes down) and reads `verdict` back."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self.graph: Any = None
         self.start: Pose | None = None
         self.goal: str | None = None
-        self.highlight: str | None = None
+        self.highlight: str | None = None  # the room previewed as the goal, drawn highlighted
         self.verdict: Verdict | None = None
         self._lines: list[list[Run]] = []
+
+    def show(
+        self, graph: Any, start: Pose, goal: str | None, verdict: Verdict | None, highlight: str | None = None
+    ) -> None:
+        """Draw `graph` from `start` with `verdict`'s route, the goal and a highlighted room."""
+        self.graph, self.start, self.goal, self.verdict, self.highlight = graph, start, goal, verdict, highlight
+        self.refresh_view()
 
     def on_resize(self) -> None:
         self.refresh_view()
 
     def refresh_view(self) -> None:
+        """Redraw from what was last shown, at the panel's size, in the active theme's colours."""
         width, height = self.content_size.width, self.content_size.height
         if self.graph is None or width <= 0 or height <= 0:
             self._lines = []
             self.refresh()
             return
+        colours = palette(self.app.theme_variables)
         v = self.verdict
         verdict_lines: list[list[Run]] = []
         if v is not None:
-            style = VERDICT_STYLE[v.kind]
+            style = verdict_style(v.kind, colours)
             verdict_lines = [[(chunk, style)] for chunk in textwrap.wrap(VERDICT_MARK[v.kind] + v.text, width) or [""]]
         floor = floor_runs(
-            self.graph, width, height - len(verdict_lines), self.start, v.route if v else (), self.goal, self.highlight
+            self.graph,
+            width,
+            height - len(verdict_lines),
+            self.start,
+            v.route if v else (),
+            self.goal,
+            self.highlight,
+            styles=map_styles(colours),
         )
         self._lines = floor[: max(0, height - len(verdict_lines))] + verdict_lines
         self.refresh()

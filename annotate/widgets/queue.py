@@ -8,6 +8,7 @@ option list re-measures every row on each change, which cost hundreds of millise
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from rich.segment import Segment
 from rich.style import Style
@@ -21,20 +22,44 @@ from textual.strip import Strip
 from textual.widget import Widget
 from textual.widgets import Input
 
-from wayframe.annotate.quiet import QuietStatic
+from wayframe.annotate.session import Progress
+from wayframe.annotate.theme import Palette, palette
+from wayframe.annotate.widgets.quiet import QuietStatic
 
-STATUS_MARK: dict[str, tuple[str, str]] = {
-    "to do": ("·", "#8a8a8a"),
-    "suggested": ("○", "#87afd7"),
-    "in progress": ("◐", "#ffd75f"),
-    "done": ("✓", "#00d787"),
-    "flagged": ("⚑", "#ff5f5f"),
-    "skipped": ("↷", "#af87ff"),
+STATUS_MARK: dict[str, str] = {
+    "to do": "·",
+    "suggested": "○",
+    "in progress": "◐",
+    "done": "✓",
+    "flagged": "⚑",
+    "skipped": "↷",
 }
+"""Each status's mark; its colour is the theme variable `status-<status>` (`status-to-do`...)."""
 STATUS_WORDS = {"todo": "to do", "to-do": "to do", "progress": "in progress", "draft": "in progress"}
-_ID = Style(color="#d0d0d0", bold=True)
-_TEXT = Style(color="#9e9e9e")
-_CURRENT = Style(bgcolor="#1f3a5f")
+
+
+def status_variable(status: str) -> str:
+    return f"status-{status.replace(' ', '-')}" if status in STATUS_MARK else "status-unknown"
+
+
+@dataclass(frozen=True, slots=True)
+class RowStyles:
+    """The queue row styles of one theme (resolved once per drawing, not per row)."""
+
+    marks: dict[str, Style]
+    id: Style
+    text: Style
+    current: Style
+
+    @classmethod
+    def of(cls, colours: Palette) -> RowStyles:
+        marks = {status: colours.style(status_variable(status), bold=True) for status in (*STATUS_MARK, "?")}
+        return cls(
+            marks,
+            colours.style("queue-id", bold=True),
+            colours.style("queue-text"),
+            Style(bgcolor=colours["queue-current-background"]),
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,10 +69,10 @@ class Row:
     status: str
 
 
-def matches(row: Row, query: str) -> bool:
+def matches(row: Row, text: str) -> bool:
     """A filter is a status (`done`, `todo`, `flagged`, `skipped`, `suggested`, `progress`) or a
     piece of the id or text; several words must all match."""
-    for word in query.lower().split():
+    for word in text.lower().split():
         status = STATUS_WORDS.get(word, word)
         if status in STATUS_MARK:
             if row.status != status:
@@ -57,29 +82,41 @@ def matches(row: Row, query: str) -> bool:
     return True
 
 
-def row_strip(row: Row, width: int, current: bool) -> Strip:
-    mark, colour = STATUS_MARK.get(row.status, ("?", "#ffffff"))
-    extra = _CURRENT if current else Style()
+def row_strip(row: Row, width: int, current: bool, styles: RowStyles) -> Strip:
+    mark = STATUS_MARK.get(row.status, "?")
+    extra = styles.current if current else Style()
     strip = Strip(
         [
-            Segment(f"{mark} ", Style(color=colour, bold=True) + extra),
-            Segment(f"{row.id} ", _ID + extra),
-            Segment(" ".join(row.text.split()), _TEXT + extra),
+            Segment(f"{mark} ", styles.marks[row.status if row.status in STATUS_MARK else "?"] + extra),
+            Segment(f"{row.id} ", styles.id + extra),
+            Segment(" ".join(row.text.split()), styles.text + extra),
         ]
     )
     if strip.cell_length > width:
-        return strip.crop(0, max(0, width - 1)) + Strip([Segment("…", _TEXT + extra)])
+        return strip.crop(0, max(0, width - 1)) + Strip([Segment("…", styles.text + extra)])
     return strip.extend_cell_length(width, extra)
+
+
+def progress_text(progress: Progress, colours: Palette) -> Text:
+    """Three lines that never wrap (a narrow panel cuts them with an ellipsis)."""
+    p = progress
+    t = Text(no_wrap=True, overflow="ellipsis")
+    t.append(f"{p.done} / {p.total} done\n", colours.style("progress-done", bold=True))
+    mean = "–" if p.mean_seconds is None else f"{p.mean_seconds:.1f}"
+    t.append(f"today {p.done_today} · {mean} s/instr\n")
+    t.append(f"order: {p.order}", colours.style("progress-order"))  # the filter shows in its own input
+    return t
 
 
 class QueueList(Widget):
     """The visible window of rows; the current row stays in view."""
 
-    def __init__(self, **kwargs: object) -> None:
-        super().__init__(**kwargs)  # type: ignore[arg-type]
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
         self.rows: list[Row] = []
         self.current: int | None = None
         self.top = 0
+        self._styles: tuple[Palette, RowStyles] | None = None
 
     def show(self, rows: list[Row], current: int | None, changed: int | None = None) -> None:
         """Show `rows` with `current` in view; when only row `changed` (or the current row) moved,
@@ -109,7 +146,13 @@ class QueueList(Widget):
         i = self.top + y
         if i >= len(self.rows):
             return Strip.blank(width)
-        return row_strip(self.rows[i], width, i == self.current)
+        return row_strip(self.rows[i], width, i == self.current, self._row_styles())
+
+    def _row_styles(self) -> RowStyles:
+        colours = palette(self.app.theme_variables)
+        if self._styles is None or self._styles[0] is not colours:
+            self._styles = (colours, RowStyles.of(colours))
+        return self._styles[1]
 
     def on_click(self, event: events.Click) -> None:
         i = self.top + event.y
@@ -118,7 +161,8 @@ class QueueList(Widget):
 
 
 class QueuePanel(Vertical):
-    """The app sets rows with `set_rows`/`set_row`/`set_current`/`set_progress` (attributes down)."""
+    """Its screen sets the rows with `set_rows`/`set_row`/`set_current`/`set_progress` (attributes
+    down); the annotator's filter is `filter_text`, the rows it lets through `shown_ids`."""
 
     class Picked(Message):
         """The annotator chose an instruction in the queue (a click, or enter in the filter)."""
@@ -127,22 +171,25 @@ class QueuePanel(Vertical):
             super().__init__()
             self.instruction_id = instruction_id
 
-    def __init__(self, **kwargs: object) -> None:
-        super().__init__(**kwargs)  # type: ignore[arg-type]
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
         self.rows: list[Row] = []
         self._index: dict[str, int] = {}
-        self.query = ""
+        self.filter_text = ""
         self.current: str | None = None
-        self._visible: list[Row] = []
+        self._shown: list[Row] = []
         self._positions: dict[str, int] = {}
+        self._progress: Progress | str = ""
 
     def compose(self) -> ComposeResult:
         yield QuietStatic("", id="progress")
         yield Input(placeholder="/ filter", id="filter")
         yield QueueList(id="queue-list")
 
-    def visible(self) -> list[Row]:
-        return self._visible
+    @property
+    def shown_ids(self) -> list[str]:
+        """The ids of the rows the filter lets through, in queue order."""
+        return [r.id for r in self._shown]
 
     def set_rows(self, rows: list[Row]) -> None:
         self.rows = rows
@@ -154,31 +201,40 @@ class QueuePanel(Vertical):
         if index is None or self.rows[index] == row:
             return
         self.rows[index] = row
-        if self.query:
+        if self.filter_text:
             self._rebuild()
             return
-        self._visible[index] = row  # unfiltered: the visible list is the rows, in order
+        self._shown[index] = row  # unfiltered: the shown rows are the rows, in order
         self._show(changed=index)
 
-    def set_filter(self, query: str) -> None:
-        self.query = query.strip()
+    def set_filter(self, text: str) -> None:
+        self.filter_text = text.strip()
         self._rebuild()
 
     def set_current(self, instruction_id: str | None) -> None:
         self.current = instruction_id
         self._show()
 
-    def set_progress(self, text: Text | str) -> None:
+    def set_progress(self, progress: Progress | str) -> None:
+        """The progress lines, or a note in their place (`ranking by uncertainty 25 / 300…`)."""
+        self._progress = progress
+        self.refresh_progress()
+
+    def refresh_progress(self) -> None:
+        """Redraw the progress lines in the active theme's colours."""
+        p = self._progress
+        text = p if isinstance(p, str) else progress_text(p, palette(self.app.theme_variables))
         self.query_one("#progress", QuietStatic).show(text)
 
     def _rebuild(self) -> None:
-        self._visible = [r for r in self.rows if matches(r, self.query)] if self.query else list(self.rows)
-        self._positions = {r.id: i for i, r in enumerate(self._visible)}
+        text = self.filter_text
+        self._shown = [r for r in self.rows if matches(r, text)] if text else list(self.rows)
+        self._positions = {r.id: i for i, r in enumerate(self._shown)}
         self._show()
 
     def _show(self, changed: int | None = None) -> None:
         current = self._positions.get(self.current) if self.current is not None else None
-        self.query_one(QueueList).show(self._visible, current, changed)
+        self.query_one(QueueList).show(self._shown, current, changed)
 
     def on_input_changed(self, event: Input.Changed) -> None:
         event.stop()
@@ -186,5 +242,5 @@ class QueuePanel(Vertical):
 
     def on_input_submitted(self, event: Input.Submitted) -> None:
         self.set_filter(event.value)
-        if self._visible:
-            self.post_message(self.Picked(self._visible[0].id))
+        if self._shown:
+            self.post_message(self.Picked(self._shown[0].id))

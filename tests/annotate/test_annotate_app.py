@@ -35,8 +35,8 @@ def open_app(ws: Workspace, model: StandInModel | None = None, **kw) -> Annotate
 
 
 def spans(app: AnnotateApp) -> list[tuple[int, int, str | None]]:
-    assert app.editor is not None
-    return [(s.start, s.end, None if s.frame is None else str(s.frame)) for s in app.editor.spans]
+    assert app.session.editor is not None
+    return [(s.start, s.end, None if s.frame is None else str(s.frame)) for s in app.session.editor.spans]
 
 
 @run_async
@@ -47,13 +47,13 @@ async def test_session_accept_build_undo_redo_quit_reopen(tmp_path: Path) -> Non
     app = open_app(ws, model)
     async with app.run_test(size=SIZE) as pilot:
         await settle(pilot)
-        assert app.current.id == "t1"
-        assert app.editor.suggested and spans(app) == [(0, 7, "EDL2")]
-        assert app.map_view.verdict.kind == "ok"
+        assert app.session.current.id == "t1"
+        assert app.session.editor.suggested and spans(app) == [(0, 7, "EDL2")]
+        assert app.annotation_screen.map_view.verdict.kind == "ok"
         await pilot.press("enter")  # accept the suggestion as it stands -> next unfinished
         await settle(pilot)
         assert model.learned == [("EDL2",)]  # learned online from the accepted annotation
-        assert app.current.id == "t2"
+        assert app.session.current.id == "t2"
         await pilot.press("u")  # drop the pre-applied suggestion: start from scratch
         assert spans(app) == []
         await pilot.press(*["right"] * 5)  # to "take"
@@ -63,17 +63,17 @@ async def test_session_accept_build_undo_redo_quit_reopen(tmp_path: Path) -> Non
         await pilot.press("enter")
         await pilot.pause()
         assert spans(app) == [(5, 12, "EDR1")]
-        assert app.map_view.verdict.kind == "ok"
+        assert app.annotation_screen.map_view.verdict.kind == "ok"
         await pilot.press("u")
         assert spans(app) == [(5, 12, None)]
         await pilot.press("u")
         assert spans(app) == []
         await pilot.press("ctrl+r", "ctrl+r")
         assert spans(app) == [(5, 12, "EDR1")]
-        assert not app.editor.suggested
+        assert not app.session.editor.suggested
         await pilot.press("enter")
         await settle(pilot)
-        assert app.current.id == "t3"
+        assert app.session.current.id == "t3"
         await pilot.press("q")
     assert app.compacted_on_exit
     ws.close(compact_now=False)
@@ -89,10 +89,10 @@ async def test_session_accept_build_undo_redo_quit_reopen(tmp_path: Path) -> Non
     app2 = open_app(again, StandInModel())
     async with app2.run_test(size=SIZE) as pilot:
         await settle(pilot)
-        assert app2.current.id == "t3"  # resumes where the annotator was
-        assert "2 / 3 done" in str(app2.queue.query_one("#progress").render())
+        assert app2.session.current.id == "t3"  # resumes where the annotator was
+        assert "2 / 3 done" in str(app2.annotation_screen.queue.query_one("#progress").render())
         await pilot.press("p")
-        assert app2.current.id == "t2" and spans(app2) == [(5, 12, "EDR1")]
+        assert app2.session.current.id == "t2" and spans(app2) == [(5, 12, "EDR1")]
     again.close()
 
 
@@ -102,9 +102,9 @@ async def test_frame_entry_refuses_invalid_and_completes(tmp_path: Path) -> None
     app = open_app(ws)  # no model: annotate by hand
     async with app.run_test(size=SIZE) as pilot:
         await settle(pilot)
-        assert app.editor.spans == ()
+        assert app.session.editor.spans == ()
         await pilot.press("f")
-        assert "cursor is not on a segment" in app.message
+        assert "cursor is not on a segment" in app.session.message
         await pilot.press("m", "g")  # G completes to GH
         screen = app.screen
         assert screen.entry.text == "GH"
@@ -116,8 +116,8 @@ async def test_frame_entry_refuses_invalid_and_completes(tmp_path: Path) -> None
         await pilot.press("exclamation_mark")  # cycle the action slot: G -> E (entity follows)
         assert spans(app) == [(0, 1, "EDSZ")]
         await pilot.press("enter")
-        assert "does not reach the goal" in app.message  # a first enter warns...
-        assert app.current.id == "t1"
+        assert "does not reach the goal" in app.session.message  # a first enter warns...
+        assert app.session.current.id == "t1"
     ws.close()
 
 
@@ -128,32 +128,32 @@ async def test_alternatives_flag_skip_jump_and_goal_picking(tmp_path: Path) -> N
     app = open_app(ws, StandInModel())
     async with app.run_test(size=SIZE) as pilot:
         await settle(pilot)
-        second = app.suggestions[1]
+        second = app.session.suggestions[1]
         await pilot.press("2")
         assert spans(app) == [(s.start, s.end, str(s.frame)) for s in second.segments]
-        assert app.editor.suggested and app.applied == 2
-        assert app.map_view.verdict.kind == "elsewhere"
+        assert app.session.editor.suggested and app.session.applied == 2
+        assert app.annotation_screen.map_view.verdict.kind == "elsewhere"
         await pilot.press("F")
         await pilot.press(*"wrong room")
         await pilot.press("enter")
         await settle(pilot)
         assert ws.record("t1").status == "flagged" and ws.record("t1").note == "wrong room"
-        assert app.current.id == "t2"
+        assert app.session.current.id == "t2"
         await pilot.press("S")
         assert ws.record("t2").status == "skipped"
-        assert app.current.id == "t3"
-        assert app.map_view.verdict.kind in ("nogoal", "empty")
+        assert app.session.current.id == "t3"
+        assert app.annotation_screen.map_view.verdict.kind in ("nogoal", "empty")
         await pilot.press("G")
         await pilot.press("1", "0", "1", "enter")  # type the room number, enter picks it
         await settle(pilot)
-        assert ws.goal_of(app.current) == "R101"
-        assert app.map_view.verdict.kind in ("ok", "elsewhere", "empty")
+        assert ws.goal_of(app.session.current) == "R101"
+        assert app.annotation_screen.map_view.verdict.kind in ("ok", "elsewhere", "empty")
         await pilot.press("g", *"t1", "enter")
-        assert app.current.id == "t1"
+        assert app.session.current.id == "t1"
         await pilot.press("g", *"zz", "enter")
-        assert "no instruction with id 'zz'" in app.message
+        assert "no instruction with id 'zz'" in app.session.message
         await pilot.press("slash", *"flagged", "enter")
-        assert [r.id for r in app.queue.visible()] == ["t1"]
+        assert app.annotation_screen.queue.shown_ids == ["t1"]
     ws.close()
     entries = read_journal(folder / "journals" / "ana.jsonl")
     assert [e.data["goal"] for e in entries if e.kind == "goal"] == ["R101"]
@@ -167,14 +167,16 @@ async def test_stale_suggestion_never_overwrites_an_edit(tmp_path: Path) -> None
         await settle(pilot)
         await pilot.press("n")  # t2, suggestion pre-applied
         await settle(pilot)
-        gen = app.editor.generation
+        gen = app.session.editor.generation
         await pilot.press("u", "m")
         await pilot.press("escape")  # leave the new span without a frame
-        suggestion = app.suggestions
-        app._suggestions_ready("t2", gen, suggestion)  # a late result tagged with an old generation
+        suggestion = app.session.suggestions
+        app.annotation_screen._suggestions_ready("t2", gen, suggestion)  # a late result tagged with an old generation
         assert spans(app) == [(0, 1, None)]
-        app._suggestions_ready("t1", app.editor.generation, suggestion)  # for another instruction
-        assert app.current.id == "t2" and spans(app) == [(0, 1, None)]
+        app.annotation_screen._suggestions_ready(
+            "t1", app.session.editor.generation, suggestion
+        )  # for another instruction
+        assert app.session.current.id == "t2" and spans(app) == [(0, 1, None)]
     ws.close()
 
 
@@ -184,12 +186,12 @@ async def test_uncertainty_order_puts_smallest_margin_first(tmp_path: Path) -> N
     app = open_app(ws, StandInModel(), order="uncertainty")
     async with app.run_test(size=SIZE) as pilot:
         await settle(pilot)
-        margins = app.margins
+        margins = app.session.margins
         assert set(margins) == {"t1", "t2", "t3"}
-        order = [r.id for r in app.queue.rows]
+        order = [r.id for r in app.annotation_screen.queue.rows]
         assert [margins[i] for i in order] == sorted(margins.values())
         await pilot.press("o")
-        assert [r.id for r in app.queue.rows] == ["t1", "t2", "t3"]
+        assert [r.id for r in app.annotation_screen.queue.rows] == ["t1", "t2", "t3"]
     ws.close()
     assert Workspace.open(ws.folder, "ana").view.order == "corpus"
 
@@ -214,10 +216,10 @@ async def test_queue_file_restricts_and_orders_the_queue(tmp_path: Path) -> None
     app = open_app(ws, StandInModel(), only=["t3", "t1"])
     async with app.run_test(size=SIZE) as pilot:
         await settle(pilot)
-        assert [r.id for r in app.queue.rows] == ["t3", "t1"] and app.current.id == "t3"
+        assert [r.id for r in app.annotation_screen.queue.rows] == ["t3", "t1"] and app.session.current.id == "t3"
         await pilot.press("n")
-        assert app.current.id == "t1"
-        assert "0 / 2 done" in str(app.queue.query_one("#progress").render())
+        assert app.session.current.id == "t1"
+        assert "0 / 2 done" in str(app.annotation_screen.queue.query_one("#progress").render())
     ws.close()
     with pytest.raises(WayframeError, match="'zz' is not in the workspace"):
         open_app(Workspace.open(tmp_path / "ws", "other"), only=["zz"])
@@ -251,7 +253,7 @@ async def test_command_palette_runs_compaction(tmp_path: Path) -> None:
         await pilot.pause(0.3)
         await pilot.press("enter")
         await settle(pilot)
-        assert app.message.startswith("compacted: 1 annotation rows (1 from journals)")
+        assert app.session.message.startswith("compacted: 1 annotation rows (1 from journals)")
         rows = read_table(folder / "annotations.parquet", "annotations").to_pylist()
         assert [(r["instruction_id"], r["annotator"]) for r in rows] == [("t1", "ana")]
     ws.close(compact_now=False)
@@ -261,15 +263,15 @@ async def test_command_palette_runs_compaction(tmp_path: Path) -> None:
 async def test_uncertainty_order_is_recomputed_after_learning(tmp_path: Path) -> None:
     ws = Workspace.open(make_tiny_workspace(tmp_path / "ws"), "ana")
     app = open_app(ws, StandInModel(), order="uncertainty")
-    app.RERANK_EVERY = 1
     async with app.run_test(size=SIZE) as pilot:
+        app.annotation_screen.RERANK_EVERY = 1
         await settle(pilot)
-        before = dict(app.margins)
+        before = dict(app.session.margins)
         await pilot.press("enter")  # accept: learn (the stand-in always changes) -> re-rank
         await settle(pilot)
-        assert app.suggester.version == 1
-        assert set(app.margins) == {"t2", "t3"}  # the finished t1 is no longer ranked
-        assert all(app.suggester.cached(i) is not None for i in app.margins)  # with the new weights
-        assert all(app.margins[i] == app.suggester.cached(i)[0].margin for i in app.margins)
+        assert app.session.suggester.version == 1
+        assert set(app.session.margins) == {"t2", "t3"}  # the finished t1 is no longer ranked
+        assert all(app.session.suggester.cached(i) is not None for i in app.session.margins)  # with the new weights
+        assert all(app.session.margins[i] == app.session.suggester.cached(i)[0].margin for i in app.session.margins)
         assert set(before) == {"t1", "t2", "t3"}
     ws.close()

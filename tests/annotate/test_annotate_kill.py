@@ -35,7 +35,7 @@ CHILD = textwrap.dedent(
             await settle(pilot)
             await pilot.press("u", *["right"] * 5, *["shift+right"] * 6, "m", "e", "d", "r", "1", "enter")
             await pilot.pause()
-            print("READY", app.current.id, flush=True)
+            print("READY", app.session.current.id, flush=True)
             await asyncio.sleep(600)              # killed here, mid-session
 
     asyncio.run(main())
@@ -80,9 +80,9 @@ def test_sigkill_mid_session_loses_nothing_and_reopening_resumes(tmp_path: Path)
     async def reopen() -> None:
         async with app.run_test(size=(120, 36)) as pilot:
             await settle(pilot)
-            assert app.current.id == "t2"
-            assert [(s.start, s.end, str(s.frame)) for s in app.editor.spans] == [(5, 12, "EDR1")]
-            assert not app.editor.suggested  # the late suggestion did not replace the restored draft
+            assert app.session.current.id == "t2"
+            assert [(s.start, s.end, str(s.frame)) for s in app.session.editor.spans] == [(5, 12, "EDR1")]
+            assert not app.session.editor.suggested  # the late suggestion did not replace the restored draft
             assert ws.status("t1") == "done" and ws.status("t2") == "in progress"
 
     asyncio.run(reopen())

@@ -12,7 +12,8 @@ from pathlib import Path
 
 from tests.helpers.workspace import StandInModel, make_tiny_workspace, settle
 from wayframe.annotate.app import AnnotateApp
-from wayframe.annotate.screens.dialogs import FrameScreen, GoalScreen
+from wayframe.annotate.screens.frame_entry import FrameScreen
+from wayframe.annotate.screens.goal import GoalScreen
 from wayframe.corpus.annotation.workspace import Workspace
 
 
@@ -40,13 +41,17 @@ async def test_goal_dialog_leaves_the_map_visible_and_previews_on_it(tmp_path: P
             await pilot.pause()
             assert isinstance(app.screen, GoalScreen)
             dialog = app.screen.query_one("#goal-dialog").region
-            assert not overlaps(dialog, app.map_view.region), (size, dialog, app.map_view.region)
+            assert not overlaps(dialog, app.annotation_screen.map_view.region), (
+                size,
+                dialog,
+                app.annotation_screen.map_view.region,
+            )
             await pilot.press("down")  # the second room is highlighted, the map shows it
             await pilot.pause()
-            assert app.map_view.highlight == "R102"
+            assert app.annotation_screen.map_view.highlight == "R102"
             await pilot.press("enter")
             await settle(pilot)
-            assert ws.goal_of(app.current) == "R102" and app.map_view.highlight is None
+            assert ws.goal_of(app.session.current) == "R102" and app.annotation_screen.map_view.highlight is None
         ws.close(compact_now=False)
 
 
@@ -71,7 +76,7 @@ async def test_seconds_count_from_when_the_model_is_ready_not_from_startup(tmp_p
     app = AnnotateApp(ws, model_loader=slow_loader, monotonic=lambda: clock[0], today=lambda: date(2026, 1, 5))
     async with app.run_test(size=(120, 36)) as pilot:
         await settle(pilot)
-        assert app.current.id == "t1" and app.editor.suggested
+        assert app.session.current.id == "t1" and app.session.editor.suggested
         clock[0] += 7.0
         await pilot.press("enter")
         await settle(pilot)
@@ -101,7 +106,7 @@ async def test_seconds_keep_counting_when_the_annotator_worked_before_the_model_
 
 
 def progress_lines(app: AnnotateApp) -> list[str]:
-    progress = app.queue.query_one("#progress")
+    progress = app.annotation_screen.queue.query_one("#progress")
     strips = progress.render_lines(progress.region.reset_offset)
     return ["".join(seg.text for seg in strip).rstrip() for strip in strips]
 
@@ -117,8 +122,8 @@ async def test_progress_keeps_three_whole_lines_with_a_filter_in_a_narrow_queue(
         lines = progress_lines(app)
         assert lines[0].startswith("0 / 3 done") and lines[1].startswith("today 0")
         assert lines[2] == "order: corpus", lines
-        assert app.queue.query_one("#filter").value == "todo"  # the filter shows where it is typed
-        progress = app.queue.query_one("#progress")
+        assert app.annotation_screen.queue.query_one("#filter").value == "todo"  # the filter shows where it is typed
+        progress = app.annotation_screen.queue.query_one("#progress")
         width = progress.content_size.width
         assert width < len("order: corpus · filter: todo")  # the case that wrapped
         # wrapped, the text took four lines in the three-line panel and its end was cut off unseen
@@ -135,17 +140,17 @@ async def test_refused_make_keeps_its_reason_and_opens_no_dialog(tmp_path: Path)
     app = AnnotateApp(ws, model_loader=None, monotonic=lambda: 100.0, today=lambda: date(2026, 1, 5))
     async with app.run_test(size=(120, 36)) as pilot:
         await settle(pilot)
-        assert app.current.id == "e1"
+        assert app.session.current.id == "e1"
         await pilot.press("m")
         await pilot.pause()
         assert not isinstance(app.screen, FrameScreen)
-        assert "no tokens" in app.message
+        assert "no tokens" in app.session.message
         await pilot.press("n", "v", "right", "f")  # a selection, then f: the dialog names the selection
         await pilot.pause()
         assert isinstance(app.screen, FrameScreen) and app.screen.title_text == "Frame for the selection"
         await pilot.press("e", "l", "2", "enter")
         await pilot.pause()
-        assert [(s.start, s.end, str(s.frame)) for s in app.editor.spans] == [(0, 2, "EDL2")]
+        assert [(s.start, s.end, str(s.frame)) for s in app.session.editor.spans] == [(0, 2, "EDL2")]
     ws.close(compact_now=False)
 
 
@@ -167,7 +172,7 @@ async def test_reopening_resumes_with_the_cursor_where_it_was(tmp_path: Path) ->
         await pilot.press("n", "u", "right", "right", "m", "e", "l", "1", "enter")  # t2: an edit at token 2
         await pilot.pause()
         await pilot.press(*["right"] * 4)  # then only cursor moves, to token 6
-        assert app.current.id == "t2" and app.editor.cursor == 6
+        assert app.session.current.id == "t2" and app.session.editor.cursor == 6
         assert ws.status("t1") == "to do"  # cursor moves never turn an instruction into a draft
     ws.close(compact_now=False)  # as after a kill: nothing compacted, the journal is all there is
 
@@ -181,10 +186,10 @@ async def test_reopening_resumes_with_the_cursor_where_it_was(tmp_path: Path) ->
     )
     async with app2.run_test(size=(120, 36)) as pilot:
         await settle(pilot)
-        assert app2.current.id == "t2" and app2.editor.cursor == 6
-        assert [(s.start, s.end, str(s.frame)) for s in app2.editor.spans] == [(2, 3, "EDL1")]
+        assert app2.session.current.id == "t2" and app2.session.editor.cursor == 6
+        assert [(s.start, s.end, str(s.frame)) for s in app2.session.editor.spans] == [(2, 3, "EDL1")]
         await pilot.press("p")  # another instruction opens at its own cursor, not this one's
-        assert app2.current.id == "t1" and app2.editor.cursor == 0
+        assert app2.session.current.id == "t1" and app2.session.editor.cursor == 0
     again.close(compact_now=False)
 
 

@@ -37,7 +37,7 @@ def keys(*presses: str):
         await settle(pilot)
         await pilot.wait_for_scheduled_animations()
         await pilot.pause(0.2)
-        SEEN["verdict"] = pilot.app.map_view.verdict
+        SEEN["verdict"] = pilot.app.annotation_screen.map_view.verdict
 
     return run
 
