@@ -67,6 +67,21 @@ SETS: tuple[RealSet, ...] = (
     RealSet("real-train", REAL_FOLDER / "real-train.annotations.jsonl", DATA / "real-train", 2),
 )
 EXITS = (None, "door", "L", "R")
+SET_ASIDE_REASONS = (
+    "stairs",
+    "outdoors",
+    "in_room",
+    "no_hall_action",
+    "stop_only_action",
+    "underspecified",
+    "ordinal_beyond_3",
+    "infeasible",
+    "instruction_already_drawn",
+    "text_in_dev_real",
+)
+"""The reasons a drawn sentence is set aside (docs/guidelines.md §4). The last two are not language reasons:
+the R2R instruction was drawn before, or (real-train only) the text equals or contains a dev-real instruction's
+text, which would put dev-real wording into training (R2R workers often write the same short sentence)."""
 
 
 def read_rows(path: Path) -> list[dict[str, Any]]:
@@ -76,9 +91,13 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
     rows = []
     for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
         try:
-            rows.append(json.loads(line))
+            row = json.loads(line)
         except json.JSONDecodeError as err:
             raise WayframeError(f"{path.name}:{n}: not JSON: {err.msg}") from None
+        reason = row.get("set_aside")
+        if reason and reason not in SET_ASIDE_REASONS:
+            raise WayframeError(f"{path.name}:{n}: unknown set-aside reason {reason!r}")
+        rows.append(row)
     return rows
 
 

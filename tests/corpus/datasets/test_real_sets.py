@@ -1,5 +1,6 @@
-"""The shipped real-language sets (corpus/data/dev-real, built from corpus/data/real/): valid, current,
-drawn from their own pool, kept out of the synthetic corpus, and following docs/guidelines.md."""
+"""The shipped real-language sets (corpus/data/dev-real and corpus/data/real-train, built from
+corpus/data/real/): valid, current, drawn from their own pool, kept apart from each other and out of the
+synthetic corpus, and following docs/guidelines.md."""
 
 from __future__ import annotations
 
@@ -14,8 +15,9 @@ from wayframe.corpus.datasets.dataset import load_dataset
 from wayframe.corpus.datasets.validate import validate_path
 from wayframe.corpus.world.floor import default_map, room_nodes
 
-DEV = real_sets.SETS[0]
+DEV, TRAIN = real_sets.SETS
 SHIPPED = [s for s in real_sets.SETS if s.annotations.exists()]
+MIN_USED = {"dev-real": 200, "real-train": 100}
 
 
 @pytest.fixture(scope="module")
@@ -31,13 +33,21 @@ def test_shipped_folder_validates_and_is_current(spec: real_sets.RealSet) -> Non
     assert real_sets.main(["--check", "--only", spec.name]) == 0
 
 
-def test_dev_real_counts(dev_rows: list[dict]) -> None:
-    ds = load_dataset(DEV.folder)
-    assert len(ds) >= 200
-    used = real_sets.used_rows(dev_rows)
+@pytest.mark.parametrize("spec", SHIPPED, ids=lambda s: s.name)
+def test_counts_and_every_draw_accounted_for(spec: real_sets.RealSet) -> None:
+    rows = real_sets.read_rows(spec.annotations)
+    ds = load_dataset(spec.folder)
+    assert len(ds) >= MIN_USED[spec.name]
+    used = real_sets.used_rows(rows)
     assert len(used) == len(ds)
-    assert sorted(r["draw_rank"] for r in dev_rows) == list(range(len(dev_rows)))  # every draw accounted for
-    assert all(r["set_aside"] for r in dev_rows if "text" not in r)
+    assert [i.id for i in ds.instructions] == [r["id"] for r in used]
+    assert sorted(r["draw_rank"] for r in rows) == list(range(len(rows)))  # every draw accounted for
+    assert all(r["set_aside"] for r in rows if "text" not in r)
+    assert {r["set_aside"] for r in rows if r.get("set_aside")} <= set(real_sets.SET_ASIDE_REASONS)
+
+
+def test_real_train_is_shipped() -> None:
+    assert TRAIN in SHIPPED and TRAIN.folder.exists()
 
 
 def test_rows_come_from_their_own_pool_and_are_never_shared() -> None:
@@ -51,6 +61,13 @@ def test_rows_come_from_their_own_pool_and_are_never_shared() -> None:
             assert row["path_id"] in pools[pool], (spec.name, row["path_id"])
             key = (row["path_id"], row["instruction"])
             assert seen.setdefault(key, spec.name) == spec.name, key
+    # nor any route description: no path id, instruction id or text in both shipped folders
+    shipped = {s.name: load_dataset(s.folder) for s in SHIPPED}
+    if len(shipped) == 2:
+        dev, train = shipped["dev-real"], shipped["real-train"]
+        assert not {i.giver for i in dev.instructions} & {i.giver for i in train.instructions}
+        assert not {i.id for i in dev.instructions} & {i.id for i in train.instructions}
+        assert not {i.text for i in dev.instructions} & {i.text for i in train.instructions}
 
 
 def test_draw_reproduces_when_the_source_is_present() -> None:
@@ -90,14 +107,15 @@ def test_gold_segments_obey_the_mechanical_guideline_rules(spec: real_sets.RealS
             assert s["end"] == len(text) or not (text[s["end"] - 1].isalnum() and text[s["end"]].isalnum())
 
 
-def test_start_pose_is_one_of_the_feasible_ones_and_reaches_the_goal() -> None:
+@pytest.mark.parametrize("spec", SHIPPED, ids=lambda s: s.name)
+def test_start_pose_is_one_of_the_feasible_ones_and_reaches_the_goal(spec: real_sets.RealSet) -> None:
     from wayframe.corpus.world.simulator import Simulator
 
     graph = default_map()
     sim = Simulator(graph)
     poses = real_sets.hall_poses(graph)
-    rows = {r["id"]: r for r in real_sets.used_rows(real_sets.read_rows(DEV.annotations))}
-    ds = load_dataset(DEV.folder)
+    rows = {r["id"]: r for r in real_sets.used_rows(real_sets.read_rows(spec.annotations))}
+    ds = load_dataset(spec.folder)
     for ex in ds.examples():
         inst = ex.instruction
         feasible = real_sets.feasible_starts(sim, poses, ex.frames, rows[inst.id]["exit"])
