@@ -77,7 +77,9 @@ RESULTS = pa.schema(
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """What to run. `epochs` None = each system's default. `learning_fractions` empty = no curve."""
+    """What to run. `epochs`: perceptron epochs of every system trained by the perceptron (None = its
+    default). `settings`: training settings by system name (`model.systems.settings`), over `epochs`.
+    `learning_fractions` empty = no curve."""
 
     systems: tuple[str, ...]
     partitions: tuple[str, ...] = PARTITIONS
@@ -86,21 +88,31 @@ class EvalConfig:
     epochs: int | None = None
     learning_fractions: tuple[float, ...] = ()
     learning_partition: str = "mixed"
+    settings: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
-    def check(self) -> None:
+    def system_settings(self, system: str) -> dict[str, Any]:
+        """The settings `system` is trained with: its defaults, `epochs` where it applies, `settings`."""
         from wayframe.model.systems.registry import system_spec
 
+        spec = system_spec(system)
+        given: dict[str, Any] = {"epochs": self.epochs} if "epochs" in spec.settings else {}
+        return spec.resolve(given | dict(self.settings.get(system, {})))
+
+    def check(self) -> None:
         if not self.systems:
             raise WayframeError("--systems: no system chosen")
+        for name in self.settings:
+            if name not in self.systems:
+                raise WayframeError(f"settings for {name!r}, which is not among the systems evaluated")
+        if self.epochs is not None and self.epochs < 1:
+            raise WayframeError(f"--epochs {self.epochs}: must be at least 1")
         for s in self.systems:
-            system_spec(s)
+            self.system_settings(s)
         for p in self.partitions:
             if p not in PARTITIONS:
                 raise WayframeError(f"--partitions: {p!r} is not one of {', '.join(PARTITIONS)}")
         if not self.partitions:
             raise WayframeError("--partitions: no partition chosen")
-        if self.epochs is not None and self.epochs < 1:
-            raise WayframeError(f"--epochs {self.epochs}: must be at least 1")
         for f in self.learning_fractions:
             if not 0 < f <= 1:
                 raise WayframeError(f"learning-curve fraction {f}: must be in (0, 1]")
@@ -149,9 +161,10 @@ def run_job(
     maps: Mapping[str, nx.Graph],
     *,
     seed: int = 0,
-    epochs: int | None = None,
+    settings: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
-    """Train `job.system` on the other folds (or a share of them), decode the test fold: one row each."""
+    """Train `job.system` on the other folds (or a share of them) with its training `settings`,
+    decode the test fold: one row each."""
     from wayframe.corpus.world.simulator import Simulator
     from wayframe.model.systems.registry import train_system
 
@@ -159,7 +172,7 @@ def run_job(
     test_idx = np.flatnonzero(folds == job.fold)
     train = [examples[i] for i in train_idx]
     t0 = time.perf_counter()
-    model = train_system(job.system, train, maps, seed=seed, epochs=epochs)
+    model = train_system(job.system, train, maps, seed=seed, **dict(settings or {}))
     train_seconds = time.perf_counter() - t0
     sims: dict[str, Simulator] = {}
     rows = []
@@ -228,6 +241,7 @@ class RunInfo:
     timings: dict[str, float] = field(default_factory=dict)  # "partition/system" -> train + decode seconds
     command: str = ""  # the command line that made the run, when it came from the CLI
     dataset_version_hash: str = ""  # the version manifest's content hash, when the dataset is NAME@vN
+    settings: dict[str, dict[str, Any]] = field(default_factory=dict)  # system -> training settings used
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -300,8 +314,9 @@ def evaluate(
     rows: list[dict[str, Any]] = []
     timings: dict[str, float] = {}
     runner = Parallel(n_jobs=jobs, return_as="generator_unordered")
+    settings = {s: config.system_settings(s) for s in config.systems}
     calls = (
-        delayed(_run_job_timed)(job, examples, folds[job.partition], maps, config.seed, config.epochs)
+        delayed(_run_job_timed)(job, examples, folds[job.partition], maps, config.seed, settings[job.system])
         for job in planned
     )
     for job, job_rows, seconds in runner(calls):
@@ -329,6 +344,7 @@ def evaluate(
         jobs=jobs,
         seconds=time.perf_counter() - t0,
         timings=dict(sorted(timings.items())),
+        settings=settings,
     )
     main = [r for r in rows if r["fraction"] == 1]
     curve = [r for r in rows if r["fraction"] < 1]
@@ -341,10 +357,10 @@ def _run_job_timed(
     folds: np.ndarray,
     maps: Mapping[str, nx.Graph],
     seed: int,
-    epochs: int | None,
+    settings: Mapping[str, Any],
 ) -> tuple[Job, list[dict[str, Any]], float]:
     t0 = time.perf_counter()
-    rows = run_job(job, examples, folds, maps, seed=seed, epochs=epochs)
+    rows = run_job(job, examples, folds, maps, seed=seed, settings=settings)
     return job, rows, time.perf_counter() - t0
 
 

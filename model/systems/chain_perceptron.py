@@ -18,6 +18,7 @@ from wayframe.model.decode.analysis import Analysis
 from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, tags_to_ids
 from wayframe.model.features.tokens import Vocabulary, token_features
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
+from wayframe.model.systems.settings import DEFAULT_EPOCHS
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment, segments_to_bio
 
@@ -26,8 +27,6 @@ if TYPE_CHECKING:
 
     from wayframe.corpus.datasets.dataset import Example
     from wayframe.corpus.world.simulator import Simulator
-
-DEFAULT_EPOCHS = 10
 
 
 @dataclass(frozen=True)
@@ -93,6 +92,11 @@ class ChainPerceptron:
     def system(self) -> str:
         return "perceptron-backend" if self.backend else "perceptron"
 
+    @property
+    def params(self) -> dict[str, Any]:
+        """The training settings: epochs (the seed only orders the passes and is not recorded)."""
+        return {"epochs": self.epochs}
+
     # ---- training ---------------------------------------------------------------------------
 
     @classmethod
@@ -102,13 +106,13 @@ class ChainPerceptron:
         maps: Mapping[str, nx.Graph],
         *,
         seed: int = 0,
-        epochs: int | None = None,
+        epochs: int = DEFAULT_EPOCHS,
         backend: bool = False,
         progress: Callable[[int, int], None] | None = None,
     ) -> ChainPerceptron:
         from wayframe.model.systems.pose_tables import example_pose_tables
 
-        epochs = DEFAULT_EPOCHS if epochs is None else int(epochs)
+        epochs = int(epochs)
         feats = [token_features([t.text for t in ex.instruction.tokens]) for ex in examples]
         vocabulary = Vocabulary.fit(feats)
         items = []

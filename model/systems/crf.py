@@ -20,6 +20,7 @@ import numpy as np
 from wayframe.model.decode.analysis import Analysis
 from wayframe.model.decode.chain import N_TAGS, TAG_ID, ChainScorer
 from wayframe.model.features.tokens import Vocabulary, token_features
+from wayframe.model.systems.settings import DEFAULT_C1, DEFAULT_C2, DEFAULT_MAX_ITERATIONS
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import segments_to_bio
 
@@ -29,24 +30,24 @@ if TYPE_CHECKING:
     from wayframe.corpus.datasets.dataset import Example
     from wayframe.corpus.world.simulator import Simulator
 
-DEFAULT_C2 = 1.0
-"""L2 coefficient (CRFsuite's default)."""
-DEFAULT_ITERATIONS = 100
-"""L-BFGS iterations (`--epochs` overrides)."""
+DEFAULT_ITERATIONS = DEFAULT_MAX_ITERATIONS
+"""L-BFGS iterations (`max_iterations` overrides)."""
 
 
 def train_crfsuite(
     sequences: Sequence[tuple[list[list[str]], list[str]]],
     path: str | Path,
     *,
+    c1: float = DEFAULT_C1,
     c2: float = DEFAULT_C2,
     max_iterations: int = DEFAULT_ITERATIONS,
 ) -> Path:
-    """Train CRFsuite (L-BFGS + L2) on (token feature strings, tags) pairs; writes its model file."""
+    """Train CRFsuite (L-BFGS with L1 `c1` and L2 `c2`) on (token feature strings, tags) pairs;
+    writes its model file."""
     import pycrfsuite
 
     trainer = pycrfsuite.Trainer(algorithm="lbfgs", verbose=False)
-    trainer.set_params({"c1": 0.0, "c2": float(c2), "max_iterations": int(max_iterations)})
+    trainer.set_params({"c1": float(c1), "c2": float(c2), "max_iterations": int(max_iterations)})
     for xseq, yseq in sequences:
         trainer.append(xseq, yseq)
     trainer.train(str(path))
@@ -92,7 +93,13 @@ class CRFModel:
     def __init__(self, scorer: ChainScorer, backend: bool, params: Mapping[str, Any] | None = None) -> None:
         self.scorer = scorer
         self.backend = bool(backend)
-        self.params = dict(params or {"c2": DEFAULT_C2, "max_iterations": DEFAULT_ITERATIONS})
+        # files written before c1 was a setting trained with c1 = 0
+        self._params = {"c1": DEFAULT_C1, "c2": DEFAULT_C2, "max_iterations": DEFAULT_ITERATIONS, **(params or {})}
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """c1, c2 and max_iterations of the training."""
+        return dict(self._params)
 
     @property
     def system(self) -> str:
@@ -105,18 +112,19 @@ class CRFModel:
         maps: Mapping[str, nx.Graph],
         *,
         seed: int = 0,
-        epochs: int | None = None,
         backend: bool = False,
+        c1: float = DEFAULT_C1,
         c2: float = DEFAULT_C2,
+        max_iterations: int = DEFAULT_ITERATIONS,
     ) -> CRFModel:
-        """L-BFGS is deterministic, so `seed` changes nothing; `epochs` = L-BFGS iterations."""
-        iterations = DEFAULT_ITERATIONS if epochs is None else int(epochs)
+        """L-BFGS is deterministic, so `seed` changes nothing."""
         sequences = crf_sequences(examples)
         vocabulary = Vocabulary.fit(f for f, _ in sequences)
+        c1, c2, max_iterations = float(c1), float(c2), int(max_iterations)
         with tempfile.TemporaryDirectory(prefix="wayframe-crf-") as tmp:
-            path = train_crfsuite(sequences, Path(tmp) / "model.crfsuite", c2=c2, max_iterations=iterations)
+            path = train_crfsuite(sequences, Path(tmp) / "model.crfsuite", c1=c1, c2=c2, max_iterations=max_iterations)
             scorer = scorer_from_crfsuite(path, vocabulary)
-        return cls(scorer, backend, {"c2": c2, "max_iterations": iterations})
+        return cls(scorer, backend, {"c1": c1, "c2": c2, "max_iterations": max_iterations})
 
     def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
         return self.scorer.analyses(tokens, start, sim, k, self.backend)
@@ -124,7 +132,7 @@ class CRFModel:
     def to_arrays(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         s = self.scorer
         arrays = {"state": s.state, "trans": s.trans, "start": s.start, "labels": s.labels}
-        return arrays, {"vocabulary": s.vocabulary.to_json(), "backend": self.backend, "params": self.params}
+        return arrays, {"vocabulary": s.vocabulary.to_json(), "backend": self.backend, "params": self._params}
 
     @classmethod
     def from_arrays(cls, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> CRFModel:

@@ -193,10 +193,14 @@ class Heuristic:
         maps: Mapping[str, nx.Graph] | None = None,
         *,
         seed: int = 0,
-        epochs: int | None = None,
     ) -> Heuristic:
         """Nothing to learn: the same rules whatever the data."""
         return cls()
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """No training settings."""
+        return {}
 
     def segments(self, tokens: Sequence[str]) -> tuple[Segment, ...]:
         words = [t.lower() for t in tokens]

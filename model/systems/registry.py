@@ -1,17 +1,25 @@
 """The registry of the eight systems (SPEC §6 order) and one entry point to train any of them.
 
 Classes are imported lazily so that importing the registry stays cheap (numba, CRFsuite).
+Each system names the training settings it takes (`model.systems.settings`); any other is refused.
 """
 
 from __future__ import annotations
 
 import importlib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from wayframe.model.systems.settings import (
+    CRF_SETTINGS,
+    NO_SETTINGS,
+    PERCEPTRON_SETTINGS,
+    normalized,
+    setting_problem,
+)
 from wayframe.schema.errors import WayframeError
 
 if TYPE_CHECKING:
@@ -27,7 +35,13 @@ if TYPE_CHECKING:
 class Segmenter(Protocol):
     """What every system offers (docs/architecture.md, "Models")."""
 
-    system: str
+    @property
+    def system(self) -> str: ...
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The training settings it was made with (the `SystemSpec.settings` keys)."""
+        ...
 
     def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]: ...
 
@@ -50,9 +64,27 @@ class SystemSpec:
     backend: bool
     online: bool
     description: str
+    settings: Mapping[str, int | float] = field(default_factory=lambda: NO_SETTINGS)
+    """The training settings the system takes, with their defaults."""
 
     def load(self) -> Any:
         return getattr(importlib.import_module(self.module), self.cls)
+
+    def resolve(self, given: Mapping[str, Any]) -> dict[str, int | float]:
+        """The defaults updated by `given` (None values = default); WayframeError for a setting the
+        system does not take or a value it cannot use."""
+        out = dict(self.settings)
+        for key, value in given.items():
+            if value is None:
+                continue
+            if key not in self.settings:
+                takes = f"its settings are {', '.join(self.settings)}" if self.settings else "it takes no settings"
+                raise WayframeError(f"{self.name}: setting {key!r} does not apply ({takes})")
+            problem = setting_problem(key, value)
+            if problem:
+                raise WayframeError(f"{self.name}: {key} {value!r}: {problem}")
+            out[key] = normalized(key, value)
+        return out
 
 
 SYSTEMS: dict[str, SystemSpec] = {
@@ -73,6 +105,7 @@ SYSTEMS: dict[str, SystemSpec] = {
             False,
             False,
             "linear-chain CRF over IOB2 tags (CRFsuite, L-BFGS + L2)",
+            CRF_SETTINGS,
         ),
         SystemSpec(
             "crf-backend",
@@ -81,6 +114,7 @@ SYSTEMS: dict[str, SystemSpec] = {
             True,
             False,
             "the CRF's weights, decoded only along paths feasible on the map",
+            CRF_SETTINGS,
         ),
         SystemSpec(
             "perceptron",
@@ -89,6 +123,7 @@ SYSTEMS: dict[str, SystemSpec] = {
             False,
             True,
             "the same linear chain trained with the averaged perceptron",
+            PERCEPTRON_SETTINGS,
         ),
         SystemSpec(
             "perceptron-backend",
@@ -97,6 +132,7 @@ SYSTEMS: dict[str, SystemSpec] = {
             True,
             True,
             "linear-chain perceptron with the map-aware decoder in training and prediction",
+            PERCEPTRON_SETTINGS,
         ),
         SystemSpec(
             "semimarkov",
@@ -105,6 +141,7 @@ SYSTEMS: dict[str, SystemSpec] = {
             False,
             True,
             "semi-Markov model with segment features and atomic frames (Cohen & Sarawagi 2004)",
+            PERCEPTRON_SETTINGS,
         ),
         SystemSpec(
             "fs",
@@ -113,6 +150,7 @@ SYSTEMS: dict[str, SystemSpec] = {
             False,
             True,
             "frame-segment model: segments + one Markov chain per slot (the paper's section 4)",
+            PERCEPTRON_SETTINGS,
         ),
         SystemSpec(
             "fs-backend",
@@ -121,6 +159,7 @@ SYSTEMS: dict[str, SystemSpec] = {
             True,
             True,
             "frame-segment model searching only frame sequences feasible on the map",
+            PERCEPTRON_SETTINGS,
         ),
     )
 }
@@ -140,15 +179,18 @@ def train_system(
     maps: Mapping[str, nx.Graph],
     *,
     seed: int = 0,
-    epochs: int | None = None,
     progress: Callable[[int, int], None] | None = None,
-) -> Any:
+    **settings: Any,
+) -> Segmenter:
     """Train system `name` on `examples` (maps by id, for the backend systems).
 
-    `epochs`: perceptron epochs, or CRFsuite's L-BFGS iterations for `crf*`; None = the system's
-    default. `progress(epoch, mistakes)` is called after each perceptron epoch.
+    `settings`: the system's training settings (`SystemSpec.settings`: `epochs` for the perceptron
+    systems, `c1`, `c2`, `max_iterations` for `crf*`); omitted or None = the default, any other is a
+    WayframeError. `seed` orders the perceptron's passes (CRFsuite's L-BFGS does not use it).
+    `progress(epoch, mistakes)` is called after each perceptron epoch.
     """
     spec = system_spec(name)
+    resolved = spec.resolve(settings)
     if seed < 0:  # numpy's generators refuse it with a traceback deep in training
         raise WayframeError(f"{name}: seed {seed} must be a non-negative integer")
     if name != "heuristic" and not examples:
@@ -159,15 +201,17 @@ def train_system(
             raise WayframeError(f"{name}: the examples use map(s) {', '.join(missing)} that are not given")
     cls = spec.load()
     if name == "heuristic":
-        return cls.train(examples, maps, seed=seed, epochs=epochs)
-    if name.startswith("crf"):
-        return cls.train(examples, maps, seed=seed, epochs=epochs, backend=spec.backend)
-    return cls.train(examples, maps, seed=seed, epochs=epochs, backend=spec.backend, progress=progress)
+        model: Segmenter = cls.train(examples, maps, seed=seed)
+    elif spec.online:
+        model = cls.train(examples, maps, seed=seed, backend=spec.backend, progress=progress, **resolved)
+    else:
+        model = cls.train(examples, maps, seed=seed, backend=spec.backend, **resolved)
+    return model
 
 
-def model_from_arrays(name: str, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> Any:
+def model_from_arrays(name: str, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> Segmenter:
     """Rebuild a model of system `name` (raises ValueError/KeyError/TypeError on data that do not fit)."""
-    model = system_spec(name).load().from_arrays(arrays, meta)
+    model: Segmenter = system_spec(name).load().from_arrays(arrays, meta)
     if model.system != name:
         raise ValueError(f"the data describe a {model.system} model")
     return model

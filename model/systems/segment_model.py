@@ -24,6 +24,7 @@ from wayframe.model.decode.segments import Items, decode
 from wayframe.model.features.segments import SEGMENT_FEATURE_VERSION, SegmentInputs, SegmentLayout, segment_inputs
 from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary, token_features
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
+from wayframe.model.systems.settings import DEFAULT_EPOCHS
 from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
@@ -35,7 +36,6 @@ if TYPE_CHECKING:
     from wayframe.corpus.world.simulator import Simulator
 
 N_LABELS = 1 + len(VALID_FRAMES)
-DEFAULT_EPOCHS = 10
 MAX_K = 5
 
 
@@ -111,6 +111,11 @@ class SegmentModel:
     @property
     def system(self) -> str:
         return f"{self.name}-backend" if self.backend else self.name
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The training settings: epochs (the seed only orders the passes and is not recorded)."""
+        return {"epochs": self.epochs}
 
     @property
     def dim(self) -> int:
@@ -194,14 +199,14 @@ class SegmentModel:
         maps: Mapping[str, nx.Graph],
         *,
         seed: int = 0,
-        epochs: int | None = None,
+        epochs: int = DEFAULT_EPOCHS,
         backend: bool = False,
         progress: Callable[[int, int], None] | None = None,
     ) -> SegmentModel:
         """Averaged perceptron with the same decoder as prediction (the map in the loop for a backend)."""
         from wayframe.model.systems.pose_tables import example_pose_tables
 
-        epochs = DEFAULT_EPOCHS if epochs is None else int(epochs)
+        epochs = int(epochs)
         words = [[t.text for t in ex.instruction.tokens] for ex in examples]
         feats = [token_features(w) for w in words]
         token_vocab = Vocabulary.fit(feats)

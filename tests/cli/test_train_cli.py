@@ -12,7 +12,7 @@ from wayframe.model.io.modelfile import read_model
 @pytest.mark.parametrize("system", ["heuristic", "crf-backend", "perceptron", "fs-backend"])
 def test_train_writes_a_model_and_reports(system, toy_dataset_folder, tmp_path, capsys) -> None:
     out = tmp_path / f"{system}.npz"
-    epochs = [] if system.startswith("crf") else ["--epochs", "4"]  # crf: epochs = L-BFGS iterations
+    epochs = {"heuristic": [], "crf-backend": ["--max-iterations", "50"]}.get(system, ["--epochs", "4"])
     assert main(["train", "--system", system, "--dataset", str(toy_dataset_folder), "--out", str(out), *epochs]) == 0
     text = capsys.readouterr().out
     assert f"training {system} on 60 instructions" in text
@@ -54,6 +54,15 @@ def test_same_seed_same_file_content(toy_dataset_folder, tmp_path, capsys) -> No
     [
         (["--system", "svm"], "unknown; choose one of heuristic, crf"),
         (["--system", "crf", "--epochs", "0"], "--epochs 0"),
+        (["--system", "perceptron", "--epochs", "0"], "--epochs 0: must be at least 1"),
+        (
+            ["--system", "crf", "--epochs", "5"],
+            "--epochs: does not apply to crf (settings: --c1, --c2, --max-iterations)",
+        ),
+        (["--system", "fs", "--c1", "0.5"], "--c1: does not apply to fs (settings: --epochs)"),
+        (["--system", "heuristic", "--max-iterations", "5"], "--max-iterations: does not apply to heuristic"),
+        (["--system", "crf", "--c2", "-1"], "--c2 -1.0: must not be negative"),
+        (["--system", "crf-backend", "--max-iterations", "0"], "--max-iterations 0: must be at least 1"),
         (["--system", "crf", "--out", "/nonexistent/dir/m.npz"], "does not exist"),
         (["--system", "crf", "--dataset", "/nonexistent/ds"], "no such dataset folder"),
         (["--system", "perceptron", "--seed", "-1"], "--seed -1"),

@@ -9,6 +9,8 @@ import sys
 from datetime import UTC
 from pathlib import Path
 
+from wayframe.commands.train import SETTING_OPTIONS, settings_from
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
@@ -39,8 +41,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="perceptron epochs / CRF iterations for every system (default: each system's own)",
+        help="perceptron epochs of perceptron*, semimarkov, fs* (default 10)",
     )
+    p.add_argument(
+        "--max-iterations", type=int, default=None, metavar="N", help="L-BFGS iterations of crf* (default 100)"
+    )
+    p.add_argument("--c1", type=float, default=None, metavar="X", help="L1 coefficient of crf* (default 0)")
+    p.add_argument("--c2", type=float, default=None, metavar="X", help="L2 coefficient of crf* (default 1)")
     p.add_argument(
         "--jobs", type=int, default=1, metavar="N", help="folds trained in parallel (default 1; -1 = all cores)"
     )
@@ -109,8 +116,9 @@ def command_line(args: argparse.Namespace, out: Path) -> str:
         "--seed",
         str(args.seed),
     ]
-    if args.epochs is not None:
-        parts += ["--epochs", str(args.epochs)]
+    for key, option in SETTING_OPTIONS.items():
+        if getattr(args, key, None) is not None:
+            parts += [option, str(getattr(args, key))]
     parts += ["--jobs", str(args.jobs)]
     if args.learning_curve:
         parts.append("--learning-curve")
@@ -123,10 +131,12 @@ def command_line(args: argparse.Namespace, out: Path) -> str:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from wayframe.corpus.datasets.dataset import load_dataset
-    from wayframe.model.evaluation.runs import LEARNING_FRACTIONS, EvalConfig, evaluate, plan_jobs, write_run
+    from wayframe.api import open_dataset
+    from wayframe.estimators import estimator
+    from wayframe.model.evaluation.runs import LEARNING_FRACTIONS, EvalConfig, plan_jobs
     from wayframe.model.reports.evaluation_report import main_table_text, scores, write_evaluation_report
     from wayframe.schema.errors import WayframeError
+    from wayframe.scoring import cross_validate
 
     systems = parse_systems(args.systems)
     partitions = tuple(dict.fromkeys(p.strip() for p in args.partitions.split(",") if p.strip()))
@@ -138,17 +148,23 @@ def run(args: argparse.Namespace) -> int:
         raise WayframeError(f"--out {out}: is a file, not a folder")
     if out.is_dir() and any(out.iterdir()):
         raise WayframeError(f"--out {out}: folder is not empty; choose a new one")
+    given = settings_from(args, systems)
+    chosen = []
+    for s in systems:  # each setting option applies to the chosen systems that take it
+        est = estimator(s)
+        chosen.append(est.set_params(**{k: v for k, v in given.items() if k in est.get_params()}))
+    learning = LEARNING_FRACTIONS if args.learning_curve else ()
     config = EvalConfig(
         systems,
         partitions,
         folds=args.folds,
         seed=args.seed,
         epochs=args.epochs,
-        learning_fractions=LEARNING_FRACTIONS if args.learning_curve else (),
+        learning_fractions=learning,
         learning_partition=partitions[0] if partitions else "mixed",
     )
     config.check()
-    dataset = load_dataset(args.dataset)
+    dataset = open_dataset(args.dataset)
     n_jobs = len(plan_jobs(config))
     print(
         f"evaluating {len(systems)} system(s) x {len(partitions)} partition(s) x {args.folds} folds"
@@ -162,9 +178,20 @@ def run(args: argparse.Namespace) -> int:
             bar.set_postfix_str(f"{job.partition}/{job.system}/fold {job.fold + 1}", refresh=False)
             bar.update(1)
 
-        result = evaluate(dataset, config, jobs=args.jobs, dataset_spec=args.dataset, progress=progress)
+        result = cross_validate(
+            chosen,
+            dataset,
+            partitions=partitions,
+            folds=args.folds,
+            seed=args.seed,
+            jobs=args.jobs,
+            epochs=args.epochs,
+            learning_fractions=learning,
+            progress=progress,
+            source=args.dataset,
+        )
     result = dataclasses.replace(result, info=dataclasses.replace(result.info, command=command_line(args, out)))
-    write_run(result, out)
+    result.write(out)
     md, page = write_evaluation_report(out, result.results, result.info, learning=result.learning, pairs=pairs)
     print(main_table_text(scores(result.results)))
     print(f"wrote {out / 'results.parquet'}, {md}, {page} ({result.info.seconds:.0f} s)")

@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 DEFAULT_POSE = "J6@0"
 """The default start pose: the central cross junction of the default floor (40, 25), facing east."""
@@ -45,13 +49,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    from wayframe.corpus.datasets.tokenizer import token_texts
-    from wayframe.corpus.world.floor import default_map, load_map
-    from wayframe.corpus.world.simulator import Simulator
-    from wayframe.model.io.default_model import DEFAULT_SYSTEM, default_model
-    from wayframe.model.io.modelfile import load_model
+    from wayframe.api import default_model, load_model, map_graph, start_pose, tokens_of
+    from wayframe.model.io.default_model import DEFAULT_SYSTEM
     from wayframe.schema.errors import WayframeError
-    from wayframe.schema.pose import Pose
 
     if not 1 <= args.k <= 5:
         raise WayframeError(f"-k {args.k}: must be between 1 and 5")
@@ -64,17 +64,11 @@ def run(args: argparse.Namespace) -> int:
                 f"--width {args.width} --height {args.height}: map rendering needs at least "
                 f"{MIN_WIDTH}x{MIN_HEIGHT} and at most {MAX_WIDTH}x{MAX_HEIGHT} characters"
             )
-    tokens = list(token_texts(args.text))
-    if not tokens:
-        raise WayframeError("the instruction is empty: nothing to follow")
+    tokens = tokens_of(args.text)
     if args.map is not None and args.pose is None:
         raise WayframeError(f"--map {args.map}: give the start pose with --pose NODE@HEADING")
-    graph = load_map(args.map) if args.map is not None else default_map()
-    pose = Pose.parse(args.pose or DEFAULT_POSE)
-    if pose.node not in graph:
-        raise WayframeError(f"--pose {pose}: map {graph.graph.get('name', '?')!r} has no node {pose.node!r}")
-    if graph.nodes[pose.node].get("kind") == "room":
-        raise WayframeError(f"--pose {pose}: {pose.node} is a room; start poses are on hallway nodes")
+    graph = map_graph(args.map)
+    pose = start_pose(args.pose or DEFAULT_POSE, graph, where="--pose")
     if args.model is not None:
         model = load_model(args.model)
     else:
@@ -83,9 +77,8 @@ def run(args: argparse.Namespace) -> int:
             print(message, file=sys.stderr, flush=True)
 
         model = default_model(args.system or DEFAULT_SYSTEM, on_train=say)
-    sim = Simulator(graph)
-    analyses = model.predict(tokens, pose, sim, k=args.k)
-    best = analyses[0]
+    followed = model.follow_best(tokens, pose, args.k, map=graph)
+    best = followed[0]
     print(
         f"{model.system} from {pose}" + (" (default start: central junction, facing east)" if args.pose is None else "")
     )
@@ -93,9 +86,8 @@ def run(args: argparse.Namespace) -> int:
     if not best.segments:
         print("  (none: no action found in the instruction)")
     for seg in best.segments:
-        print(f"  {seg.frame}  {' '.join(tokens[seg.start : seg.end])!r:60}  {seg.frame.describe()}")
-    result = sim.follow(pose, best.frames)
-    route = list(result.route)
+        print(f"  {seg.frame}  {best.prediction.phrase(seg)!r:60}  {seg.frame.describe()}")
+    route = list(best.route)
     if not args.no_map:
         from wayframe.corpus.world.render import render_map
 
@@ -105,26 +97,26 @@ def run(args: argparse.Namespace) -> int:
             height=args.height,
             pose=pose,
             route=route,
-            goal=result.destination if result.ok else None,
+            goal=best.destination if best.ok else None,
         )
         print("\n".join(picture.lines))
     print(f"route: {' -> '.join(route)}")
-    if result.ok:
-        print(f"destination: {_place(graph, result.destination)}")
+    if best.ok:
+        print(f"destination: {_place(graph, best.destination)}")
     else:
-        seg = best.segments[result.failed_at]
-        print(f"following fails at {result.reason} [{' '.join(tokens[seg.start : seg.end])!r}]")
+        assert best.failed_at is not None
+        seg = best.segments[best.failed_at]
+        print(f"following fails at {best.reason} [{best.prediction.phrase(seg)!r}]")
     if args.k > 1:
-        print(f"{len(analyses)} best analyses:")
-        for i, a in enumerate(analyses, 1):
-            r = sim.follow(pose, a.frames)
+        print(f"{len(followed)} best analyses:")
+        for i, r in enumerate(followed, 1):
             where = _place(graph, r.destination) if r.ok else f"fails at {r.reason}"
-            parts = " | ".join(f"{s.frame} {' '.join(tokens[s.start : s.end])!r}" for s in a.segments) or "(no action)"
-            print(f"  {i}. score {a.score:10.3f}  {parts}  -> {where}")
-    return 0 if result.ok else 1
+            parts = " | ".join(f"{s.frame} {r.prediction.phrase(s)!r}" for s in r.segments) or "(no action)"
+            print(f"  {i}. score {r.score:10.3f}  {parts}  -> {where}")
+    return 0 if best.ok else 1
 
 
-def _place(graph, node: str | None) -> str:
+def _place(graph: nx.Graph, node: str | None) -> str:
     if node is None:
         return "(none)"
     data = graph.nodes[node]

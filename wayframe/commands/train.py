@@ -28,19 +28,57 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="perceptron epochs, or L-BFGS iterations for crf* (default: the system's own)",
+        help="perceptron epochs: perceptron*, semimarkov, fs* (default 10)",
     )
+    p.add_argument(
+        "--max-iterations",
+        type=int,
+        default=None,
+        metavar="N",
+        help="L-BFGS iterations of crf* (default 100)",
+    )
+    p.add_argument("--c1", type=float, default=None, metavar="X", help="L1 coefficient of crf* (default 0)")
+    p.add_argument("--c2", type=float, default=None, metavar="X", help="L2 coefficient of crf* (default 1)")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the per-epoch shuffle (default 0)")
     p.set_defaults(run=run)
+
+
+SETTING_OPTIONS = {"epochs": "--epochs", "max_iterations": "--max-iterations", "c1": "--c1", "c2": "--c2"}
+"""Training settings (`model.systems.settings`) and the options that set them."""
+
+
+def settings_from(args: argparse.Namespace, systems: tuple[str, ...]) -> dict[str, float | int]:
+    """The setting options given, checked against `systems`: an option none of them takes, or a bad
+    value, is a one-line WayframeError naming the option."""
+    from wayframe.model.systems.registry import system_spec
+    from wayframe.model.systems.settings import setting_problem
+    from wayframe.schema.errors import WayframeError
+
+    given: dict[str, float | int] = {}
+    for key, option in SETTING_OPTIONS.items():
+        value = getattr(args, key)
+        if value is None:
+            continue
+        problem = setting_problem(key, value)
+        if problem:
+            raise WayframeError(f"{option} {value}: {problem}")
+        if not any(key in system_spec(s).settings for s in systems):
+            takes = sorted({SETTING_OPTIONS[k] for s in systems for k in system_spec(s).settings})
+            raise WayframeError(
+                f"{option}: does not apply to {', '.join(systems)}"
+                + (f" (settings: {', '.join(takes)})" if takes else " (it takes no settings)")
+            )
+        given[key] = value
+    return given
 
 
 def run(args: argparse.Namespace) -> int:
     import time
 
-    from wayframe.corpus.datasets.dataset import load_dataset
-    from wayframe.model.io.modelfile import TrainingInfo, save_model
-    from wayframe.model.systems.registry import system_spec, train_system
+    from wayframe.api import open_dataset, train
+    from wayframe.model.systems.registry import system_spec
     from wayframe.schema.errors import WayframeError
+    from wayframe.scoring import score
 
     system_spec(args.system)
     out = Path(args.out)
@@ -48,11 +86,10 @@ def run(args: argparse.Namespace) -> int:
         raise WayframeError(f"--out {out}: is a folder; give a file name, e.g. {out / (args.system + '.npz')}")
     if not out.parent.exists():
         raise WayframeError(f"--out {out}: folder {out.parent} does not exist")
-    if args.epochs is not None and args.epochs < 1:
-        raise WayframeError(f"--epochs {args.epochs}: must be at least 1")
+    settings = settings_from(args, (args.system,))
     if args.seed < 0:
         raise WayframeError(f"--seed {args.seed}: must be a non-negative integer")
-    dataset = load_dataset(args.dataset)
+    dataset = open_dataset(args.dataset)
     examples = dataset.examples()
     name = args.dataset or "bundled corpus"
     print(f"training {args.system} on {len(examples)} instructions ({name})", flush=True)
@@ -61,10 +98,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"  epoch {epoch}: {mistakes} training mistakes", file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    model = train_system(args.system, examples, dataset.maps, seed=args.seed, epochs=args.epochs, progress=progress)
+    model = train(args.system, dataset, seed=args.seed, progress=progress, source=name, **settings)
     elapsed = time.perf_counter() - t0
-    save_model(model, out, TrainingInfo.of(examples, name, dataset.content_hash()))
-    reached, exact = training_fit(model, examples, dataset.maps)
+    model.save(out)
+    reached = exact = 0
+    if examples:  # the heuristic trains on no examples
+        fit = score(model, dataset)
+        reached, exact = fit.reached, fit.segments_exact
     n = max(len(examples), 1)
     print(f"trained in {elapsed:.1f} s")
     print(
@@ -73,19 +113,3 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
     return 0
-
-
-def training_fit(model, examples, maps) -> tuple[int, int]:
-    """(instructions whose predicted frames reach the goal, instructions segmented exactly)."""
-    from wayframe.corpus.world.simulator import Simulator
-
-    sims: dict[str, Simulator] = {}
-    reached = exact = 0
-    for ex in examples:
-        inst = ex.instruction
-        sim = sims.get(inst.map_id) or sims.setdefault(inst.map_id, Simulator(maps[inst.map_id]))
-        best = model.predict(inst.words, inst.start, sim, k=1)[0]
-        exact += best.segments == tuple(sorted(ex.segments))
-        if inst.goal is not None and sim.follow(inst.start, best.frames).reaches(inst.goal):
-            reached += 1
-    return reached, exact

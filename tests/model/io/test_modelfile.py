@@ -35,7 +35,8 @@ def perceptron_file(tmp_path_factory, train_set):
 
 @pytest.mark.parametrize("system", list(SYSTEMS))
 def test_saved_model_reloads_to_identical_predictions(system: str, tmp_path, train_set) -> None:
-    model = train_system(system, train_set, MAPS, epochs=3)
+    short = {k: 3 for k in ("epochs", "max_iterations") if k in SYSTEMS[system].settings}  # quick training
+    model = train_system(system, train_set, MAPS, **short)
     path = save_model(model, tmp_path / f"{system}.npz", TrainingInfo.of(train_set, "toy", "abc"))
     loaded = read_model(path)
     again = loaded.model
