@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, tuple[float, float, float]] = {}
     models = {}
     for name in systems:
-        model, t_train, _ = _timed(lambda: train_system(name, train, dataset.maps, seed=0))
+        model, t_train, _ = _timed(lambda name=name: train_system(name, train, dataset.maps, seed=0))
         models[name] = model
 
         def predict(e, model=model):

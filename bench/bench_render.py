@@ -50,10 +50,12 @@ def main() -> None:
             render_map(g, width=width, height=height)
         cold = (time.perf_counter() - t0) / len(fresh)
         warm = per_call(
-            lambda: render_map(graph, width=width, height=height, pose=start, route=route, goal=result.destination)
+            lambda width=width, height=height: render_map(
+                graph, width=width, height=height, pose=start, route=route, goal=result.destination
+            )
         )
         lines = render_map(graph, width=width, height=height).lines
-        reference = per_call(lambda: "\n".join(lines))
+        reference = per_call(lambda lines=lines: "\n".join(lines))
         print(
             f"{width}x{height}: cold {cold * 1e3:.2f} ms, warm {warm * 1e3:.3f} ms, reference join {reference * 1e6:.1f} us; "
             f"warm/reference {warm / reference:.0f}x, cold/warm {cold / warm:.0f}x"

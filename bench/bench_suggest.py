@@ -92,7 +92,7 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
         random.Random(0).shuffle(far)
         for iid in far[: n // 2]:  # `g` jump: nothing prefetched for it
             await idle()
-            jumps.append(await timed(lambda: app.load(iid)))
+            jumps.append(await timed(lambda iid=iid: app.load(iid)))
         for _ in range(n):
 
             def accept() -> None:

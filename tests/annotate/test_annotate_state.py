@@ -223,7 +223,6 @@ OPS = st.lists(
 @given(OPS)
 def test_random_edit_sequences_keep_spans_valid_and_undo_restores(ops) -> None:
     ed = Editor(TOKENS)
-    history = [ed.spans]
     for op, k in ops:
         before = ed.spans
         try:

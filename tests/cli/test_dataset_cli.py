@@ -99,7 +99,7 @@ def test_the_new_user_story(
     # 9. adjudicate: the disagreements go to the queue the UI opens
     code, out, _ = run(capsys, "dataset", "adjudicate", "ws", "--rule", "majority")
     assert code == 0 and "to resolve:   3" in out
-    queue = [json.loads(l) for l in Path("ws/queues/adjudication.jsonl").read_text().splitlines()]
+    queue = [json.loads(line) for line in Path("ws/queues/adjudication.jsonl").read_text().splitlines()]
     assert [q["id"] for q in queue] == ["i0001", "i0003", "i0005"]
 
 

@@ -69,11 +69,11 @@ def test_backend_model_avoids_the_infeasible_reading(models, capsys) -> None:
     )
     out = capsys.readouterr().out
     assert code == 0 and "destination: room" in out
-    lines = [l for l in out.splitlines() if l.lstrip()[:2] in ("1.", "2.", "3.")]
+    lines = [line for line in out.splitlines() if line.lstrip()[:2] in ("1.", "2.", "3.")]
     assert len(lines) == 3
-    scores = [float(l.split("score")[1].split()[0]) for l in lines]
+    scores = [float(line.split("score")[1].split()[0]) for line in lines]
     assert scores == sorted(scores, reverse=True)
-    assert all("-> room" in l and "fails" not in l for l in lines)  # every alternative is feasible
+    assert all("-> room" in line and "fails" not in line for line in lines)  # every alternative is feasible
 
 
 @pytest.mark.parametrize(

@@ -17,7 +17,7 @@ def test_train_writes_a_model_and_reports(system, toy_dataset_folder, tmp_path, 
     text = capsys.readouterr().out
     assert f"training {system} on 60 instructions" in text
     assert "trained in" in text and f"wrote {out}" in text
-    line = next(l for l in text.splitlines() if l.startswith("training-set follow-through"))
+    line = next(s for s in text.splitlines() if s.startswith("training-set follow-through"))
     reached = int(line.split(":")[1].split("/")[0])
     assert 0 <= reached <= 60
     if system != "heuristic":

@@ -42,7 +42,7 @@ def transformed(g: nx.Graph, *, rotate: float = 0.0, mirror: bool = False) -> nx
     """A copy of `g` mirrored (x -> -x) and then rotated by `rotate` degrees about the origin."""
     c, s = math.cos(math.radians(rotate)), math.sin(math.radians(rotate))
     h = g.copy()
-    for n, a in h.nodes(data=True):
+    for _node, a in h.nodes(data=True):
         x, y = (-a["x"] if mirror else a["x"]), a["y"]
         a["x"], a["y"] = c * x - s * y, s * x + c * y
     return h

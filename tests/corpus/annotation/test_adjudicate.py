@@ -135,7 +135,7 @@ def test_dry_run_writes_nothing(tmp_path: Path) -> None:
     assert result.changed and (ws / "annotations.parquet").read_bytes() == before and not queue.exists()
     adjudicate_workspace(ws, rule="majority")
     assert (ws / "annotations.parquet").read_bytes() != before
-    assert [json.loads(l)["id"] for l in queue.read_text().splitlines()] == ["i0002"]
+    assert [json.loads(line)["id"] for line in queue.read_text().splitlines()] == ["i0002"]
 
 
 def test_bad_rule_and_bad_queue() -> None:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wayframe.model.features.tokens import Vocabulary, keyword_classes, token_features, word_shape
 
@@ -60,9 +62,6 @@ def test_vocabulary_min_count_and_bad_input() -> None:
     with pytest.raises(ValueError):
         Vocabulary.from_json({"a": 1})
 
-
-from hypothesis import given, settings  # noqa: E402
-from hypothesis import strategies as st
 
 _WORDS = ["left", "Right", "the", "2nd", "door", "hall", "end", ".", ",", "then", "Room", "x"]
 

@@ -25,7 +25,9 @@ def trained():
     models, mistakes = {}, {}
     for cls, b in SYSTEMS:
         log: list[int] = []
-        models[(cls, b)] = cls.train(exs, MAPS, seed=0, epochs=30, backend=b, progress=lambda e, m: log.append(m))
+        models[(cls, b)] = cls.train(
+            exs, MAPS, seed=0, epochs=30, backend=b, progress=lambda e, m, log=log: log.append(m)
+        )
         mistakes[(cls, b)] = log
     return exs, models, mistakes
 

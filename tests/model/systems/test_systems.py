@@ -27,7 +27,7 @@ def test_registry_in_spec_order() -> None:
         "fs-backend",
     ]
     assert [n for n, s in SYSTEMS.items() if s.backend] == ["crf-backend", "perceptron-backend", "fs-backend"]
-    for name, spec in SYSTEMS.items():
+    for spec in SYSTEMS.values():
         assert hasattr(spec.load(), "from_arrays")
         assert spec.online == hasattr(spec.load(), "learn")
 
