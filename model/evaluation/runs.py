@@ -27,7 +27,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from wayframe.model.evaluation.metrics import follow_through
-from wayframe.model.evaluation.partitions import PARTITIONS, assign_folds
+from wayframe.model.evaluation.partitions import PAPER_PARTITIONS, PARTITIONS, assign_folds
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
@@ -82,7 +82,7 @@ class EvalConfig:
     `learning_fractions` empty = no curve."""
 
     systems: tuple[str, ...]
-    partitions: tuple[str, ...] = PARTITIONS
+    partitions: tuple[str, ...] = PAPER_PARTITIONS
     folds: int = 4
     seed: int = 0
     epochs: int | None = None
@@ -242,6 +242,13 @@ class RunInfo:
     command: str = ""  # the command line that made the run, when it came from the CLI
     dataset_version_hash: str = ""  # the version manifest's content hash, when the dataset is NAME@vN
     settings: dict[str, dict[str, Any]] = field(default_factory=dict)  # system -> training settings used
+    # the training data's parts when it is a union (`--dataset A --dataset B`): spec, content hash, size each
+    dataset_parts: list[dict[str, Any]] = field(default_factory=list)
+    # held-out evaluation (`model.evaluation.held_out`): the test set, and the model file when one was scored
+    test_dataset: str = ""
+    test_dataset_hash: str = ""
+    test_dataset_size: int = 0
+    model_file: str = ""
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from wayframe.corpus.datasets.dataset import load_dataset
-from wayframe.model.evaluation.partitions import PARTITIONS, assign_folds, grouped_folds, mixed_folds
+from wayframe.model.evaluation.partitions import PAPER_PARTITIONS, assign_folds, grouped_folds, mixed_folds
 from wayframe.schema.errors import WayframeError
 
 
@@ -17,7 +17,7 @@ def examples():
     return load_dataset().examples()
 
 
-@pytest.mark.parametrize("kind", PARTITIONS)
+@pytest.mark.parametrize("kind", PAPER_PARTITIONS)
 def test_every_instruction_in_exactly_one_fold_and_deterministic(examples, kind):
     folds = assign_folds(examples, kind, 4, seed=0)
     assert folds.shape == (len(examples),) and set(folds.tolist()) == {0, 1, 2, 3}
