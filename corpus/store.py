@@ -79,10 +79,10 @@ def _stage(target: Path, data: bytes) -> Path:
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Replace `path` with `data` atomically; on any failure the old file (if any) is untouched."""
-    atomic_write_files({path: data})
+    atomic_write_files({Path(path): data})
 
 
-def atomic_write_files(files: Mapping[str | os.PathLike[str], bytes]) -> None:
+def atomic_write_files(files: Mapping[Path, bytes]) -> None:
     """Replace several files together: every one is written and fsynced to a temporary file first,
     and only then are they all renamed into place. A failure while writing (a full disk, a bad
     folder) leaves every old file untouched (and re-raises); only a crash during the final renames,

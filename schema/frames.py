@@ -69,7 +69,8 @@ class Frame:
         return frame
 
     def slot(self, name: str) -> str:
-        return getattr(self, name)
+        value: str = getattr(self, name)
+        return value
 
     @property
     def index(self) -> int:
@@ -91,7 +92,7 @@ class Frame:
 
 
 def _why_invalid(s: str) -> str:
-    a, e, side, o = s
+    a, e, side, o = tuple(s)
     if a not in ACTIONS:
         return f"action {a!r} must be G or E"
     if e not in ENTITIES:

@@ -241,7 +241,7 @@ def follow_problems(ds: Dataset, where: str = "annotations", rows: Sequence[int]
                 continue
         if result.failed_at is not None:
             problems.append(Problem(at, f"gold frames {shown} are not follow-able: {result.reason}"))
-        elif result.destination != inst.goal:
+        elif result.destination is not None and result.destination != inst.goal:  # followed: a destination
             reached = _room(graph, result.destination)
             problems.append(
                 Problem(

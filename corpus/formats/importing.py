@@ -27,6 +27,7 @@ from wayframe.schema.errors import Problem, ValidationError, WayframeError
 
 if TYPE_CHECKING:  # kept light: `wayframe --help` imports this module for the choices of `corpus import`
     import networkx as nx
+    import pyarrow as pa
 
     from wayframe.corpus.formats.jsonl import Record, Rejected
 
@@ -280,7 +281,8 @@ class _Staged:
 
         from wayframe.corpus.datasets.dataset import annotations_to_table, instructions_to_table
 
-        for name, convert in zip(self.NAMES, (instructions_to_table, annotations_to_table)):
+        converters: tuple[Callable[[Any], pa.Table], ...] = (instructions_to_table, annotations_to_table)
+        for name, convert in zip(self.NAMES, converters):
             rows = self.rows[name]
             if not rows:
                 continue
@@ -345,7 +347,8 @@ def _create_workspace(ws: Path, staged: _Staged, maps: dict[str, nx.Graph]) -> N
     from wayframe.corpus.world.floor import save_map
 
     with atomic_folder(ws) as build:
-        for name, empty in zip(staged.NAMES, (instructions_to_table, annotations_to_table)):
+        converters: tuple[Callable[[Any], pa.Table], ...] = (instructions_to_table, annotations_to_table)
+        for name, empty in zip(staged.NAMES, converters):
             if staged.path(name).exists():
                 _concatenate(build / f"{name}.parquet", [staged.path(name)], name, staged.size)
             else:

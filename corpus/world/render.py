@@ -187,7 +187,8 @@ def render_map(
         cell = layer.cells[pose.node]
         if graph.nodes[pose.node].get("kind") == "room":
             door = next((m for m in graph[pose.node] if graph.nodes[m].get("kind") == "door"), None)
-            between = [(r, c) for r, c in layer.edge_cells.get((door, pose.node), []) if styles[r][c] not in ("l", "g")]
+            cells = layer.edge_cells.get((door, pose.node), []) if door is not None else []
+            between = [(r, c) for r, c in cells if styles[r][c] not in ("l", "g")]
             if between:
                 cell = between[len(between) // 2]
             else:

@@ -226,7 +226,7 @@ class Simulator:
             edge = (edge[1], arrival.next)
         end = nodes[-1]
         ahead = _straightest(self._geo[end.node].doorways, end.travel, AHEAD_LIMIT, exclude=None)
-        door = Door("S", end.node, ahead[0], ahead[1]) if ahead not in (None, "tie") else None
+        door = Door("S", end.node, ahead[0], ahead[1]) if isinstance(ahead, tuple) else None  # not None, not "tie"
         return Walk(pose, tuple(nodes), door, stop)
 
     def _arrive(self, prev: str, cur: str) -> _Arrival:
