@@ -177,7 +177,7 @@ def run_job(
     sims: dict[str, Simulator] = {}
     rows = []
     for i in test_idx:
-        ex = examples[i]
+        ex = examples[int(i)]
         inst = ex.instruction
         sim = sims.get(inst.map_id) or sims.setdefault(inst.map_id, Simulator(maps[inst.map_id]))
         t0 = time.perf_counter()
@@ -291,7 +291,8 @@ def _dataset_version_hash(spec: str | None) -> str:
     matched to its version by hash as well as by name."""
     from wayframe.corpus.datasets.versions import version_info
 
-    return str(version_info(spec)["content_hash"]) if _dataset_version(spec) else ""
+    version = _dataset_version(spec)
+    return str(version_info(version)["content_hash"]) if version else ""
 
 
 def evaluate(

@@ -11,9 +11,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy import stats
 
 from wayframe.schema.errors import WayframeError
+
+Outcomes = Sequence[bool] | npt.NDArray[np.bool_]
+"""Per-instruction success of one system, as a list or a boolean array."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,14 +36,14 @@ class PairedTest:
         return self.t_p < alpha
 
 
-def _pair(a: Sequence[bool], b: Sequence[bool]) -> tuple[np.ndarray, np.ndarray]:
+def _pair(a: Outcomes, b: Outcomes) -> tuple[np.ndarray, np.ndarray]:
     x, y = np.asarray(a, dtype=bool), np.asarray(b, dtype=bool)
     if x.shape != y.shape or x.ndim != 1:
         raise WayframeError(f"paired test: outcome vectors differ in length ({x.size} vs {y.size})")
     return x, y
 
 
-def paired_t(a: Sequence[bool], b: Sequence[bool]) -> tuple[float, float]:
+def paired_t(a: Outcomes, b: Outcomes) -> tuple[float, float]:
     """(t, two-sided p) of the paired t-test on success; (0, 1) when the differences are all zero."""
     x, y = _pair(a, b)
     d = x.astype(float) - y.astype(float)
@@ -51,7 +55,7 @@ def paired_t(a: Sequence[bool], b: Sequence[bool]) -> tuple[float, float]:
     return float(res.statistic), float(res.pvalue)
 
 
-def mcnemar_exact(a: Sequence[bool], b: Sequence[bool]) -> float:
+def mcnemar_exact(a: Outcomes, b: Outcomes) -> float:
     """Two-sided exact McNemar p-value: binomial test of a-only successes among discordant pairs."""
     x, y = _pair(a, b)
     a_only, b_only = int(np.sum(x & ~y)), int(np.sum(~x & y))
@@ -60,7 +64,7 @@ def mcnemar_exact(a: Sequence[bool], b: Sequence[bool]) -> float:
     return float(stats.binomtest(a_only, a_only + b_only, 0.5).pvalue)
 
 
-def compare(a: Sequence[bool], b: Sequence[bool]) -> PairedTest:
+def compare(a: Outcomes, b: Outcomes) -> PairedTest:
     """Both tests on two systems' per-instruction success, aligned by instruction."""
     x, y = _pair(a, b)
     t, p = paired_t(x, y)

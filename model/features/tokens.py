@@ -312,8 +312,8 @@ class Vocabulary:
             ext(pad[i + 3].kw_next)
             near = masks[i] | masks[i + 1] | masks[i + 2] | masks[i + 4] | masks[i + 5] | masks[i + 6]
             if near:
-                v = kwin_ids.get(near)
-                ext(self._kwin_id(near) if v is None else v)
+                window = kwin_ids.get(near)
+                ext(self._kwin_id(near) if window is None else window)
             if i == 0:
                 app(bos)
             if i == n - 1:

@@ -38,6 +38,6 @@ def confusion(rows: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, list[str]]
     labels = [str(f) for f in VALID_FRAMES if str(f) in seen] + [NONE]
     index = {lab: i for i, lab in enumerate(labels)}
     matrix = np.zeros((len(labels), len(labels)), dtype=np.int64)
-    for g, p in pairs:
-        matrix[index[g], index[p]] += 1
+    for gold_frame, pred_frame in pairs:
+        matrix[index[gold_frame], index[pred_frame]] += 1
     return matrix, labels

@@ -339,8 +339,8 @@ def run_adjudicate(args: argparse.Namespace) -> int:
     )
     print(f"  to resolve:   {len(result.disagreements)}" + ("" if args.dry_run else f" -> {queue}"))
     print(f"  gold flags changed: {result.changed}" + (" (dry run: nothing written)" if args.dry_run else ""))
-    for d in result.disagreements[:10]:
-        print(f"    {d.instruction_id}: {d.reason}")
+    for dis in result.disagreements[:10]:
+        print(f"    {dis.instruction_id}: {dis.reason}")
     if len(result.disagreements) > 10:
         print(f"    ... and {len(result.disagreements) - 10} more in the queue")
     return 0
