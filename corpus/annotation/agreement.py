@@ -12,16 +12,26 @@ Measures (per annotator pair and pooled over all pairs):
   predicted (the F1 is symmetric);
 - token-level Cohen's kappa over IOB2 tags (sklearn), and Fleiss' kappa over every annotator of an
   instruction when some instruction has more than two;
+- Krippendorff's alpha (the `krippendorff` package, nominal), per pair and over every annotator:
+  per token (its IOB2 tag is the value) and per frame slot (the action, entity, side or ordinal of
+  the frame of the segment covering the token; `O` outside every segment); units with a single
+  rating drop out, as alpha prescribes, so instructions with three annotators count all three;
 - frame confusion: each segment of `a` is paired with the segment of `b` it overlaps most (ties:
   the same frame first, then the earlier one; `-` when it overlaps none; segments of `b` that no segment of `a` overlaps appear as `- -> frame`);
 - destination agreement: both annotations, followed on the map from the start pose, end at the same
   node (two failures count as agreeing on "nowhere"), and the share where both reach the goal.
+
+Imported corpus gold is not an annotator: `imported_annotators` names the bundled corpora's gold
+annotators (`synth`, `real-gold`) and, in a workspace, every annotator with gold rows but no
+journal (gold that came in with `corpus import` or the dataset the workspace was made from).
+The CLI leaves them out unless asked (`--include-imported`), and then labels them.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+import os
+from collections.abc import Collection, Iterable, Mapping
+from dataclasses import dataclass, field, replace
 from itertools import combinations
 
 import numpy as np
@@ -29,13 +39,45 @@ import pandas as pd
 import pyarrow as pa
 
 from wayframe.corpus.datasets.columns import FINISHED, annotation_rows, destinations
-from wayframe.schema.frames import VALID_FRAMES
+from wayframe.schema.frames import FILLERS, SLOTS, VALID_FRAMES
 from wayframe.schema.segments import TAGS
 
 NONE = "-"
 """The confusion-matrix label for 'no segment there'."""
 
 _FRAME_CODE = {str(f): i for i, f in enumerate(VALID_FRAMES)}
+BUNDLED_GOLD = ("synth", "real-gold")
+"""The gold annotators of the bundled corpora (the synthesizer; the hand gold of dev-real, real-train)."""
+ALPHA_KINDS = ("token", *SLOTS)
+"""What Krippendorff's alpha is measured on: the IOB2 tag, then each frame slot."""
+_OUTSIDE_SLOT = 99  # the slot value of a token outside every segment
+
+
+def _slot_table(slot: str) -> np.ndarray:
+    """Tag code -> the value of `slot` in the tag's frame (`_OUTSIDE_SLOT` for O)."""
+    table = np.full(len(TAGS), _OUTSIDE_SLOT, dtype=np.int64)
+    k = SLOTS.index(slot)
+    for f, frame in enumerate(VALID_FRAMES):
+        value = FILLERS[slot].index(str(frame)[k])
+        table[1 + 2 * f] = table[2 + 2 * f] = value
+    return table
+
+
+_SLOT_TABLES = {slot: _slot_table(slot) for slot in SLOTS}
+
+
+def imported_annotators(folder: str | os.PathLike[str], annotations: pa.Table) -> frozenset[str]:
+    """Annotators whose rows are imported corpus gold rather than someone's work here (module doc)."""
+    from pathlib import Path
+
+    names = set(annotations.column("annotator").unique().to_pylist())
+    found = {n for n in BUNDLED_GOLD if n in names}
+    journals = Path(folder) / "journals"
+    if journals.is_dir():
+        with_journal = {p.stem for p in journals.glob("*.jsonl")}
+        gold = annotations.filter(annotations.column("gold"))
+        found |= set(gold.column("annotator").unique().to_pylist()) - with_journal - {"adjudicator"}
+    return frozenset(found)
 
 
 # ----------------------------------------------------------------------------- table helpers
@@ -99,6 +141,28 @@ def cohen_kappa(a: np.ndarray, b: np.ndarray) -> float:
     return float(cohen_kappa_score(a, b))
 
 
+def nominal_alpha(unit: np.ndarray, value: np.ndarray) -> float:
+    """Krippendorff's alpha (nominal) of ratings given as parallel arrays: the unit each rating is
+    of and its value. 1.0 when every rating has one and the same value (no disagreement is
+    possible, the package refuses that case); NaN without a unit rated twice."""
+    import krippendorff
+
+    unit = np.asarray(unit, dtype=np.int64)
+    value = np.asarray(value, dtype=np.int64)
+    if len(unit) == 0:
+        return float("nan")
+    units, u = np.unique(unit, return_inverse=True)
+    values, v = np.unique(value, return_inverse=True)
+    counts = np.bincount(u * len(values) + v, minlength=len(units) * len(values)).reshape(len(units), len(values))
+    counts = counts[counts.sum(axis=1) >= 2]
+    if len(counts) == 0:
+        return float("nan")
+    counts = counts[:, counts.sum(axis=0) > 0]
+    if counts.shape[1] < 2:
+        return 1.0
+    return float(krippendorff.alpha(value_counts=counts.astype(np.float64), level_of_measurement="nominal"))
+
+
 def _f1(p_hits: int, p_total: int, r_hits: int, r_total: int) -> float:
     p = p_hits / p_total if p_total else 1.0
     r = r_hits / r_total if r_total else 1.0
@@ -123,6 +187,7 @@ class PairAgreement:
     same_destination: int
     both_reach_goal: int
     with_goal: int  # shared instructions that have a goal
+    alpha: float = float("nan")  # Krippendorff's alpha over the tokens' IOB2 tags
 
     @property
     def exact_f1(self) -> float:
@@ -149,6 +214,12 @@ class AgreementReport:
     annotators: tuple[str, ...]
     multi_annotated: int  # instructions finished by two or more annotators
     counts: dict[str, int] = field(default_factory=dict)  # finished annotations per annotator
+    alpha: dict[str, float] = field(default_factory=dict)  # ALPHA_KINDS -> alpha over every annotator
+    imported: frozenset[str] = frozenset()  # annotators that are imported corpus gold (labelled)
+
+    def label(self, name: str) -> str:
+        """An annotator's name as reports print it: imported gold is marked."""
+        return f"{name} (imported)" if name in self.imported else name
 
     def to_dict(self) -> dict:
         def pair(p: PairAgreement) -> dict:
@@ -160,6 +231,7 @@ class AgreementReport:
                 "exact_f1": p.exact_f1,
                 "overlap_f1": p.overlap_f1,
                 "kappa": p.kappa,
+                "alpha": p.alpha,
                 "destination_agreement": p.destination_agreement,
                 "both_reach_goal": p.both_reach_goal,
                 "with_goal": p.with_goal,
@@ -176,6 +248,8 @@ class AgreementReport:
             "pairs": [pair(p) for p in self.pairs],
             "overall": pair(self.overall) if self.overall else None,
             "fleiss_kappa": self.fleiss,
+            "krippendorff_alpha": dict(self.alpha),
+            "imported": sorted(self.imported),
             "fleiss_instructions": self.fleiss_instructions,
             "confusion": {r: {c: int(v) for c, v in conf.loc[r].items() if v} for r in conf.index},
         }
@@ -187,9 +261,11 @@ def agreement(
     maps: Mapping[str, object] | None = None,
     *,
     statuses: Iterable[str] = FINISHED,
+    imported: Collection[str] = (),
 ) -> AgreementReport:
     """Agreement among the annotators of the instructions finished by two or more of them.
-    `maps` (map id -> graph) enables destination agreement; without it those counts are zero."""
+    `maps` (map id -> graph) enables destination agreement; without it those counts are zero.
+    `imported` names annotators that are imported gold (they take part; reports label them)."""
     rows, segs = annotation_rows(instructions, annotations, statuses=statuses)
     rows = rows[rows["n_tokens"].notna()]
     # one judgement per (instruction, annotator): the last row wins if a table holds duplicates
@@ -202,7 +278,17 @@ def agreement(
     labels = [NONE] + [str(f) for f in VALID_FRAMES]
     confusion = pd.DataFrame(0, index=labels, columns=labels, dtype=np.int64)
     if rows.empty:
-        return AgreementReport((), None, None, 0, confusion, annotators, 0, {str(k): int(v) for k, v in counts.items()})
+        return AgreementReport(
+            (),
+            None,
+            None,
+            0,
+            confusion,
+            annotators,
+            0,
+            {str(k): int(v) for k, v in counts.items()},
+            imported=frozenset(imported) & set(annotators),
+        )
 
     if maps:
         rows["destination"] = destinations(rows, maps).to_numpy()
@@ -257,12 +343,16 @@ def agreement(
                 overlap_hits_b=int(same_frame["idb"].nunique()),
                 tokens=len(ta),
                 kappa=cohen_kappa(ta, tb),
+                alpha=nominal_alpha(np.concatenate([np.arange(len(ta))] * 2), np.concatenate([ta, tb])),
                 same_destination=int(same_dest.sum()) if maps else 0,
                 both_reach_goal=int(reach.sum()) if maps else 0,
                 with_goal=int(goal.sum()),
             )
         )
+    alphas = _alphas(rows, codes)
     overall = _pool(pairs, np.concatenate(pooled_a), np.concatenate(pooled_b)) if pairs else None
+    if overall is not None:
+        overall = replace(overall, alpha=alphas["token"])
     fleiss, fleiss_n = _fleiss(rows, codes)
     return AgreementReport(
         tuple(pairs),
@@ -273,7 +363,30 @@ def agreement(
         annotators,
         int(rows["instruction_id"].nunique()),
         {str(k): int(v) for k, v in counts.items()},
+        alphas,
+        frozenset(imported) & set(annotators),
     )
+
+
+def _token_units(rows: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """For every token of every row: its unit (the instruction's token, shared by its annotators)
+    and its position in the tag codes."""
+    inst_code = pd.factorize(rows["instruction_id"])[0]
+    n = rows["n_tokens"].to_numpy(dtype=np.int64)
+    inst_tokens = np.zeros(inst_code.max() + 1, dtype=np.int64)
+    inst_tokens[inst_code] = n
+    inst_off = np.concatenate([[0], np.cumsum(inst_tokens)[:-1]])
+    return _ranges(inst_off[inst_code], n), _ranges(rows["offset"].to_numpy(), n)
+
+
+def _alphas(rows: pd.DataFrame, codes: np.ndarray) -> dict[str, float]:
+    """Krippendorff's alpha over every annotator: per token (IOB2 tag) and per frame slot."""
+    unit, where = _token_units(rows)
+    tags = codes[where].astype(np.int64)
+    out = {"token": nominal_alpha(unit, tags)}
+    for slot in SLOTS:
+        out[slot] = nominal_alpha(unit, _SLOT_TABLES[slot][tags])
+    return out
 
 
 def _confuse(confusion: pd.DataFrame, sa: pd.DataFrame, sb: pd.DataFrame) -> None:
