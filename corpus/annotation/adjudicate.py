@@ -8,7 +8,9 @@ Per instruction with two or more finished (`done`) annotations:
 - the winner must be follow-able (its frames reach the goal); then it becomes gold (the first of
   its annotators by name) and every other annotation of the instruction stops being gold.
 Everything else goes to the adjudication queue, and loses any gold it had (an undecided
-instruction is not training data). Instructions annotated once are left as they are.
+instruction is not training data). Instructions annotated once are left as they are. An
+instruction the adjudicator rejected (status `rejected`, the reason in its note; the UI's reject
+key) is settled as unusable: no gold on any of its rows, and no queue entry.
 
 The queue is `WORKSPACE/queues/adjudication.jsonl`, one JSON object per instruction to resolve, in
 id order (the format is fixed in docs/architecture.md, "Workspace"):
@@ -34,7 +36,7 @@ import pandas as pd
 import pyarrow as pa
 
 from wayframe.corpus.annotation.locks import compact_lock
-from wayframe.corpus.annotation.workspace import compact
+from wayframe.corpus.annotation.workspace import REJECTED, compact
 from wayframe.corpus.datasets.columns import annotation_rows, destinations, join_groups
 from wayframe.corpus.datasets.folder import folder_maps
 from wayframe.corpus.store import atomic_write_files, read_table, table_to_bytes
@@ -70,6 +72,7 @@ class Adjudication:
     annotations: pa.Table  # the annotations table with the gold flags decided
     changed: int  # rows whose gold flag changed
     considered: int  # instructions with two or more finished annotations
+    rejected: tuple[str, ...] = ()  # instructions the adjudicator rejected (no gold, not queued)
 
 
 def adjudicate(
@@ -84,14 +87,16 @@ def adjudicate(
     Column-wise: one row per instruction and condition arrays, no per-instruction DataFrame work."""
     if rule not in RULES:
         raise WayframeError(f"adjudication rule {rule!r}: choose one of {', '.join(RULES)}")
+    rejected = _rejected_by(annotations, adjudicator)
     rows, _ = annotation_rows(instructions, annotations)
-    rows = rows[rows["n_tokens"].notna()]
+    rows = rows[rows["n_tokens"].notna() & ~rows["instruction_id"].isin(rejected)]
     is_adj = (rows["annotator"] == adjudicator).to_numpy()
     n_voters = rows[~is_adj].groupby("instruction_id")["annotator"].size()
     considered = set(n_voters.index[n_voters.to_numpy() >= 2]) | set(rows.loc[is_adj, "instruction_id"])
     rows = rows[rows["instruction_id"].isin(considered)].reset_index(drop=True)
     if rows.empty:
-        return Adjudication(rule, (), (), annotations, 0, 0)
+        table, changed = _with_gold(annotations, rows, [], rejected)
+        return Adjudication(rule, (), (), table, changed, 0, tuple(sorted(rejected)))
     rows["destination"] = destinations(rows, maps).to_numpy()
     rows["reaches"] = rows["goal"].notna().to_numpy() & (rows["destination"].to_numpy() == rows["goal"].to_numpy())
     is_adj = (rows["annotator"] == adjudicator).to_numpy()
@@ -145,8 +150,20 @@ def adjudicate(
     disagreements = _queue(
         rows[rows["instruction_id"].isin(set(ids[queued]))], dict(zip(ids[queued], reason[queued])), rule
     )
-    table, changed = _with_gold(annotations, rows, decisions, considered)
-    return Adjudication(rule, tuple(decisions), tuple(disagreements), table, changed, len(considered))
+    table, changed = _with_gold(annotations, rows, decisions, considered | rejected)
+    return Adjudication(
+        rule, tuple(decisions), tuple(disagreements), table, changed, len(considered), tuple(sorted(rejected))
+    )
+
+
+def _rejected_by(annotations: pa.Table, adjudicator: str) -> set[str]:
+    """Instructions whose adjudicator row has status `rejected`."""
+    import pyarrow.compute as pc
+
+    mask = pc.and_(
+        pc.equal(annotations.column("annotator"), adjudicator), pc.equal(annotations.column("status"), REJECTED)
+    )
+    return set(annotations.filter(mask).column("instruction_id").to_pylist())
 
 
 def _queue(rows: pd.DataFrame, reasons: dict[str, str], rule: str) -> list[Disagreement]:

@@ -52,8 +52,10 @@ from wayframe.schema.tables import ANNOTATIONS
 JOURNAL_VERSION = 1
 DEFAULT_WORKSPACE = "workspace"
 """`wayframe annotate` without a folder opens `./workspace` (created from the bundled corpus)."""
-KINDS = ("open", "order", "draft", "annotation", "goal")
+KINDS = ("open", "order", "draft", "annotation", "goal", "reject")
 FINAL_STATUSES = ("done", "flagged", "skipped")
+REJECTED = "rejected"
+"""The status of a `reject` entry's row: the instruction is unusable (the reason is its note)."""
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 
@@ -290,6 +292,12 @@ def view_of(entries: list[Entry], where: str = "journal") -> JournalView:
                 float(d.get("seconds", 0.0)),
                 str(d.get("source", "edited")),
             )
+            drafts.pop(e.instruction, None)
+        elif e.kind == "reject":
+            reason = str(d.get("reason", "")).strip()
+            if not reason:
+                raise WayframeError(f"{place}: a reject entry needs a reason")
+            records[e.instruction] = Record(e.instruction, REJECTED, (), reason, e.time, 0.0, "rejected")
             drafts.pop(e.instruction, None)
     return JournalView(records, drafts, goals, position, order, cursor)
 
@@ -598,6 +606,15 @@ class Workspace:
             seconds=round(float(seconds), 3),
             source=source,
         )
+        return self.view.records[instruction_id]
+
+    def reject(self, instruction_id: str, reason: str) -> Record:
+        """Record that the instruction is unusable (a `reject` entry; its row gets status
+        `rejected` with `reason` as its note): adjudication then neither makes gold of it nor queues it."""
+        reason = " ".join(reason.split())
+        if not reason:
+            raise WayframeError(f"{instruction_id}: a reject needs a reason")
+        self._append("reject", instruction_id, reason=reason)
         return self.view.records[instruction_id]
 
     def pick_goal(self, instruction_id: str, goal: str) -> None:
