@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterator, Mapping
@@ -53,12 +54,63 @@ def _umask() -> int:
     return mask
 
 
+def staging_prefix(name: str) -> str:
+    """The prefix of a staging file or folder for `name`: hidden, and carrying the writer's process
+    id so that `clean_stale_staging` can tell a killed writer's leftovers from a live one's."""
+    return f".{name}.{os.getpid()}."
+
+
+_STAGING_PID = re.compile(r"^\.(?:.*?)\.(\d+)\.[^.]*(?:\.tmp|\.old)?$")
+
+
+def _writer_alive(name: str) -> bool:
+    m = _STAGING_PID.match(name)
+    if m is None:
+        return True  # not ours to judge: never removed
+    pid = int(m[1])
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    return True
+
+
+def clean_stale_staging(folder: str | os.PathLike[str]) -> list[Path]:
+    """Remove the staging files and folders (`.NAME.<pid>.*.tmp`, `.import.<pid>.*`) that a killed
+    writer left in `folder`: those whose process is gone. Returns what was removed."""
+    removed: list[Path] = []
+    base = Path(folder)
+    try:
+        entries = list(base.iterdir())
+    except OSError:
+        return removed
+    for p in entries:
+        # `.old` folders are left alone: after a kill mid-swap one may hold the only copy
+        if not p.name.startswith(".") or not (p.name.endswith(".tmp") or p.name.startswith(".import.")):
+            continue
+        if _writer_alive(p.name):
+            continue
+        try:
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            else:
+                p.unlink()
+        except OSError:
+            continue
+        removed.append(p)
+    return removed
+
+
 def _stage(target: Path, data: bytes) -> Path:
     """`data` in a fsynced temporary file beside `target`, with the permissions `target` will have."""
     folder = target.parent
     if not folder.is_dir():
         raise WayframeError(f"{target}: cannot write, folder {folder} does not exist")
-    fd, tmp_name = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
+    fd, tmp_name = tempfile.mkstemp(dir=folder, prefix=staging_prefix(target.name), suffix=".tmp")
     tmp = Path(tmp_name)
     try:
         with os.fdopen(fd, "wb") as handle:
@@ -115,7 +167,7 @@ def atomic_text_file(path: str | os.PathLike[str]) -> Iterator[TextIO]:
     target = Path(path)
     if not target.parent.is_dir():
         raise WayframeError(f"{target}: cannot write, folder {target.parent} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=staging_prefix(target.name), suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
             yield handle
@@ -234,7 +286,7 @@ def atomic_folder(dest: str | os.PathLike[str], *, replace: bool = False) -> Ite
         raise WayframeError(f"{target}: cannot create, folder {parent} does not exist")
     if target.exists() and not replace:
         raise WayframeError(f"{target}: already exists (refusing to overwrite)")
-    build = Path(tempfile.mkdtemp(dir=parent, prefix=f".{target.name}.", suffix=".tmp"))
+    build = Path(tempfile.mkdtemp(dir=parent, prefix=staging_prefix(target.name), suffix=".tmp"))
     os.chmod(build, 0o777 & ~_umask())  # mkdtemp makes it private; the result is an ordinary folder
     try:
         yield build
@@ -243,7 +295,7 @@ def atomic_folder(dest: str | os.PathLike[str], *, replace: bool = False) -> Ite
         if target.exists():
             if not replace:
                 raise WayframeError(f"{target}: appeared while it was being built (refusing to overwrite)")
-            old = Path(tempfile.mkdtemp(dir=parent, prefix=f".{target.name}.", suffix=".old"))
+            old = Path(tempfile.mkdtemp(dir=parent, prefix=staging_prefix(target.name), suffix=".old"))
             os.replace(target, old / target.name)
             try:
                 os.replace(build, target)

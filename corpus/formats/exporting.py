@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from wayframe.corpus.datasets.dataset import Annotation, Instruction
-from wayframe.corpus.store import atomic_text_file
+from wayframe.corpus.destinations import check_output, exclusive_text_file
 from wayframe.schema.errors import Problem, ValidationError, WayframeError
 
 FORMATS = ("conll", "jsonl", "raw", "parquet")
@@ -32,8 +32,16 @@ class ConvertResult:
     instructions: int
 
 
-def write_items(items: Items, fmt: str, out: str | os.PathLike[str]) -> int:
-    """Write instructions with their annotations as `fmt` (conll, jsonl, raw) to the file `out`."""
+def write_items(
+    items: Items,
+    fmt: str,
+    out: str | os.PathLike[str],
+    *,
+    force: bool = False,
+    inputs: tuple[str | os.PathLike[str], ...] = (),
+) -> int:
+    """Write instructions with their annotations as `fmt` (conll, jsonl, raw) to the new file `out`
+    (`corpus.destinations`: an existing one only with `force`, never an input or a dataset's file)."""
     from wayframe.corpus.formats.conll import write_conll
     from wayframe.corpus.formats.jsonl import write_jsonl
     from wayframe.corpus.formats.rawtext import write_raw_csv
@@ -41,7 +49,7 @@ def write_items(items: Items, fmt: str, out: str | os.PathLike[str]) -> int:
     writers = {"conll": write_conll, "jsonl": write_jsonl, "raw": write_raw_csv}
     if fmt not in writers:
         raise WayframeError(f"format {fmt!r}: files are written as {', '.join(writers)}")
-    with atomic_text_file(out) as handle:
+    with exclusive_text_file(out, force=force, what="--out", inputs=inputs) as handle:
         return writers[fmt](items, handle)
 
 
@@ -85,6 +93,7 @@ def convert(
     *,
     source_format: str | None = None,
     root: str | os.PathLike[str] | None = None,
+    force: bool = False,
 ) -> ConvertResult:
     """Convert `source` (a dataset version, a dataset folder, or a CoNLL/JSONL/raw file) to `to`.
     A dataset is checked first (`corpus.datasets.validate.check_tables`); nothing is written
@@ -93,8 +102,12 @@ def convert(
         raise WayframeError(f"format {to!r}: choose one of {', '.join(FORMATS)}")
     target = Path(out)
     src = Path(source)
-    if src.is_file():
-        return _convert_file(src, target, to, source_format)
+    if to != "parquet":
+        check_output(target, force=force, what="--out", inputs=[src] if src.is_file() else [])
+    elif target.exists():
+        raise WayframeError(f"--out {target}: already exists (a Parquet conversion writes a new dataset folder)")
+    if src.exists() and not src.is_dir():
+        return _convert_file(src, target, to, source_format, force)
     from wayframe.corpus.datasets.folder import read_checked
     from wayframe.corpus.datasets.versions import dataset_folder
 
@@ -105,16 +118,19 @@ def convert(
         from wayframe.corpus.store import atomic_folder
 
         if target.parent != Path() and not target.parent.is_dir():
-            target.parent.mkdir(parents=True)
+            raise WayframeError(f"--out {target}: folder {target.parent} does not exist")
+        from wayframe.corpus.destinations import refuse_version_folder
+
+        refuse_version_folder(target.parent, "write a dataset folder into it")
         with atomic_folder(target) as build:
             write_dataset_files(build, instructions, annotations, maps)
             build.chmod(0o755)
         return ConvertResult(target, to, instructions.num_rows)
     del instructions, annotations, maps
-    return ConvertResult(target, to, write_items(folder_items(folder), to, target))
+    return ConvertResult(target, to, write_items(folder_items(folder), to, target, force=force))
 
 
-def _convert_file(src: Path, target: Path, to: str, source_format: str | None) -> ConvertResult:
+def _convert_file(src: Path, target: Path, to: str, source_format: str | None, force: bool) -> ConvertResult:
     """A file to another format: to Parquet it is an import into a new dataset folder (so it is
     checked against the maps); to a file, records are streamed through (bad ones listed, nothing
     written)."""
@@ -126,6 +142,9 @@ def _convert_file(src: Path, target: Path, to: str, source_format: str | None) -
             raise WayframeError(f"{target}: already exists (a Parquet conversion writes a new dataset folder)")
         result = import_file(src, target, fmt=source_format)
         return ConvertResult(target, to, result.instructions)
+    from wayframe.corpus.limits import check_input_file
+
+    check_input_file(src)
     fmt = source_format or detect_format(src)
     read = reader_for(fmt, src)
     problems: list[Problem] = []
@@ -140,5 +159,5 @@ def _convert_file(src: Path, target: Path, to: str, source_format: str | None) -
             if problems:  # raised inside the writer: its temporary file is removed
                 raise ValidationError(problems, f"{src}: {len(problems)} problem(s), {target} not written")
 
-        n = write_items(records(), to, target)
+        n = write_items(records(), to, target, force=force, inputs=(src,))
     return ConvertResult(target, to, n)

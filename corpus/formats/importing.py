@@ -23,6 +23,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from wayframe.corpus.annotation.locks import compact_lock
+from wayframe.corpus.limits import check_input_file
+from wayframe.corpus.store import staging_prefix
 from wayframe.schema.errors import Problem, ValidationError, WayframeError
 
 if TYPE_CHECKING:  # kept light: `wayframe --help` imports this module for the choices of `corpus import`
@@ -101,26 +103,28 @@ def import_file(
     report: Callable[[Problem], None] | None = None,
     batch: int = BATCH,
     now: datetime | None = None,
+    force: bool = False,
 ) -> ImportResult:
     """Import `file` into `workspace` (see the module doc). Strict: raises ValidationError with
     every problem and changes nothing when a record is bad."""
+    from wayframe.corpus.destinations import check_output, exclusive_text_file, refuse_version_folder
     from wayframe.corpus.formats.jsonl import Record, Rejected
-    from wayframe.corpus.store import atomic_text_file
+    from wayframe.corpus.store import clean_stale_staging
 
     source = Path(file)
-    if not source.is_file():
-        raise WayframeError(f"{source}: no such file")
+    check_input_file(source)
     fmt = fmt or detect_format(source)
     read = reader_for(fmt, source)
     ws = Path(workspace)
+    refuse_version_folder(ws, "import into it")
     exists = ws.exists()
     if exists and not (ws / "instructions.parquet").is_file():
         raise WayframeError(f"{ws}: exists but is not a workspace (no instructions.parquet)")
+    clean_stale_staging(ws if exists else ws.parent)
     rejects_path = Path(rejects) if rejects else source.with_name(f"{source.stem}.rejects{source.suffix}")
-    if skip_bad and (rejects_path.is_dir() or not rejects_path.parent.is_dir()):
-        # checked first: the rejects file is renamed into place last, after the good records went in
-        problem = "is a folder" if rejects_path.is_dir() else f"folder {rejects_path.parent} does not exist"
-        raise WayframeError(f"{rejects_path}: cannot write the rejects file, {problem}")
+    if skip_bad:
+        # checked first: the rejects file is put into place last, after the good records went in
+        check_output(rejects_path, force=force, what="--rejects", inputs=[source])
     now = now or datetime.now(UTC)
     checker = _WorkspaceChecks(ws if exists else None, source.name)
 
@@ -130,7 +134,9 @@ def import_file(
         if not exists:
             ws.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(
-            stack.enter_context(tempfile.TemporaryDirectory(dir=ws if exists else ws.parent, prefix=".import."))
+            stack.enter_context(
+                tempfile.TemporaryDirectory(dir=ws if exists else ws.parent, prefix=staging_prefix("import"))
+            )
         )
         staged = stack.enter_context(_Staged(staging, batch))
         rejected: TextIO | None = None
@@ -148,7 +154,9 @@ def import_file(
                         report(p)
                 if skip_bad:
                     if rejected is None:
-                        rejected = stack.enter_context(atomic_text_file(rejects_path))
+                        rejected = stack.enter_context(
+                            exclusive_text_file(rejects_path, force=force, what="--rejects", inputs=[source])
+                        )
                         if fmt == "raw" and read.__name__ == "read_raw_csv":
                             rejected.write(_csv_header(source) + "\n")
                     rejected.write(item.raw + ("\n\n" if fmt == "conll" else "\n"))
@@ -309,7 +317,7 @@ def _concatenate(target: Path, parts: list[Path], name: str, batch: int = BATCH)
     from wayframe.schema.tables import schema_for
 
     schema = schema_for(name)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=staging_prefix(target.name), suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as handle:
             writer = pq.ParquetWriter(handle, schema, compression="zstd")

@@ -21,7 +21,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from wayframe.corpus.store import atomic_write_bytes
 from wayframe.model.features.tokens import FEATURE_VERSION
 from wayframe.model.systems.registry import SYSTEMS, model_from_arrays
 from wayframe.schema.errors import WayframeError
@@ -105,14 +104,19 @@ def model_bytes(model: Any, training: TrainingInfo | None = None) -> bytes:
     return buf.getvalue()
 
 
-def save_model(model: Any, path: str | os.PathLike[str], training: TrainingInfo | None = None) -> Path:
-    """Write `model` to `path` atomically (temp file in the same folder, fsync, rename)."""
+def save_model(
+    model: Any, path: str | os.PathLike[str], training: TrainingInfo | None = None, *, force: bool = True
+) -> Path:
+    """Write `model` to `path` atomically (temp file in the same folder, fsync, then a rename).
+    Through `corpus.destinations`: never over a workspace's or version's file, and with `force`
+    False never over any existing file."""
+    from wayframe.corpus.destinations import check_output, exclusive_write_bytes
+
     p = Path(path)
     if p.is_dir():
         raise WayframeError(f"{p}: is a folder; give a file name for the model, e.g. {p / 'model.npz'}")
-    if not p.parent.exists():
-        raise WayframeError(f"{p}: folder {p.parent} does not exist")
-    atomic_write_bytes(p, model_bytes(model, training))
+    check_output(p, force=force, what="model file")
+    exclusive_write_bytes(p, model_bytes(model, training), force=force, what="model file")
     return p
 
 

@@ -122,17 +122,21 @@ def to_html(title: str, sections: Sequence[Section]) -> str:
     return "\n".join(out) + "\n"
 
 
-def write_report(folder: Path, stem: str, title: str, sections: Sequence[Section]) -> tuple[Path, Path]:
-    """`<stem>.md` with its PNGs in `plots/`, and a self-contained `<stem>.html`, each written atomically."""
-    from wayframe.corpus.store import atomic_write_bytes, atomic_write_text
+def write_report(
+    folder: Path, stem: str, title: str, sections: Sequence[Section], *, force: bool = True
+) -> tuple[Path, Path]:
+    """`<stem>.md` with its PNGs in `plots/`, and a self-contained `<stem>.html`, each written atomically
+    through `corpus.destinations` (never into a version or over a workspace's file; an existing
+    report file only with `force`). Every file is checked before any is written."""
+    from wayframe.corpus.destinations import exclusive_write_files, output_folder
 
-    folder.mkdir(parents=True, exist_ok=True)
     figures = [b for s in sections for b in s.blocks if isinstance(b, Figure)]
+    md, page = folder / f"{stem}.md", folder / f"{stem}.html"
+    output_folder(folder, [md.name, page.name], force=force)
     if figures:
         (folder / "plots").mkdir(exist_ok=True)
-        for f in figures:
-            atomic_write_bytes(folder / "plots" / f"{f.name}.png", f.png)
-    md, page = folder / f"{stem}.md", folder / f"{stem}.html"
-    atomic_write_text(md, to_markdown(title, sections))
-    atomic_write_text(page, to_html(title, sections))
+    files = {folder / "plots" / f"{f.name}.png": f.png for f in figures}
+    files[md] = to_markdown(title, sections).encode("utf-8")
+    files[page] = to_html(title, sections).encode("utf-8")
+    exclusive_write_files(files, force=force, what="report file")
     return md, page

@@ -362,7 +362,9 @@ def write_error_report(
     partition: str | None = None,
     *,
     limit: int = 8,
+    force: bool = True,
 ) -> tuple[Path, Path]:
     """Write `errors.md` (+ plots) and the self-contained `errors.html` into `out`."""
     sections, part = build_sections(loaded, system, against, partition, limit=limit)
-    return write_report(Path(out), "errors", f"Error analysis: {system} vs {against} ({part} partition)", sections)
+    title = f"Error analysis: {system} vs {against} ({part} partition)"
+    return write_report(Path(out), "errors", title, sections, force=force)

@@ -207,7 +207,7 @@ def test_skip_bad_with_a_rejects_path_that_is_a_folder_imports_nothing(capsys, t
         capsys, "corpus", "import", str(src), "--into", str(ws), "--skip-bad", "--rejects", str(rejects)
     )
     assert code == 2 and out == "" and "Traceback" not in err
-    assert err.strip().splitlines()[-1] == f"wayframe: error: {rejects}: cannot write the rejects file, is a folder"
+    assert err.strip().splitlines()[-1] == f"wayframe: error: --rejects {rejects}: is a folder; give a file name"
     assert pq.read_metadata(ws / "instructions.parquet").num_rows == before  # good1 not imported either
     code, out, err = run(
         capsys, "corpus", "import", str(src), "--into", str(ws), "--skip-bad", "--rejects", str(rejects / "r.conll")

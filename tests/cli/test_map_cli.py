@@ -37,7 +37,7 @@ def test_import_refuses_to_overwrite(tmp_path: Path, capsys: pytest.CaptureFixtu
     plan.write_text("point A 0 0\npoint B 10 0\nhall A B\n  left 1\n")
     out.write_text("keep me")
     assert main(["map", "import", str(plan), "--out", str(out)]) == 2
-    assert "already exists; refusing to replace it" in capsys.readouterr().err
+    assert "already exists (refusing to overwrite" in capsys.readouterr().err
     assert out.read_text() == "keep me"
     assert main(["map", "export", "--out", str(out)]) == 2
     assert out.read_text() == "keep me"

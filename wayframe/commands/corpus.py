@@ -197,6 +197,9 @@ def add_import_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--rejects", metavar="PATH", help="rejects file for --skip-bad (default: FILE.rejects.<ext> beside FILE)"
     )
+    parser.add_argument(
+        "--force", action="store_true", help="replace an existing rejects file (never the input or a workspace's file)"
+    )
 
 
 def run_import(args: argparse.Namespace) -> int:
@@ -209,6 +212,7 @@ def run_import(args: argparse.Namespace) -> int:
         fmt=args.format,
         skip_bad=args.skip_bad,
         rejects=args.rejects,
+        force=args.force,
         report=lambda p: print(f"wayframe: {p}", file=sys.stderr),
     )
     made = " (new workspace)" if result.created_workspace else ""

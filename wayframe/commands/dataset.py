@@ -118,7 +118,10 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("source", metavar="SOURCE")
     p.add_argument("--to", required=True, choices=("conll", "jsonl", "raw", "parquet"))
-    p.add_argument("--out", required=True, metavar="PATH")
+    p.add_argument("--out", required=True, metavar="PATH", help="the file (or, --to parquet, folder) to create")
+    p.add_argument(
+        "--force", action="store_true", help="replace an existing --out file (never a workspace's or version's file)"
+    )
     p.add_argument(
         "--format", choices=("conll", "jsonl", "raw"), help="format of a SOURCE file (default: from its suffix)"
     )
@@ -349,6 +352,6 @@ def run_adjudicate(args: argparse.Namespace) -> int:
 def run_convert(args: argparse.Namespace) -> int:
     from wayframe.corpus.formats.exporting import convert
 
-    r = convert(args.source, args.out, args.to, source_format=args.format, root=args.exports)
+    r = convert(args.source, args.out, args.to, source_format=args.format, root=args.exports, force=args.force)
     print(f"wrote {r.instructions} instruction(s) as {r.fmt} to {r.out}")
     return 0

@@ -8,8 +8,12 @@ import shlex
 import sys
 from datetime import UTC
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from wayframe.commands.train import SETTING_OPTIONS, settings_from
+
+if TYPE_CHECKING:
+    from wayframe.model.evaluation.runs import EvalResult
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -24,17 +28,39 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--dataset",
         metavar="PATH|NAME@vN",
+        action="append",
         default=None,
-        help="a dataset folder or an exported version (default: the bundled corpus)",
+        help="a dataset folder or an exported version to train on (default: the bundled corpus); give it "
+        "more than once to train on the union (instruction ids must not clash)",
+    )
+    p.add_argument(
+        "--test",
+        metavar="PATH|NAME@vN",
+        default=None,
+        help="held-out evaluation: train each system once on --dataset and score it on this dataset "
+        "(no cross-validation unless --partitions is given too)",
+    )
+    p.add_argument(
+        "--model",
+        metavar="FILE",
+        default=None,
+        help="with --test: score this saved model as it is (nothing is trained)",
     )
     p.add_argument("--systems", default="all", metavar="all|A,B,...", help="systems to evaluate (default all eight)")
     p.add_argument(
         "--partitions",
-        default="mixed,giver,start",
+        default=None,
         metavar="P,...",
-        help="partitions among mixed, giver, start (default all three)",
+        help="partitions among mixed, giver, start, building (default mixed,giver,start; none with --test)",
     )
-    p.add_argument("--folds", type=int, default=4, metavar="N", help="folds per partition (default 4)")
+    p.add_argument(
+        "--folds",
+        type=int,
+        default=None,
+        metavar="N",
+        help="folds per partition (default 4; for --partitions building alone, the number of maps: "
+        "the building partition has one fold per map)",
+    )
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the partitions and training (default 0)")
     p.add_argument(
         "--epochs",
@@ -104,18 +130,17 @@ def default_out(root: Path | None = None) -> Path:
 def command_line(args: argparse.Namespace, out: Path) -> str:
     """The command as run (canonical option order), for the report."""
     parts = ["wayframe", "evaluate"]
-    if args.dataset:
-        parts += ["--dataset", args.dataset]
-    parts += [
-        "--systems",
-        args.systems,
-        "--partitions",
-        args.partitions,
-        "--folds",
-        str(args.folds),
-        "--seed",
-        str(args.seed),
-    ]
+    for spec in args.dataset or []:
+        parts += ["--dataset", spec]
+    if args.model:
+        parts += ["--model", args.model]
+    if args.test:
+        parts += ["--test", args.test]
+    if not args.model:
+        parts += ["--systems", args.systems]
+    if args.partitions:
+        parts += ["--partitions", args.partitions, "--folds", str(args.folds)]
+    parts += ["--seed", str(args.seed)]
     for key, option in SETTING_OPTIONS.items():
         if getattr(args, key, None) is not None:
             parts += [option, str(getattr(args, key))]
@@ -129,17 +154,16 @@ def command_line(args: argparse.Namespace, out: Path) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from wayframe.api import open_dataset
-    from wayframe.estimators import estimator
-    from wayframe.model.evaluation.runs import LEARNING_FRACTIONS, EvalConfig, plan_jobs
-    from wayframe.model.reports.evaluation_report import main_table_text, scores, write_evaluation_report
     from wayframe.schema.errors import WayframeError
-    from wayframe.scoring import cross_validate
 
-    systems = parse_systems(args.systems)
-    partitions = tuple(dict.fromkeys(p.strip() for p in args.partitions.split(",") if p.strip()))
+    if args.model and not args.test:
+        raise WayframeError("--model: give --test DATASET to score the saved model on")
+    if args.model and (args.dataset or args.partitions or args.learning_curve or args.systems != "all"):
+        raise WayframeError(
+            "--model: a saved model is scored as it is; --dataset, --systems, --partitions and --learning-curve do not apply"
+        )
+    if args.learning_curve and args.test and not args.partitions:
+        raise WayframeError("--learning-curve: needs cross-validation; give --partitions with --test")
     pairs = parse_pairs(args.compare)
     if args.jobs == 0:
         raise WayframeError("--jobs 0: give a positive number of workers, or -1 for all cores")
@@ -148,51 +172,132 @@ def run(args: argparse.Namespace) -> int:
         raise WayframeError(f"--out {out}: is a file, not a folder")
     if out.is_dir() and any(out.iterdir()):
         raise WayframeError(f"--out {out}: folder is not empty; choose a new one")
+    from wayframe.corpus.destinations import check_output_folder
+
+    check_output_folder(out, ("results.parquet", "report.md", "report.html"))
+    if args.model:
+        result = _score_model(args)
+    else:
+        result = _train_and_evaluate(args, out)
+    from wayframe.model.reports.evaluation_report import main_table_text, scores, write_evaluation_report
+
+    result = dataclasses.replace(result, info=dataclasses.replace(result.info, command=command_line(args, out)))
+    write_run(result, out)
+    md, page = write_evaluation_report(out, result.results, result.info, learning=result.learning, pairs=pairs)
+    print(main_table_text(scores(result.results)))
+    print(f"wrote {out / 'results.parquet'}, {md}, {page} ({result.info.seconds:.0f} s)")
+    return 0
+
+
+def write_run(result: EvalResult, out: Path) -> None:
+    from wayframe.model.evaluation.runs import write_run as write
+
+    write(result, out)
+
+
+def _score_model(args: argparse.Namespace) -> EvalResult:
+    """`--model FILE --test DATASET`: the saved model scored as it is."""
+    from wayframe.api import load_model
+    from wayframe.model.evaluation.runs import EvalResult
+    from wayframe.scoring import evaluate_held_out
+
+    model = load_model(args.model)
+    print(f"scoring {args.model} ({model.system}) on {args.test}", flush=True)
+    run = evaluate_held_out(model, test=args.test, model_file=args.model)
+    return EvalResult(run.results, run.learning, run.info, run.maps)
+
+
+def _folds(args: argparse.Namespace, partitions: tuple[str, ...], maps: int) -> int:
+    """--folds, else 4, or one fold per map when the building partition runs alone."""
+    if args.folds is not None:
+        return args.folds
+    return maps if partitions == ("building",) else 4
+
+
+def _train_and_evaluate(args: argparse.Namespace, out: Path) -> EvalResult:
+    """Cross-validation on --dataset (the union when given more than once) and/or training on it and
+    testing on --test."""
+    from tqdm import tqdm
+
+    from wayframe.estimators import estimator
+    from wayframe.model.evaluation.held_out import combined
+    from wayframe.model.evaluation.runs import LEARNING_FRACTIONS, EvalConfig, EvalResult, plan_jobs
+    from wayframe.scoring import cross_validate, evaluate_held_out, training_data
+
+    systems = parse_systems(args.systems)
+    cv = args.partitions is not None or args.test is None
+    partitions = (
+        tuple(dict.fromkeys(p.strip() for p in (args.partitions or "mixed,giver,start").split(",") if p.strip()))
+        if cv
+        else ()
+    )
     given = settings_from(args, systems)
     chosen = []
     for s in systems:  # each setting option applies to the chosen systems that take it
         est = estimator(s)
         chosen.append(est.set_params(**{k: v for k, v in given.items() if k in est.get_params()}))
     learning = LEARNING_FRACTIONS if args.learning_curve else ()
-    config = EvalConfig(
-        systems,
-        partitions,
-        folds=args.folds,
-        seed=args.seed,
-        epochs=args.epochs,
-        learning_fractions=learning,
-        learning_partition=partitions[0] if partitions else "mixed",
-    )
-    config.check()
-    dataset = open_dataset(args.dataset)
-    n_jobs = len(plan_jobs(config))
+    specs = args.dataset or [None]
+    dataset, spec, parts = training_data(specs if len(specs) > 1 else specs[0])
+    args.folds = _folds(args, partitions, len(dataset.maps))
+    n_jobs = len(systems) if args.test else 0
+    if cv:
+        config = EvalConfig(
+            systems,
+            partitions,
+            folds=args.folds,
+            seed=args.seed,
+            epochs=args.epochs,
+            learning_fractions=learning,
+            learning_partition=partitions[0] if partitions else "mixed",
+        )
+        config.check()
+        n_jobs += len(plan_jobs(config))
+    plan = []
+    if cv:
+        plan.append(
+            f"{len(partitions)} partition(s) x {args.folds} folds{' + learning curve' if args.learning_curve else ''}"
+        )
+    if args.test:
+        plan.append(f"held-out on {args.test}")
     print(
-        f"evaluating {len(systems)} system(s) x {len(partitions)} partition(s) x {args.folds} folds"
-        f"{' + learning curve' if args.learning_curve else ''} on {len(dataset.examples())} instructions "
-        f"({args.dataset or 'bundled corpus'}), {args.jobs} job(s)",
+        f"evaluating {len(systems)} system(s): {' and '.join(plan)}; training on {len(dataset.examples())} "
+        f"instructions ({spec or 'bundled corpus'}), {args.jobs} job(s)",
         flush=True,
     )
     with tqdm(total=n_jobs, unit="model", file=sys.stderr, dynamic_ncols=True) as bar:
 
         def progress(job) -> None:
-            bar.set_postfix_str(f"{job.partition}/{job.system}/fold {job.fold + 1}", refresh=False)
+            fold = "" if job.partition == "held-out" else f"/fold {job.fold + 1}"
+            bar.set_postfix_str(f"{job.partition}/{job.system}{fold}", refresh=False)
             bar.update(1)
 
-        result = cross_validate(
-            chosen,
-            dataset,
-            partitions=partitions,
-            folds=args.folds,
-            seed=args.seed,
-            jobs=args.jobs,
-            epochs=args.epochs,
-            learning_fractions=learning,
-            progress=progress,
-            source=args.dataset,
-        )
-    result = dataclasses.replace(result, info=dataclasses.replace(result.info, command=command_line(args, out)))
-    result.write(out)
-    md, page = write_evaluation_report(out, result.results, result.info, learning=result.learning, pairs=pairs)
-    print(main_table_text(scores(result.results)))
-    print(f"wrote {out / 'results.parquet'}, {md}, {page} ({result.info.seconds:.0f} s)")
-    return 0
+        cv_run = None
+        if cv:
+            cv_run = cross_validate(
+                chosen,
+                dataset,
+                partitions=partitions,
+                folds=args.folds,
+                seed=args.seed,
+                jobs=args.jobs,
+                epochs=args.epochs,
+                learning_fractions=learning,
+                progress=progress,
+                source=spec,
+            )
+        held = None
+        if args.test:
+            held = evaluate_held_out(
+                chosen,
+                dataset,
+                args.test,
+                seed=args.seed,
+                jobs=args.jobs,
+                epochs=args.epochs,
+                progress=progress,
+                source=spec,
+            )
+    runs = [EvalResult(r.results, r.learning, r.info, r.maps) for r in (cv_run, held) if r is not None]
+    result = runs[0] if len(runs) == 1 else combined(*runs)
+    return dataclasses.replace(result, info=dataclasses.replace(result.info, dataset_parts=parts))

@@ -40,6 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     imp.add_argument("source", metavar="SOURCE", help="a .plan file, or a .geojson file with --format osm")
     imp.add_argument("--out", required=True, metavar="MAP", help="the map file (.json) or folder to write")
+    imp.add_argument("--force", action="store_true", help="replace an existing --out .json file")
     imp.add_argument("--format", choices=("plan", "osm"), help="what SOURCE is (default: osm for .geojson, else plan)")
     imp.add_argument("--level", metavar="N", help="osm: the floor to import (needed when the data has several)")
     imp.add_argument("--name", metavar="ID", help="the map id (default: the plan's 'map' line, else the file name)")
@@ -53,6 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     exp.add_argument("map", nargs="?", metavar="MAP", help="map file or folder (default: the bundled floor)")
     exp.add_argument("--to", choices=("plan",), default="plan", help="the format to write (plan)")
     exp.add_argument("--out", metavar="FILE", help="the plan file to write (never replaced; default: standard output)")
+    exp.add_argument("--force", action="store_true", help="replace an existing --out file")
     exp.set_defaults(run=run_export)
 
 
@@ -71,13 +73,19 @@ def run_import(args: argparse.Namespace) -> int:
     from collections import Counter
     from pathlib import Path
 
-    from wayframe.corpus.world.floor import save_map
+    from wayframe.corpus.destinations import check_output, exclusive_write_bytes, refuse_version_folder
+    from wayframe.corpus.world.floor import map_to_json, save_map
     from wayframe.schema.errors import WayframeError
 
     source, out = Path(args.source), Path(args.out)
     fmt = args.format or ("osm" if source.suffix.lower() == ".geojson" else "plan")
-    if out.exists():
-        raise WayframeError(f"--out {out}: already exists; refusing to replace it")
+    json_out = out.suffix.lower() == ".json"
+    if json_out:
+        check_output(out, force=args.force, what="--out", inputs=[source])
+    else:
+        refuse_version_folder(out.parent)
+        if out.exists():
+            raise WayframeError(f"--out {out}: already exists; refusing to replace it")
     if fmt == "plan" and args.level is not None:
         raise WayframeError("--level is for --format osm (a plan holds one floor)")
     notes: tuple[str, ...] = ()
@@ -93,7 +101,13 @@ def run_import(args: argparse.Namespace) -> int:
 
             floor = read_osm(source, level=args.level, name=args.name)
             graph, notes = floor.graph, floor.ignored
-        save_map(graph, out)
+        if json_out:
+            from wayframe.corpus.world.floor import check_map
+
+            check_map(graph, str(out))
+            exclusive_write_bytes(out, map_to_json(graph).encode("utf-8"), force=args.force, what="--out")
+        else:
+            save_map(graph, out)
     except WayframeError as err:
         raise _listing(err, str(source), "nothing written") from None
     kinds = Counter(k for _, k in graph.nodes(data="kind"))
@@ -112,7 +126,7 @@ def run_export(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from wayframe.corpus.world.floor import default_map, load_map
-    from wayframe.corpus.world.plan import plan_text, write_plan
+    from wayframe.corpus.world.plan import plan_text
     from wayframe.schema.errors import WayframeError
 
     try:
@@ -122,10 +136,12 @@ def run_export(args: argparse.Namespace) -> int:
     if args.out is None:
         sys.stdout.write(plan_text(graph))
         return 0
+    from wayframe.corpus.destinations import exclusive_write_bytes
+
     out = Path(args.out)
-    if out.exists():
-        raise WayframeError(f"--out {out}: already exists; refusing to replace it")
-    write_plan(graph, out)
+    exclusive_write_bytes(
+        out, plan_text(graph).encode("utf-8"), force=args.force, what="--out", inputs=[args.map] if args.map else []
+    )
     print(f"wrote {out}: map {graph.graph.get('name', '?')} as a plan")
     return 0
 

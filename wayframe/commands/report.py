@@ -23,6 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     e.add_argument("--partition", default=None, metavar="P", help="partition to analyse (default mixed)")
     e.add_argument("--limit", type=int, default=8, metavar="N", help="instructions shown per contrast list (default 8)")
     e.add_argument("--out", default=None, metavar="DIR", help="output folder (default: beside RESULTS)")
+    e.add_argument("--force", action="store_true", help="replace existing errors.md/errors.html")
     e.set_defaults(run=run_errors)
 
     b = sub.add_parser(
@@ -34,6 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     b.add_argument("results", metavar="RESULTS", help="a results.parquet, or the report folder holding it")
     b.add_argument("--compare", default="crf:fs", metavar="A:B,...", help="pairs for the per-frame table")
     b.add_argument("--out", default=None, metavar="DIR", help="output folder (default: beside RESULTS)")
+    b.add_argument("--force", action="store_true", help="replace existing report.md/report.html")
     b.set_defaults(run=run_build)
 
 
@@ -52,7 +54,9 @@ def run_errors(args: argparse.Namespace) -> int:
         raise WayframeError(f"--limit {args.limit}: must be 0 or more")
     src, out = _folder(args.results, args.out)
     loaded = read_results(src)
-    md, page = write_error_report(loaded, out, args.system, args.against, args.partition, limit=args.limit)
+    md, page = write_error_report(
+        loaded, out, args.system, args.against, args.partition, limit=args.limit, force=args.force
+    )
     print(f"wrote {md} and {page}")
     return 0
 
@@ -67,7 +71,7 @@ def run_build(args: argparse.Namespace) -> int:
     curve_path = (src if src.is_dir() else src.parent) / LEARNING_FILE
     learning = read_results(curve_path).table if curve_path.exists() else None
     md, page = write_evaluation_report(
-        out, loaded.table, loaded.info, learning=learning, pairs=parse_pairs(args.compare)
+        out, loaded.table, loaded.info, learning=learning, pairs=parse_pairs(args.compare), force=args.force
     )
     print(main_table_text(scores(loaded.table)))
     print(f"wrote {md} and {page}")

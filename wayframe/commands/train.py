@@ -22,7 +22,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="a dataset folder or an exported version (default: the bundled corpus)",
     )
-    p.add_argument("--out", required=True, metavar="PATH", help="the model file to write (.npz)")
+    p.add_argument("--out", required=True, metavar="PATH", help="the model file to write (.npz; never replaced)")
+    p.add_argument(
+        "--force", action="store_true", help="replace an existing --out file (never a workspace's or version's file)"
+    )
     p.add_argument(
         "--epochs",
         type=int,
@@ -76,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
     import time
 
     from wayframe.api import open_dataset, train
+    from wayframe.corpus.destinations import check_output
+    from wayframe.model.io.modelfile import save_model
     from wayframe.model.systems.registry import system_spec
     from wayframe.schema.errors import WayframeError
     from wayframe.scoring import score
@@ -84,8 +89,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.is_dir():
         raise WayframeError(f"--out {out}: is a folder; give a file name, e.g. {out / (args.system + '.npz')}")
-    if not out.parent.exists():
-        raise WayframeError(f"--out {out}: folder {out.parent} does not exist")
+    check_output(out, force=args.force, what="--out")
     settings = settings_from(args, (args.system,))
     if args.seed < 0:
         raise WayframeError(f"--seed {args.seed}: must be a non-negative integer")
@@ -100,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     model = train(args.system, dataset, seed=args.seed, progress=progress, source=name, **settings)
     elapsed = time.perf_counter() - t0
-    model.save(out)
+    save_model(model.segmenter, out, model.training, force=args.force)
     reached = exact = 0
     if examples:  # the heuristic trains on no examples
         fit = score(model, dataset)
