@@ -85,6 +85,15 @@ COLOURS: dict[str, str] = {
     "suggestion-status": "#8a8a8a",
     "suggestion-margin": "#8a8a8a",
     "suggestion-faint": "#6c6c6c",
+    # review: the adjudication, progress and practice screens
+    "review-differs": "#ffffff",
+    "review-differs-background": "#5f005f",
+    "review-current-background": "#1f3a5f",
+    "review-annotator": "#d0d0d0",
+    "review-imported": "#87afd7",
+    "review-decision": "#00d787",
+    "review-score-hit": "#00ff87",
+    "review-score-miss": "#ff5f5f",
     # dialogs
     "entry-options": "#afafaf",
     "entry-complete": "#00ff87",
