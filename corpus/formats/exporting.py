@@ -1,11 +1,15 @@
 """`wayframe dataset convert`: write a dataset (folder or `NAME@vN`) or an importable file as CoNLL,
-JSONL, raw CSV or a Parquet dataset folder.
+JSONL, raw CSV, a Parquet dataset folder, doccano JSONL, Label Studio tasks or a Hugging Face
+`datasets` Parquet file (the last three through `corpus.formats.registry`).
 
 File outputs are streamed into a temporary file beside the target and renamed over it when
 complete, so a failure leaves the old file (or none). CoNLL and JSONL carry everything (ids, text,
 offsets, metadata, every annotation with its time, gold flag, status and note): importing the
 output gives back the same dataset (`Dataset.content_hash()` equal). Raw CSV keeps only the
-instructions (text, start, goal, metadata) for annotating afresh.
+instructions (text, start, goal, metadata) for annotating afresh. Label Studio carries every
+annotation too; doccano and the Hugging Face file carry one annotation per instruction (the gold
+one, else the only one: `spans.reference`), and the Hugging Face file leaves out instructions
+without one (`ConvertResult.left_out`).
 """
 
 from __future__ import annotations
@@ -19,8 +23,16 @@ from wayframe.corpus.datasets.dataset import Annotation, Instruction
 from wayframe.corpus.destinations import check_output, exclusive_text_file
 from wayframe.schema.errors import Problem, ValidationError, WayframeError
 
-FORMATS = ("conll", "jsonl", "raw", "parquet")
-SUFFIX = {"conll": ".conll", "jsonl": ".jsonl", "raw": ".csv", "parquet": ""}
+FORMATS = ("conll", "jsonl", "raw", "parquet", "doccano", "labelstudio", "hf")
+SUFFIX = {
+    "conll": ".conll",
+    "jsonl": ".jsonl",
+    "raw": ".csv",
+    "parquet": "",
+    "doccano": ".jsonl",
+    "labelstudio": ".json",
+    "hf": ".parquet",
+}
 
 Items = Iterable[tuple[Instruction, Iterable[Annotation]]]
 
@@ -30,6 +42,7 @@ class ConvertResult:
     out: Path
     fmt: str
     instructions: int
+    left_out: int = 0  # instructions a one-annotation format could not carry (hf: no reference annotation)
 
 
 def write_items(
@@ -45,12 +58,34 @@ def write_items(
     from wayframe.corpus.formats.conll import write_conll
     from wayframe.corpus.formats.jsonl import write_jsonl
     from wayframe.corpus.formats.rawtext import write_raw_csv
+    from wayframe.corpus.formats.registry import FORMATS as REGISTERED
 
     writers = {"conll": write_conll, "jsonl": write_jsonl, "raw": write_raw_csv}
+    writers.update({name: f.write() for name, f in REGISTERED.items() if f.writer and not f.binary})
     if fmt not in writers:
         raise WayframeError(f"format {fmt!r}: files are written as {', '.join(writers)}")
     with exclusive_text_file(out, force=force, what="--out", inputs=inputs) as handle:
         return writers[fmt](items, handle)
+
+
+def write_output(
+    items: Items,
+    fmt: str,
+    out: str | os.PathLike[str],
+    *,
+    force: bool = False,
+    inputs: tuple[str | os.PathLike[str], ...] = (),
+) -> tuple[int, int]:
+    """`write_items` for every file format, the binary Hugging Face Parquet included: (instructions
+    written, instructions left out)."""
+    if fmt != "hf":
+        return write_items(items, fmt, out, force=force, inputs=inputs), 0
+    from wayframe.corpus.destinations import exclusive_binary_file
+    from wayframe.corpus.formats.hf import write_hf
+
+    with exclusive_binary_file(out, force=force, what="--out", inputs=inputs) as staged:
+        result = write_hf(items, staged)
+    return result.rows, result.left_out
 
 
 def folder_items(
@@ -127,7 +162,7 @@ def convert(
             build.chmod(0o755)
         return ConvertResult(target, to, instructions.num_rows)
     del instructions, annotations, maps
-    return ConvertResult(target, to, write_items(folder_items(folder), to, target, force=force))
+    return ConvertResult(target, to, *write_output(folder_items(folder), to, target, force=force))
 
 
 def _convert_file(src: Path, target: Path, to: str, source_format: str | None, force: bool) -> ConvertResult:
@@ -159,5 +194,5 @@ def _convert_file(src: Path, target: Path, to: str, source_format: str | None, f
             if problems:  # raised inside the writer: its temporary file is removed
                 raise ValidationError(problems, f"{src}: {len(problems)} problem(s), {target} not written")
 
-        n = write_items(records(), to, target, force=force, inputs=(src,))
-    return ConvertResult(target, to, n)
+        n, left_out = write_output(records(), to, target, force=force, inputs=(src,))
+    return ConvertResult(target, to, n, left_out)

@@ -103,11 +103,8 @@ def hf_table(items: Iterable[tuple[Instruction, Iterable[Annotation]]]) -> tuple
 
 
 def write_hf(items: Iterable[tuple[Instruction, Iterable[Annotation]]], out: str | os.PathLike[str]) -> HFResult:
-    """Write the Parquet file `out` atomically (the caller refuses an existing one)."""
-    from wayframe.corpus.store import atomic_write_bytes
-
+    """Write the Parquet file to `out`, a staged file: `exporting.write_output` creates it
+    exclusively (`corpus.destinations.exclusive_binary_file`) and publishes it when complete."""
     table, left_out = hf_table(items)
-    sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, compression="zstd")
-    atomic_write_bytes(Path(out), sink.getvalue().to_pybytes())
+    pq.write_table(table, Path(out), compression="zstd")
     return HFResult(table.num_rows, left_out)

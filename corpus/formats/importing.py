@@ -33,7 +33,8 @@ if TYPE_CHECKING:  # kept light: `wayframe --help` imports this module for the c
 
     from wayframe.corpus.formats.jsonl import Record, Rejected
 
-FORMATS = ("conll", "jsonl", "raw")
+FORMATS = ("conll", "jsonl", "raw", "doccano", "labelstudio")
+"""Import formats; doccano and Label Studio are read through `corpus.formats.registry`."""
 DEFAULT_WORKSPACE = "workspace"
 BATCH = 5000
 _SUFFIX_FORMAT = {
@@ -46,6 +47,7 @@ _SUFFIX_FORMAT = {
     ".jsonl": "jsonl",
     ".ndjson": "jsonl",
     ".csv": "raw",
+    ".json": "labelstudio",  # doccano's files are .jsonl: say --format doccano
 }
 
 
@@ -85,6 +87,10 @@ def reader_for(fmt: str, path: Path) -> Callable[..., Iterator[Record | Rejected
         if suffix != ".csv" and _first_character(path) == "{":
             return rawtext.read_raw_jsonl
         return rawtext.read_raw_csv
+    if fmt in FORMATS:
+        from wayframe.corpus.formats.registry import get
+
+        return get(fmt).read()
     raise WayframeError(f"format {fmt!r}: choose one of {', '.join(FORMATS)}")
 
 

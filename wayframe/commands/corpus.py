@@ -171,11 +171,16 @@ def add_import_arguments(parser: argparse.ArgumentParser) -> None:
     """The arguments of `wayframe corpus import`."""
     from wayframe.corpus.formats.importing import DEFAULT_WORKSPACE, FORMATS
 
-    parser.add_argument("file", metavar="FILE", help="the file to import (CoNLL, JSONL, or raw CSV/JSONL)")
+    parser.add_argument(
+        "file",
+        metavar="FILE",
+        help="the file to import (CoNLL, JSONL, raw CSV/JSONL, doccano JSONL, Label Studio JSON)",
+    )
     parser.add_argument(
         "--format",
         choices=FORMATS,
-        help="file format (default: from the suffix: .conll/.bio/.txt conll, .jsonl jsonl, .csv raw)",
+        help="file format (default: from the suffix: .conll/.bio/.txt conll, .jsonl jsonl, .csv raw, .json labelstudio; "
+        "doccano files need --format doccano)",
     )
     parser.add_argument(
         "--into",

@@ -1,5 +1,5 @@
 """`wayframe dataset ...`: versions (export, versions, show, diff, verify), agreement, adjudication,
-format conversion."""
+annotators' progress, format conversion."""
 
 from __future__ import annotations
 
@@ -67,8 +67,9 @@ def register(subparsers: Any) -> None:
         "agreement",
         help="inter-annotator agreement of a workspace",
         description="For instructions finished (status done) by two or more annotators: segment "
-        "F1 (exact, overlap), token Cohen's kappa (Fleiss' for 3+), frame confusion, agreement on "
-        "the reached destination; per pair and overall.",
+        "F1 (exact, overlap), token Cohen's kappa (Fleiss' for 3+), Krippendorff's alpha per token and per "
+        "frame slot, frame confusion, agreement on the reached destination; per pair and overall. Imported "
+        "corpus gold (synth, real-gold, gold rows without a journal) is left out unless --include-imported.",
     )
     p.add_argument(
         "workspace",
@@ -80,6 +81,11 @@ def register(subparsers: Any) -> None:
     p.add_argument("--exports", metavar="DIR", help="exports root for NAME@vN")
     p.add_argument(
         "--include-adjudicator", action="store_true", help="count the adjudicator's annotations as an annotator's"
+    )
+    p.add_argument(
+        "--include-imported",
+        action="store_true",
+        help="count imported corpus gold (synth, real-gold, gold without a journal) as an annotator, labelled (imported)",
     )
     p.add_argument("--json", action="store_true", help="the report as JSON (with the full confusion matrix)")
     p.set_defaults(run=run_agreement)
@@ -110,6 +116,15 @@ def register(subparsers: Any) -> None:
     p.set_defaults(run=run_adjudicate)
 
     p = sub.add_parser(
+        "progress",
+        help="per annotator: done, in progress, skipped, flagged, rejected, today, seconds per instruction",
+        description="Read the workspace's journals (current while annotators work) and print one line per annotator.",
+    )
+    p.add_argument("workspace", nargs="?", default=DEFAULT_WORKSPACE, metavar="WORKSPACE")
+    p.add_argument("--json", action="store_true", help="the figures as JSON")
+    p.set_defaults(run=run_progress)
+
+    p = sub.add_parser(
         "convert",
         parents=[roots],
         help="write a dataset or file as conll, jsonl, raw CSV or parquet",
@@ -117,13 +132,21 @@ def register(subparsers: Any) -> None:
         "are lossless; raw CSV keeps only the instructions; parquet writes a dataset folder.",
     )
     p.add_argument("source", metavar="SOURCE")
-    p.add_argument("--to", required=True, choices=("conll", "jsonl", "raw", "parquet"))
+    p.add_argument(
+        "--to",
+        required=True,
+        choices=("conll", "jsonl", "raw", "parquet", "doccano", "labelstudio", "hf"),
+        help="doccano: JSONL with character spans; labelstudio: tasks JSON; hf: a Parquet file for "
+        "datasets.load_dataset('parquet', ...) with IOB2 tags as a ClassLabel sequence",
+    )
     p.add_argument("--out", required=True, metavar="PATH", help="the file (or, --to parquet, folder) to create")
     p.add_argument(
         "--force", action="store_true", help="replace an existing --out file (never a workspace's or version's file)"
     )
     p.add_argument(
-        "--format", choices=("conll", "jsonl", "raw"), help="format of a SOURCE file (default: from its suffix)"
+        "--format",
+        choices=("conll", "jsonl", "raw", "doccano", "labelstudio"),
+        help="format of a SOURCE file (default: from its suffix)",
     )
     p.set_defaults(run=run_convert)
 
@@ -271,9 +294,10 @@ def run_verify(args: argparse.Namespace) -> int:
 def run_agreement(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    import pyarrow as pa
     import pyarrow.compute as pc
 
-    from wayframe.corpus.annotation.agreement import agreement
+    from wayframe.corpus.annotation.agreement import agreement, imported_annotators
     from wayframe.corpus.datasets.folder import folder_maps
     from wayframe.corpus.datasets.versions import dataset_folder
     from wayframe.corpus.store import read_table
@@ -284,31 +308,55 @@ def run_agreement(args: argparse.Namespace) -> int:
     annotations = read_table(folder / "annotations.parquet", "annotations")
     if not args.include_adjudicator:
         annotations = annotations.filter(pc.not_equal(annotations.column("annotator"), "adjudicator"))
-    report = agreement(instructions, annotations, folder_maps(folder))
+    imported = imported_annotators(folder, annotations)
+    left_out: list[str] = []
+    if imported and not args.include_imported:
+        left_out = sorted(imported)
+        annotations = annotations.filter(
+            pc.invert(pc.is_in(annotations.column("annotator"), value_set=pa.array(left_out, pa.string())))
+        )
+    report = agreement(instructions, annotations, folder_maps(folder), imported=imported)
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2, ensure_ascii=False))
+        data = report.to_dict()
+        data["left_out_imported"] = left_out
+        print(json.dumps(data, indent=2, ensure_ascii=False))
         return 0
-    print(format_agreement(report, str(folder)))
+    print(format_agreement(report, str(folder), left_out))
     return 0
 
 
-def format_agreement(report: Any, where: str) -> str:
-    finished = ", ".join(f"{k} {v}" for k, v in sorted(report.counts.items())) or "none"
+def format_agreement(report: Any, where: str, left_out: list[str] | tuple[str, ...] = ()) -> str:
+    finished = ", ".join(f"{report.label(k)} {v}" for k, v in sorted(report.counts.items())) or "none"
     lines = [
         f"agreement in {where}: {report.multi_annotated} instruction(s) finished by 2+ annotators "
         f"(finished per annotator: {finished})"
     ]
+    if left_out:
+        lines.append(f"imported corpus gold left out: {', '.join(left_out)} (--include-imported counts it)")
     if report.overall is None:
         lines.append("nothing to compare: no instruction has two finished annotations")
         return "\n".join(lines)
-    head = f"{'pair':<20} {'instr':>6} {'identical':>9} {'exact F1':>8} {'overlap F1':>10} {'kappa':>6} {'same dest':>9} {'both reach':>10}"
+    names = [
+        "overall" if p is report.overall else f"{report.label(p.a)} ~ {report.label(p.b)}"
+        for p in (*report.pairs, report.overall)
+    ]
+    width = max(20, *(len(n) for n in names))
+    head = (
+        f"{'pair':<{width}} {'instr':>6} {'identical':>9} {'exact F1':>8} {'overlap F1':>10} {'kappa':>6} "
+        f"{'alpha':>6} {'same dest':>9} {'both reach':>10}"
+    )
     lines += ["", head]
-    for p in (*report.pairs, report.overall):
-        name = "overall" if p is report.overall else f"{p.a} ~ {p.b}"
+    for name, p in zip(names, (*report.pairs, report.overall)):
         reach = p.both_reach_goal / p.with_goal if p.with_goal else float("nan")
         lines.append(
-            f"{name:<20} {p.instructions:>6} {_pct(p.identical / p.instructions):>9} {_pct(p.exact_f1):>8} "
-            f"{_pct(p.overlap_f1):>10} {p.kappa:>6.3f} {_pct(p.destination_agreement):>9} {_pct(reach):>10}"
+            f"{name:<{width}} {p.instructions:>6} {_pct(p.identical / p.instructions):>9} {_pct(p.exact_f1):>8} "
+            f"{_pct(p.overlap_f1):>10} {p.kappa:>6.3f} {p.alpha:>6.3f} {_pct(p.destination_agreement):>9} {_pct(reach):>10}"
+        )
+    if report.alpha:
+        slots = "  ".join(f"{k} {report.alpha[k]:.3f}" for k in report.alpha if k != "token")
+        lines.append(
+            f"\nKrippendorff's alpha over all annotators (nominal): token (IOB2 tag) {report.alpha['token']:.3f}; "
+            f"per frame slot: {slots}"
         )
     if report.fleiss is not None:
         lines.append(
@@ -341,6 +389,8 @@ def run_adjudicate(args: argparse.Namespace) -> int:
         else "  gold decided: 0"
     )
     print(f"  to resolve:   {len(result.disagreements)}" + ("" if args.dry_run else f" -> {queue}"))
+    if result.rejected:
+        print(f"  rejected by the adjudicator (no gold, not queued): {len(result.rejected)}")
     print(f"  gold flags changed: {result.changed}" + (" (dry run: nothing written)" if args.dry_run else ""))
     for dis in result.disagreements[:10]:
         print(f"    {dis.instruction_id}: {dis.reason}")
@@ -354,4 +404,23 @@ def run_convert(args: argparse.Namespace) -> int:
 
     r = convert(args.source, args.out, args.to, source_format=args.format, root=args.exports, force=args.force)
     print(f"wrote {r.instructions} instruction(s) as {r.fmt} to {r.out}")
+    if r.left_out:
+        print(f"  left out {r.left_out} instruction(s) without a gold (or single) annotation to carry")
+    return 0
+
+
+def run_progress(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    import pyarrow.parquet as pq
+
+    from wayframe.corpus.annotation.progress import format_progress, workspace_progress
+
+    rows = workspace_progress(args.workspace)
+    if args.json:
+        print(json.dumps([asdict(r) for r in rows], indent=2))
+        return 0
+    total = pq.read_metadata(f"{args.workspace}/instructions.parquet").num_rows
+    print(f"progress in {args.workspace} (from the journals)")
+    print(format_progress(rows, total))
     return 0
