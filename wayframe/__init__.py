@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from wayframe.schema.frames import Frame
     from wayframe.schema.pose import Pose
     from wayframe.schema.segments import Segment
-    from wayframe.scoring import CrossValidation, Scores, cross_validate, score
+    from wayframe.scoring import CrossValidation, HeldOut, Scores, cross_validate, evaluate_held_out, score
 
     __version__: str
 
@@ -44,6 +44,8 @@ _EXPORTS: dict[str, str] = {
     "score": "wayframe.scoring",
     "cross_validate": "wayframe.scoring",
     "CrossValidation": "wayframe.scoring",
+    "evaluate_held_out": "wayframe.scoring",
+    "HeldOut": "wayframe.scoring",
     "Estimator": "wayframe.estimators",
     "estimator": "wayframe.estimators",
     "Heuristic": "wayframe.estimators",
@@ -71,6 +73,8 @@ __all__ = [
     "score",
     "cross_validate",
     "CrossValidation",
+    "evaluate_held_out",
+    "HeldOut",
     "Estimator",
     "estimator",
     "Heuristic",

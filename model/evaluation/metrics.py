@@ -116,3 +116,9 @@ def follow_through(sim: Simulator, start: Pose, frames: Sequence[Frame], goal: s
     """SPEC §5 follow-through: the frames, followed from `start`, end at `goal` (never when goal is None)."""
     result = sim.follow(start, tuple(frames))
     return FollowOutcome(goal is not None and result.reaches(goal), result.destination, result.failed_at)
+
+
+def frame_sequence_correct(gold: Sequence[Segment], pred: Sequence[Segment]) -> bool:
+    """Frame-sequence accuracy's test for one instruction: the predicted frames, in text order, equal
+    the gold frames in text order (boundaries may differ; an extra, missing or swapped frame fails)."""
+    return [s.frame for s in sorted(gold)] == [s.frame for s in sorted(pred)]

@@ -140,3 +140,20 @@ def toy_dataset(n: int = 60, seed: int = 0) -> Dataset:
         tuple(Annotation(e.instruction.id, "gold", e.segments, created, True) for e in examples),
         {"toy": toy_map()},
     )
+
+
+def two_building_dataset(n: int = 30) -> Dataset:
+    """Two buildings: `toy_dataset(n)` on map `toy` and `n` other instructions (seed 1, ids `b2-…`)
+    on `toy2`, a copy of the toy map under its own id: for the building partition."""
+    from dataclasses import replace
+
+    first = toy_dataset(n)
+    second = toy_dataset(n, seed=1)
+    graph = nx.Graph(toy_map())
+    graph.graph["name"] = "toy2"
+    rename = {i.id: f"b2-{i.id}" for i in second.instructions}
+    return Dataset(
+        first.instructions + tuple(replace(i, id=rename[i.id], map_id="toy2") for i in second.instructions),
+        first.annotations + tuple(replace(a, instruction_id=rename[a.instruction_id]) for a in second.annotations),
+        {"toy": toy_map(), "toy2": graph},
+    )

@@ -221,6 +221,7 @@ def _train_and_evaluate(args: argparse.Namespace, out: Path) -> EvalResult:
 
     from wayframe.estimators import estimator
     from wayframe.model.evaluation.held_out import combined
+    from wayframe.model.evaluation.partitions import assign_folds
     from wayframe.model.evaluation.runs import LEARNING_FRACTIONS, EvalConfig, EvalResult, plan_jobs
     from wayframe.scoring import cross_validate, evaluate_held_out, training_data
 
@@ -252,6 +253,9 @@ def _train_and_evaluate(args: argparse.Namespace, out: Path) -> EvalResult:
             learning_partition=partitions[0] if partitions else "mixed",
         )
         config.check()
+        examples = dataset.examples()
+        for part in partitions:  # a partition the data cannot fill is refused before anything runs
+            assign_folds(examples, part, args.folds, args.seed)
         n_jobs += len(plan_jobs(config))
     plan = []
     if cv:

@@ -7,6 +7,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from tests.helpers.toydata import two_building_dataset
 from wayframe.corpus.datasets.dataset import load_dataset
 from wayframe.model.evaluation.partitions import PAPER_PARTITIONS, assign_folds, grouped_folds, mixed_folds
 from wayframe.schema.errors import WayframeError
@@ -71,3 +72,14 @@ def test_errors_name_the_problem(examples):
         mixed_folds(10, 1)
     with pytest.raises(WayframeError, match="cannot fill"):
         mixed_folds(3, 4)
+
+
+def test_building_partition_is_one_fold_per_map() -> None:
+    examples = two_building_dataset(12).examples()
+    folds = assign_folds(examples, "building", 2)
+    assert {(e.instruction.map_id, int(f)) for e, f in zip(examples, folds, strict=True)} == {("toy", 0), ("toy2", 1)}
+    with pytest.raises(WayframeError, match=r"^building partition: one fold per map, .* use --folds 2$"):
+        assign_folds(examples, "building", 3)
+    one_map = [e for e in examples if e.instruction.map_id == "toy"]
+    with pytest.raises(WayframeError, match=r"^building partition: the dataset has one map \(toy\); it needs"):
+        assign_folds(one_map, "building", 2)
