@@ -12,6 +12,7 @@ Each cap can be set by an environment variable (bytes, or elements for model arr
 | `WAYFRAME_MAX_MODEL_META_BYTES` | 4 MiB    | a model file's `meta.json`              |
 | `WAYFRAME_MAX_MODEL_ELEMENTS`   | 50 M     | one array of a model file (elements)    |
 | `WAYFRAME_MAX_MODEL_BYTES`      | 1 GiB    | all arrays of a model file, decompressed|
+| `WAYFRAME_MAX_MANIFEST_BYTES`   | 16 MiB   | a dataset version's manifest.json       |
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ _DEFAULTS = {
     "WAYFRAME_MAX_MODEL_META_BYTES": 4 << 20,
     "WAYFRAME_MAX_MODEL_ELEMENTS": 50_000_000,
     "WAYFRAME_MAX_MODEL_BYTES": 1 << 30,
+    "WAYFRAME_MAX_MANIFEST_BYTES": 16 << 20,
 }
 JSON_MAX_DEPTH = 200
 """Nesting deeper than this in any JSON Wayframe reads is refused (no format of ours nests past 10)."""

@@ -240,6 +240,10 @@ def adjudicate_workspace(
     ws = Path(workspace)
     if not (ws / "instructions.parquet").is_file():
         raise WayframeError(f"{ws}: not a workspace (no instructions.parquet)")
+    if not dry_run:
+        from wayframe.corpus.destinations import refuse_version_folder
+
+        refuse_version_folder(ws, "write gold flags into it")
     if (ws / "journals").is_dir() and not dry_run:
         compact(ws)
     queue_path = Path(queue) if queue else ws / QUEUE

@@ -17,8 +17,6 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-import pyarrow.compute as pc
-
 from wayframe.corpus.annotation.workspace import compact
 from wayframe.corpus.datasets.folder import MANIFEST, read_checked, write_dataset_files
 from wayframe.corpus.datasets.versions import (
@@ -29,13 +27,15 @@ from wayframe.corpus.datasets.versions import (
     exports_root,
     file_sha256,
     files_hash,
+    manifest_hash,
     read_manifest,
     table_hash,
+    table_summary,
     version_numbers,
 )
-from wayframe.corpus.store import atomic_folder, atomic_write_text
+from wayframe.corpus.destinations import refuse_version_folder
+from wayframe.corpus.store import atomic_folder, atomic_write_text, clean_stale_staging
 from wayframe.schema.errors import WayframeError
-from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.tables import SCHEMA_VERSION
 
 
@@ -82,6 +82,8 @@ def export_version(
             f"{base / name}: cannot create the version's folder ({err.strerror}; exports root {base})"
         ) from None
     target = base / name / f"v{number}"
+    refuse_version_folder(base / name, "export a version into it")
+    clean_stale_staging(base / name)
     with atomic_folder(target) as build:
         write_dataset_files(build, instructions, annotations, maps)
         files = {
@@ -101,6 +103,7 @@ def export_version(
             content=content,
             now=now,
         )
+        manifest["manifest_hash"] = manifest_hash(manifest)
         atomic_write_text(build / MANIFEST, json.dumps(manifest, indent=2, ensure_ascii=False) + "\n")
         _make_read_only(build)
         build.chmod(0o755)  # the temporary folder it was built in is private
@@ -121,14 +124,7 @@ def _manifest(
     content: str,
     now: datetime | None,
 ) -> dict[str, Any]:
-    gold = annotations.filter(annotations.column("gold"))
-    frames_col = pc.struct_field(pc.list_flatten(gold.column("segments")), "frame")
-    frames = {d["values"]: d["counts"] for d in pc.value_counts(frames_col).to_pylist()} if len(frames_col) else {}
-    annotators = (
-        {d["values"]: d["counts"] for d in pc.value_counts(annotations.column("annotator")).to_pylist()}
-        if annotations.num_rows
-        else {}
-    )
+    summary = table_summary(instructions, annotations, maps)
     return {
         "format": MANIFEST_FORMAT,
         "name": name,
@@ -140,19 +136,14 @@ def _manifest(
         "source": str(source.resolve()),
         "schema_version": SCHEMA_VERSION,
         "wayframe_version": _wayframe_version(),
-        "rows": {
-            "instructions": instructions.num_rows,
-            "annotations": annotations.num_rows,
-            "gold": gold.num_rows,
-            "gold_segments": len(frames_col),
-            "maps": len(maps),
-        },
-        "frames": {str(f): frames[str(f)] for f in VALID_FRAMES if frames.get(str(f))},
-        "annotators": dict(sorted(annotators.items())),
+        "rows": summary["rows"],
+        "frames": summary["frames"],
+        "annotators": summary["annotators"],
         "files": files,
         "files_hash": files_hash(files),
         "content_hash": content,
         "content_hash_method": CONTENT_HASH_METHOD,
+        "manifest_hash": "",  # set last, over every other field (versions.manifest_hash)
     }
 
 

@@ -357,6 +357,9 @@ def compact(folder: str | os.PathLike[str]) -> CompactResult:
     ws = Path(folder)
     if not is_workspace(ws):
         raise WayframeError(f"{ws}: not a workspace (no instructions.parquet)")
+    from wayframe.corpus.destinations import refuse_version_folder
+
+    refuse_version_folder(ws, "compact journals into it")
     with compact_lock(ws):
         views = read_journals(ws)
         instructions = read_table(ws / "instructions.parquet", "instructions")

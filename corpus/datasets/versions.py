@@ -109,15 +109,20 @@ def resolve(spec: str, root: str | os.PathLike[str] | None = None) -> Path:
 
 
 def read_manifest(folder: str | os.PathLike[str]) -> dict[str, Any]:
+    """A version's manifest (bounded in size and nesting); WayframeError when it is missing,
+    unreadable or not a manifest. Its fields are checked by `verify_version`; the few that naming
+    and listing need (spec, created, content_hash, rows) are checked here."""
+    from wayframe.corpus.limits import loads, read_capped
+
     path = Path(folder) / MANIFEST
-    try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise WayframeError(f"{path}: no manifest (not an exported dataset version)") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise WayframeError(f"{path}: not a readable manifest ({err})") from None
+    if not path.exists() and not path.is_symlink():
+        raise WayframeError(f"{path}: no manifest (not an exported dataset version)")
+    manifest = loads(read_capped(path, "manifest", "WAYFRAME_MAX_MANIFEST_BYTES"), str(path))
     if not isinstance(manifest, dict) or manifest.get("format") != MANIFEST_FORMAT:
         raise WayframeError(f"{path}: not a {MANIFEST_FORMAT} manifest")
+    for key, kind in (("spec", str), ("created", str), ("content_hash", str), ("rows", dict), ("files", dict)):
+        if not isinstance(manifest.get(key), kind):
+            raise WayframeError(f"{path}: field {key!r} is missing or not {_kind_name(kind)} (manifest damaged)")
     return manifest
 
 
@@ -291,31 +296,56 @@ class VerifyResult:
 
 
 def verify_version(spec: str, root: str | os.PathLike[str] | None = None) -> VerifyResult:
-    """Recompute the hash of every file of a version and compare with its manifest."""
+    """Check a version against its manifest: every listed file (confined to the version, no
+    symlinks) with its size and SHA-256, files missing or added, the manifest's own hash over every
+    field, its spec against the folder it sits in, its content hash and row counts, and the tables
+    with the dataset validator."""
     folder = resolve(spec, root)
     m = read_manifest(folder)
-    listed: dict[str, dict[str, Any]] = m.get("files", {})
+    manifest_problems = _manifest_shape_problems(folder, m)
+    listed_raw = m.get("files")
+    listed: dict[str, dict[str, Any]] = listed_raw if isinstance(listed_raw, dict) else {}
+    links, present = _walk_version(folder)
+    manifest_problems += [f"{rel}: is a symbolic link; a version holds only its own files" for rel in links]
     changed, missing = [], []
     for rel, entry in sorted(listed.items()):
-        p = folder / rel
-        if not p.is_file():
+        problem = _listed_path_problem(rel)
+        if problem:
+            manifest_problems.append(f"files lists {rel!r}: {problem}")
+            continue
+        if not isinstance(entry, dict):
+            manifest_problems.append(f"files[{rel!r}] is not an object with sha256 and bytes")
+            continue
+        if rel not in present:
             missing.append(rel)
-        elif p.stat().st_size != entry.get("bytes") or file_sha256(p) != entry.get("sha256"):
+        elif (folder / rel).stat().st_size != entry.get("bytes") or file_sha256(folder / rel) != entry.get("sha256"):
             changed.append(rel)
-    added = [rel for rel in data_files(folder) if rel not in listed]
-    manifest_problems = []
+    added = [rel for rel in sorted(present) if rel not in listed]
     content_problems: list[Problem] = []
-    if files_hash(listed) != m.get("files_hash"):
+    try:
+        hashed = files_hash(listed)
+    except (KeyError, TypeError):
+        hashed = ""
+    if hashed != m.get("files_hash"):
         manifest_problems.append("the file list does not match the manifest's files_hash (manifest edited?)")
-    elif not (changed or missing):
+    if not (changed or missing or added or links) and all(
+        (folder / f).is_file() for f in ("instructions.parquet", "annotations.parquet")
+    ):
         manifest_problems += _content_problems(folder, m)
-        if not manifest_problems:  # the files are as exported: check what they hold
-            from wayframe.corpus.store import read_table
+        # the tables are checked whatever the manifest says: a re-hashed forgery is still invalid
+        from wayframe.corpus.store import open_table
 
-            instructions = read_table(folder / "instructions.parquet", "instructions")
-            content_problems = check_tables(instructions, read_annotations(folder), folder_maps(folder), str(folder))
+        instructions, layout = open_table(folder / "instructions.parquet", "instructions")
+        content_problems = list(layout)
+        if instructions is not None:
+            try:
+                annotations = read_annotations(folder)
+                content_problems += check_tables(instructions, annotations, folder_maps(folder), str(folder))
+            except WayframeError as err:
+                content_problems.append(Problem(str(folder), str(err)))
+    spec_text = m.get("spec") if isinstance(m.get("spec"), str) else f"{folder.parent.name}@{folder.name}"
     return VerifyResult(
-        m["spec"],
+        spec_text,
         folder,
         len(listed),
         tuple(changed),
@@ -326,20 +356,155 @@ def verify_version(spec: str, root: str | os.PathLike[str] | None = None) -> Ver
     )
 
 
+MANIFEST_FIELDS: dict[str, type | tuple[type, ...]] = {
+    "format": str,
+    "name": str,
+    "version": int,
+    "spec": str,
+    "parent": (str, type(None)),
+    "created": str,
+    "message": str,
+    "source": str,
+    "schema_version": str,
+    "wayframe_version": str,
+    "rows": dict,
+    "frames": dict,
+    "annotators": dict,
+    "files": dict,
+    "files_hash": str,
+    "content_hash": str,
+    "content_hash_method": str,
+    "manifest_hash": str,
+}
+"""Every field of a manifest and its JSON type; `manifest_hash` covers all the others."""
+
+
+def manifest_hash(manifest: dict[str, Any]) -> str:
+    """SHA-256 of the manifest's canonical JSON (sorted keys), `manifest_hash` itself left out: any
+    edit of any field (a message, a count, the spec) changes it."""
+    body = {k: v for k, v in manifest.items() if k != "manifest_hash"}
+    text = json.dumps(body, sort_keys=True, ensure_ascii=False, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()
+
+
+def _manifest_shape_problems(folder: Path, m: dict[str, Any]) -> list[str]:
+    """Fields missing, of the wrong type or unknown; a hash that does not cover them; a spec that
+    is not the folder's own (`exports/NAME/vN` must say `NAME@vN`)."""
+    out = []
+    for key, kind in MANIFEST_FIELDS.items():
+        if key not in m:
+            out.append(f"has no {key!r} field")
+        elif not isinstance(m[key], kind) or (kind is int and isinstance(m[key], bool)):
+            out.append(f"field {key!r} is {type(m[key]).__name__}, expected {_kind_name(kind)}")
+    out += [f"unknown field {key!r}" for key in sorted(set(m) - set(MANIFEST_FIELDS))]
+    if isinstance(m.get("manifest_hash"), str) and m["manifest_hash"] != manifest_hash(m):
+        out.append("manifest_hash does not match the manifest's fields (manifest edited?)")
+    here = f"{folder.parent.name}@{folder.name}"
+    if m.get("spec") != here or m.get("name") != folder.parent.name or f"v{m.get('version')}" != folder.name:
+        out.append(
+            f"says it is {m.get('spec')!r} (name {m.get('name')!r}, version {m.get('version')!r}) "
+            f"but sits in {folder.parent.name}/{folder.name}, the place of {here} (moved or copied?)"
+        )
+    return out
+
+
+def _kind_name(kind: type | tuple[type, ...]) -> str:
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    names = {str: "text", int: "an integer", dict: "an object", type(None): "null"}
+    return " or ".join(names.get(k, k.__name__) for k in kinds)
+
+
+def _listed_path_problem(rel: Any) -> str | None:
+    """Why a path listed in the manifest cannot be one of the version's files, or None."""
+    if not isinstance(rel, str) or not rel:
+        return "not a relative path"
+    parts = rel.split("/")
+    if rel.startswith("/") or "\\" in rel or any(p in ("", ".", "..") for p in parts) or ":" in parts[0]:
+        return "not a plain relative path inside the version (no '..', no absolute path)"
+    if any(ord(c) < 32 for c in rel):
+        return "holds control characters"
+    return None
+
+
+def _walk_version(folder: Path) -> tuple[list[str], set[str]]:
+    """(symbolic links, regular files) under `folder` as POSIX relative paths, the manifest left out;
+    links are never followed, other kinds of file (fifos) count as links: not a version's."""
+    links: list[str] = []
+    files: set[str] = set()
+    for path in (folder, folder.parent):
+        if path.is_symlink():
+            links.append(path.name)
+    for dirpath, dirnames, filenames in os.walk(folder, followlinks=False):
+        base = Path(dirpath)
+        for name in [*dirnames, *filenames]:
+            p = base / name
+            rel = p.relative_to(folder).as_posix()
+            if p.is_symlink():
+                links.append(rel)
+            elif name in filenames and rel != MANIFEST:
+                if p.is_file():
+                    files.add(rel)
+                else:
+                    links.append(rel)
+        dirnames[:] = [d for d in dirnames if not (base / d).is_symlink()]
+    return sorted(links), files
+
+
+def table_summary(instructions: Any, annotations: Any, maps: dict[str, Any]) -> dict[str, Any]:
+    """The manifest fields that the tables determine: `rows` (counts), `frames` (gold segments per
+    frame), `annotators` (annotations per annotator); `verify` recomputes them."""
+    import pyarrow.compute as pc
+
+    from wayframe.schema.frames import VALID_FRAMES
+
+    gold = annotations.filter(annotations.column("gold"))
+    frames_col = pc.struct_field(pc.list_flatten(gold.column("segments")), "frame")
+    frames = {d["values"]: d["counts"] for d in pc.value_counts(frames_col).to_pylist()} if len(frames_col) else {}
+    annotators = (
+        {d["values"]: d["counts"] for d in pc.value_counts(annotations.column("annotator")).to_pylist()}
+        if annotations.num_rows
+        else {}
+    )
+    return {
+        "rows": {
+            "instructions": instructions.num_rows,
+            "annotations": annotations.num_rows,
+            "gold": gold.num_rows,
+            "gold_segments": len(frames_col),
+            "maps": len(maps),
+        },
+        "frames": {str(f): frames[str(f)] for f in VALID_FRAMES if frames.get(str(f))},
+        "annotators": dict(sorted(annotators.items())),
+    }
+
+
 def _content_problems(folder: Path, m: dict[str, Any]) -> list[str]:
     """The manifest's content hash and row counts against the (unchanged) files: catches a manifest
     edited by hand outside its file list (files_hash covers only that)."""
-    from wayframe.corpus.store import read_table
+    from wayframe.corpus.store import open_table
 
-    instructions = read_table(folder / "instructions.parquet", "instructions")
-    annotations = read_annotations(folder)
+    instructions, problems = open_table(folder / "instructions.parquet", "instructions")
+    if instructions is None:
+        return [str(p) for p in problems]
+    try:
+        annotations = read_annotations(folder)
+        maps = folder_maps(folder)
+    except WayframeError as err:
+        return [str(err)]
     out = []
-    if table_hash(instructions, annotations, folder_maps(folder)) != m.get("content_hash"):
+    if table_hash(instructions, annotations, maps) != m.get("content_hash"):
         out.append("content_hash does not match the tables and maps (manifest edited?)")
-    rows = m.get("rows", {})
-    for key, actual in (("instructions", instructions.num_rows), ("annotations", annotations.num_rows)):
-        if rows.get(key) != actual:
-            out.append(f"rows.{key} is {rows.get(key)!r}, the table has {actual} rows (manifest edited?)")
+    try:
+        actual = table_summary(instructions, annotations, maps)
+    except (KeyError, TypeError, ValueError) as err:  # tables the validator will reject anyway
+        return [*out, f"cannot summarise the tables ({err})"]
+    rows = m.get("rows") if isinstance(m.get("rows"), dict) else {}
+    for key, value in actual["rows"].items():
+        if rows.get(key) != value:
+            out.append(f"rows.{key} is {rows.get(key)!r}, the table has {value} rows (manifest edited?)")
+    for key in ("frames", "annotators"):
+        if m.get(key) != actual[key]:
+            out.append(f"{key} does not match the tables (manifest edited?)")
     return out
 
 
