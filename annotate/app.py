@@ -17,6 +17,7 @@ from textual import on, work
 from textual.app import App, SystemCommand
 from textual.screen import Screen
 
+from wayframe.annotate.review_commands import review_commands
 from wayframe.annotate.screens.annotation import AnnotationScreen
 from wayframe.annotate.screens.goal import GoalScreen
 from wayframe.annotate.session import Session
@@ -44,6 +45,7 @@ class AnnotateApp(App[None]):
         order: str | None = None,
         k: int = 5,
         only: list[str] | None = None,
+        review: Any = None,
         monotonic: Callable[[], float] = time.monotonic,
         today: Callable[[], date] = date.today,
     ) -> None:
@@ -53,12 +55,20 @@ class AnnotateApp(App[None]):
         self.model_loader = model_loader
         self.k = k
         self.compacted_on_exit = False
+        self.review = review  # an `annotate.review.Review`: open the adjudication screen first
+        self.last_export: Any = None  # the result of the palette's export, when it has run
         self.register_theme(WAYFRAME_THEME)
         self.theme = WAYFRAME_THEME.name
 
     def get_theme_variable_defaults(self) -> dict[str, str]:
         """The annotation colours, for a theme that does not set them (see `annotate.theme`)."""
         return dict(COLOURS)
+
+    def on_mount(self) -> None:
+        if self.review is not None:  # `--queue adjudication`: the versions side by side, over the annotation screen
+            from wayframe.annotate.screens.adjudication import open_adjudication
+
+            open_adjudication(self, self.review)
 
     def get_default_screen(self) -> AnnotationScreen:
         return AnnotationScreen(self.session, model_expected=self.model_loader is not None)
@@ -110,6 +120,7 @@ class AnnotateApp(App[None]):
     # -- command palette --------------------------------------------------------------------------
     def get_system_commands(self, screen: Screen[Any]) -> Iterable[SystemCommand]:
         yield from super().get_system_commands(screen)
+        yield from review_commands(self)
         annotation = self.annotation_screen
         yield SystemCommand("Compact journal now", "Fold journals into annotations.parquet", annotation.action_compact)
         yield SystemCommand(

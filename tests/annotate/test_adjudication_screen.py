@@ -102,3 +102,39 @@ async def test_edit_opens_the_version_in_the_annotation_screen(tmp_path: Path) -
         assert app.session.current.id == "t1"
         assert [(s.start, s.end, str(s.frame)) for s in app.session.editor.spans] == [(0, 7, "EDL1")]  # bob's
     app.ws.close(compact_now=False)
+
+
+@run_async
+async def test_the_adjudication_queue_opens_on_the_adjudication_screen(tmp_path: Path) -> None:
+    ws = disputed_workspace(tmp_path / "ws")
+    from wayframe.annotate.app import AnnotateApp
+    from wayframe.corpus.annotation.workspace import Workspace
+
+    opened = Workspace.open(ws, "adjudicator")
+    review = Review(opened)
+    app = AnnotateApp(opened, only=review.ids, review=review)
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        assert isinstance(app.screen, AdjudicationScreen) and app.screen.current == "t1"
+        titles = [c.title for c in app.get_system_commands(app.screen)]
+        assert {"Adjudicate", "Annotator progress", "Export dataset version"} <= set(titles)
+    opened.close(compact_now=False)
+
+
+@run_async
+async def test_export_from_the_palette_runs_in_a_worker(tmp_path: Path, monkeypatch) -> None:
+    from wayframe.annotate.review_commands import export_in_background
+
+    monkeypatch.setenv("WAYFRAME_EXPORTS", str(tmp_path / "exports"))
+    ws = disputed_workspace(tmp_path / "ws")
+    app = review_app(ws)
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        worker = export_in_background(app)
+        await worker.wait()
+        await settle(pilot)
+        assert app.last_export.spec == "ws@v1" and (tmp_path / "exports" / "ws" / "v1" / "manifest.json").is_file()
+        export_in_background(app)
+        await settle(pilot)
+        assert not app.last_export.created  # nothing changed: no second version
+    app.ws.close(compact_now=False)

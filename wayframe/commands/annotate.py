@@ -36,7 +36,14 @@ def register(subparsers: Any) -> None:
         "--queue",
         metavar="FILE",
         help="annotate only the instructions of a queue file (JSON lines with an id), in its "
-        "order; 'adjudication' means WORKSPACE/queues/adjudication.jsonl from `dataset adjudicate`",
+        "order; 'adjudication' opens the adjudication screen on WORKSPACE/queues/adjudication.jsonl from "
+        "`dataset adjudicate` (each annotator's version side by side; the annotator defaults to adjudicator)",
+    )
+    parser.add_argument(
+        "--practice",
+        action="store_true",
+        help="practice against the gold: annotate instructions that have gold without seeing it or suggestions, "
+        "scored per instruction (kept in WORKSPACE/practice/, never gold)",
     )
     parser.add_argument(
         "--from",
@@ -71,11 +78,24 @@ def run(args: argparse.Namespace) -> int:
         raise WayframeError(f"--model {args.model}: no such model file")
     if not (sys.stdin.isatty() and sys.stdout.isatty()):
         raise WayframeError("wayframe annotate needs an interactive terminal (use --compact to fold journals)")
+    if args.practice:
+        return run_practice(args)
     only = read_queue_ids(args.queue, args.workspace) if args.queue else None
-    ws = Workspace.open(args.workspace, args.annotator, create_from=args.source)
+    adjudicating = args.queue == "adjudication"
+    annotator = args.annotator or ("adjudicator" if adjudicating else None)
+    ws = Workspace.open(args.workspace, annotator, create_from=args.source)
     try:
+        review = None
+        if adjudicating:
+            from wayframe.annotate.review import Review
+
+            review = Review(ws, only)
         app = AnnotateApp(
-            ws, model_loader=lambda say: load_suggestion_model(args.model, say), order=args.order, only=only
+            ws,
+            model_loader=lambda say: load_suggestion_model(args.model, say),
+            order=args.order,
+            only=only,
+            review=review,
         )
     except BaseException:
         ws.close(compact_now=False)
@@ -84,6 +104,24 @@ def run(args: argparse.Namespace) -> int:
         app.run()
     finally:
         ws.close(compact_now=not app.compacted_on_exit)
+    return 0
+
+
+def run_practice(args: argparse.Namespace) -> int:
+    """Practice mode: the gold hidden, no model, the practice journal; the score printed at the end."""
+    from wayframe.annotate.app import AnnotateApp
+    from wayframe.annotate.practice import open_practice
+
+    if args.queue or args.source or args.model:
+        raise WayframeError("--practice: works on the workspace's gold alone (no --queue, --from or --model)")
+    ws = open_practice(args.workspace, args.annotator)
+    try:
+        app = AnnotateApp(ws, order=args.order, only=ws.practice_ids())
+        ws.on_scored = lambda score: app.notify(score.describe(), title="practice")
+        app.run()
+    finally:
+        ws.close(compact_now=False)
+    print(ws.report().summary())
     return 0
 
 
