@@ -28,10 +28,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
 
 from wayframe.model.decode.analysis import Analysis
 from wayframe.model.features.tokens import Vocabulary
+from wayframe.model.jit import njit
 from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.segments import TAGS, bio_to_segments
 

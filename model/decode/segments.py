@@ -32,7 +32,8 @@ score plus bound stays below it. Nothing that could reach the floor is dropped.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from wayframe.model.jit import njit
 
 NEG = -np.inf
 BEAM = 1
@@ -287,9 +288,13 @@ def kbest_segments(seg, cls, trans, succ, k, prune):
     n, dmax, nl = seg.shape
     npose = succ.shape[0]
     dead = np.zeros(npose, np.bool_)
+    # `_search` takes these as run-time values: a literal `False` or `0` in a call would make numba
+    # compile (and cache) one more specialisation of it per literal
+    off = k < 0
+    no_beam = k * 0
     if not prune:
         dummy = np.zeros((1, 1))
-        best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, NEG, False, dummy, dummy, dummy, dead, 0)
+        best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, NEG, off, dummy, dummy, dummy, dead, no_beam)
         return _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
     for p in range(npose):
         dead[p] = True
@@ -299,7 +304,7 @@ def kbest_segments(seg, cls, trans, succ, k, prune):
                 break
     out, edge = outside_scores(seg, cls, trans)
     out_o = _outside_o(seg, cls, trans)
-    best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, NEG, False, out, edge, out_o, dead, BEAM)
+    best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, NEG, off, out, edge, out_o, dead, no_beam + BEAM)
     scores, starts, labels, lengths = _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
     m = scores.shape[0]
     floor = NEG
@@ -319,7 +324,9 @@ def kbest_segments(seg, cls, trans, succ, k, prune):
             floor = min(scores[m - 1] if m > 0 else np.inf, out_o[0, trans.shape[0] - 1])
     if floor > NEG:
         floor -= 1e-9 * (1.0 + abs(floor))
-    best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, floor, floor > NEG, out, edge, out_o, dead, 0)
+    best, best_at, b_item, b_prev = _search(
+        seg, cls, trans, succ, k, floor, floor > NEG, out, edge, out_o, dead, no_beam
+    )
     return _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
 
 
@@ -351,9 +358,9 @@ def decode(
     """The k best distinct structures (best first, with scores) whose frames are feasible in
     sequence in the pose table `succ` (`PoseGraph.succ`; None: no map). `prune=False` runs the
     plain exhaustive DP (for tests: the answer is the same)."""
-    seg = np.ascontiguousarray(seg, dtype=np.float64)
-    cls = np.ascontiguousarray(cls, dtype=np.int64)
-    trans = np.ascontiguousarray(trans, dtype=np.float64)
+    seg = np.require(seg, np.float64, ["C", "W"])
+    cls = np.require(cls, np.int64, ["C", "W"])
+    trans = np.require(trans, np.float64, ["C", "W"])
     n, _, nl = seg.shape
     if not 1 <= k <= 64:
         raise ValueError(f"k must be between 1 and 64, not {k}")
@@ -361,7 +368,9 @@ def decode(
         return [(float(trans[-1, -1]), ())]
     if succ is None:
         return _unpack(n, *kbest_segments(seg, cls, trans, free_succ(nl), k, False))
-    succ = np.ascontiguousarray(succ)
     if succ.dtype.kind != "i" or succ.ndim != 2 or succ.shape[1] != nl - 1:
         raise ValueError(f"pose table: expected integers of shape (poses, {nl - 1}), got {succ.dtype} {succ.shape}")
-    return _unpack(n, *kbest_segments(seg, cls, trans, succ, k, prune))
+    # one array type per argument (int64, C order, writable: a read-only array is another numba
+    # type), so that the kernel is compiled once
+    succ = np.require(succ, np.int64, ["C", "W"])
+    return _unpack(n, *kbest_segments(seg, cls, trans, succ, k, bool(prune)))

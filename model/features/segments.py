@@ -24,9 +24,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from wayframe.model.features.tokens import KEYWORDS, SENTENCE_END, Vocabulary
+from wayframe.model.jit import njit
 
 SEGMENT_FEATURE_VERSION = 2
 """Bump when the families below change: model files record it and refuse a mismatch."""

@@ -8,12 +8,20 @@ model is trained on the bundled corpus the first time it is asked for, then cach
 file under `$WAYFRAME_CACHE` (default `~/.cache/wayframe/models/`), keyed by system, the dataset's
 content hash and the wayframe version. A cached file that fails to load is retrained and replaced.
 
+Checking the shipped file must not cost more than using it (`wayframe follow`): `--write` also
+records, next to it (`fs-backend.corpus.json`), a digest of the bundled corpus's files and their
+content hash. While the files still have that digest (a read of a few hundred kB, no table
+parsing), the recorded content hash stands in for loading and hashing the dataset; when they do
+not, the dataset is loaded and hashed as before.
+
 Regenerate the shipped file after changing the corpus, the features or a model:
 `python -m model.default_model --write` (`--check` says whether it is current).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import sys
 import threading
@@ -41,6 +49,49 @@ _LOCK = threading.Lock()
 def shipped_path(system: str = DEFAULT_SYSTEM) -> Path:
     """Where the model trained on the bundled corpus is shipped (only `SHIPPED_SYSTEMS` are)."""
     return SHIPPED_DIR / f"{system}.npz"
+
+
+def corpus_record_path(system: str = DEFAULT_SYSTEM) -> Path:
+    """The record of the bundled corpus a shipped file was trained on (files digest, content hash)."""
+    return SHIPPED_DIR / f"{system}.corpus.json"
+
+
+def bundled_folder() -> Path:
+    """The bundled corpus folder, found without importing the dataset modules (pandas, pyarrow)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("wayframe.corpus")
+    assert spec is not None and spec.submodule_search_locations
+    return Path(next(iter(spec.submodule_search_locations))) / "data" / "default"
+
+
+def files_digest(folder: Path) -> str:
+    """SHA-256 over the relative paths and bytes of every file under `folder`."""
+    digest = hashlib.sha256()
+    for path in sorted(p for p in folder.rglob("*") if p.is_file()):
+        digest.update(path.relative_to(folder).as_posix().encode() + b"\0")
+        digest.update(hashlib.sha256(path.read_bytes()).digest())
+    return digest.hexdigest()
+
+
+def recorded_corpus_hash(system: str) -> str | None:
+    """The bundled corpus's content hash as recorded with the shipped file, if its files are unchanged."""
+    try:
+        record = json.loads(corpus_record_path(system).read_text(encoding="utf-8"))
+        if record["files_sha256"] == files_digest(bundled_folder()):
+            return str(record["dataset_hash"])
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    return None
+
+
+def write_corpus_record(system: str, dataset_hash: str) -> Path:
+    from wayframe.corpus.store import atomic_write_bytes
+
+    record = {"files_sha256": files_digest(bundled_folder()), "dataset_hash": dataset_hash}
+    path = corpus_record_path(system)
+    atomic_write_bytes(path, (json.dumps(record, indent=2, sort_keys=True) + "\n").encode())
+    return path
 
 
 def shipped_problem(meta: Any, system: str, dataset_hash: str) -> str:
@@ -89,6 +140,12 @@ def default_model(system: str = DEFAULT_SYSTEM, *, on_train: Callable[[str], Non
     from wayframe.corpus.datasets.dataset import load_dataset
 
     system_spec(system)
+    if system in SHIPPED_SYSTEMS:
+        recorded = recorded_corpus_hash(system)
+        if recorded is not None:
+            shipped = shipped_model(system, recorded)
+            if shipped is not None:
+                return shipped
     dataset = load_dataset(None, verify=False)
     digest = dataset.content_hash()
     with _LOCK:  # one training per process even when the UI and a worker ask at once
@@ -134,7 +191,9 @@ def write_shipped(system: str = DEFAULT_SYSTEM) -> Path:
     """Retrain `system` on the bundled corpus and write it as the shipped file (atomically)."""
     model, training = train_default(system)
     SHIPPED_DIR.mkdir(exist_ok=True)
-    return save_model(model, shipped_path(system), training)
+    path = save_model(model, shipped_path(system), training)
+    write_corpus_record(system, training.dataset_hash)
+    return path
 
 
 _USAGE = "usage: python -m wayframe.model.io.default_model (--write | --check)"
@@ -168,6 +227,8 @@ def main(argv: list[str] | None = None) -> int:
         problem = shipped_problem(read_model(path).meta, DEFAULT_SYSTEM, digest)
     except WayframeError as err:
         problem = str(err)
+    if not problem and recorded_corpus_hash(DEFAULT_SYSTEM) != digest:
+        problem = f"{corpus_record_path().name} does not record the bundled corpus's files and hash"
     print(f"{path}: " + (f"stale: {problem}" if problem else "current for the bundled corpus"))
     return 1 if problem else 0
 

@@ -30,10 +30,10 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
 from wayframe.model.decode.segments import Items
 from wayframe.model.features.segments import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
+from wayframe.model.jit import njit
 from wayframe.model.systems.perceptron import SparseVector
 from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel
 from wayframe.schema.frames import FILLERS, SLOTS, VALID_FRAMES

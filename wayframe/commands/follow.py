@@ -10,6 +10,9 @@ if TYPE_CHECKING:
 
 DEFAULT_POSE = "J6@0"
 """The default start pose: the central cross junction of the default floor (40, 25), facing east."""
+INTERPRET_MAX_TOKENS = 48
+"""Up to this many tokens, one decode runs the kernels as plain Python (`wayframe.model.jit`): less
+CPU than importing numba and loading compiled code (about 0.7 s), and nothing to compile."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -65,6 +68,10 @@ def run(args: argparse.Namespace) -> int:
                 f"{MIN_WIDTH}x{MIN_HEIGHT} and at most {MAX_WIDTH}x{MAX_HEIGHT} characters"
             )
     tokens = tokens_of(args.text)
+    if len(tokens) <= INTERPRET_MAX_TOKENS and _no_training(args):
+        from wayframe.model.jit import interpret_kernels
+
+        interpret_kernels()
     if args.map is not None and args.pose is None:
         raise WayframeError(f"--map {args.map}: give the start pose with --pose NODE@HEADING")
     graph = map_graph(args.map)
@@ -114,6 +121,17 @@ def run(args: argparse.Namespace) -> int:
             parts = " | ".join(f"{s.frame} {r.prediction.phrase(s)!r}" for s in r.segments) or "(no action)"
             print(f"  {i}. score {r.score:10.3f}  {parts}  -> {where}")
     return 0 if best.ok else 1
+
+
+def _no_training(args: argparse.Namespace) -> bool:
+    """Whether the model comes ready (a file, or the shipped default on an unchanged bundled corpus):
+    training must never run on interpreted kernels."""
+    from wayframe.model.io.default_model import DEFAULT_SYSTEM, SHIPPED_SYSTEMS, recorded_corpus_hash
+
+    if args.model is not None:
+        return True
+    system = args.system or DEFAULT_SYSTEM
+    return system in SHIPPED_SYSTEMS and recorded_corpus_hash(system) is not None
 
 
 def _place(graph: nx.Graph, node: str | None) -> str:
