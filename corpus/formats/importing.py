@@ -147,11 +147,27 @@ def import_file(
         staged = stack.enter_context(_Staged(staging, batch))
         rejected: TextIO | None = None
         handle = stack.enter_context(open(source, encoding="utf-8-sig", newline=""))
-        for item in read(handle, source.name, now=now):
-            if isinstance(item, Record):
-                item, found = checker.check(item)
-                if found:
-                    item = Rejected(item.line, item.raw, tuple(found))
+        pending: list[Record] = []
+
+        def validated() -> Iterator[Record | Rejected]:
+            """The records read, each checked against the workspace and then, a batch at a time,
+            by the dataset validator's own row checks: what is accepted is what validates."""
+            for item in read(handle, source.name, now=now):
+                if isinstance(item, Record):
+                    item, found = checker.check(item)
+                    if found:
+                        item = Rejected(item.line, item.raw, tuple(found))
+                if isinstance(item, Rejected):
+                    yield item
+                    continue
+                pending.append(item)
+                if len(pending) >= batch:
+                    yield from _validator_checked(pending, source.name)
+                    pending.clear()
+            yield from _validator_checked(pending, source.name)
+            pending.clear()
+
+        for item in validated():
             if isinstance(item, Rejected):
                 n_bad += 1
                 problems.extend(item.problems)
@@ -180,6 +196,46 @@ def import_file(
     return ImportResult(source, ws, n_inst, n_ann, n_bad, rejects_path if n_bad else None, not exists, tuple(problems))
 
 
+def _validator_checked(records: list[Record], name: str) -> Iterator[Record | Rejected]:
+    """`records` as they are, or Rejected with the problems the dataset validator's row checks
+    (`schema.validate.check_instructions` / `check_annotations`, as `corpus validate` runs them)
+    find in them once stored as tables."""
+    if not records:
+        return
+    from wayframe.corpus.datasets.dataset import annotations_to_table, instructions_to_table
+    from wayframe.corpus.formats.jsonl import Rejected
+    from wayframe.schema.validate import check_annotations, check_instructions, rows_with_problems
+
+    try:
+        instructions = instructions_to_table([r.instruction for r in records])
+        annotations = annotations_to_table([a for r in records for a in r.annotations])
+    except Exception as err:  # noqa: BLE001 - any conversion failure (a value Arrow cannot store) rejects the record
+        if len(records) > 1:
+            for r in records:
+                yield from _validator_checked([r], name)
+            return
+        r = records[0]
+        message = " ".join(str(err).split()) or type(err).__name__
+        yield Rejected(r.line, r.raw, (Problem(f"{name} line {r.line}", f"cannot be stored: {message}"),))
+        return
+    found: list[list[Problem]] = [[] for _ in records]
+    owner = [k for k, r in enumerate(records) for _ in r.annotations]
+    counts = {r.instruction.id: len(r.instruction.tokens) for r in records}
+    for label, problems, rows_of in (
+        ("instructions", check_instructions(instructions, "instructions"), lambda row: row),
+        ("annotations", check_annotations(annotations, "annotations", counts), lambda row: owner[row]),
+    ):
+        for p in problems:
+            rows = rows_with_problems([p], label)
+            field = p.where.split(", ", 1)[1] if ", " in p.where else label
+            for k in {rows_of(row) for row in rows} if rows else range(len(records)):
+                r = records[k]
+                place = f"{name} line {r.line} (instruction {r.instruction.id}), {field}"
+                found[k].append(Problem(place, p.message))
+    for r, problems in zip(records, found):
+        yield Rejected(r.line, r.raw, tuple(problems)) if problems else r
+
+
 def _csv_header(source: Path) -> str:
     with open(source, encoding="utf-8-sig", newline="") as f:
         return f.readline().rstrip("\r\n")
@@ -200,6 +256,10 @@ class _WorkspaceChecks:
             self.ids = set(pq.read_table(ws / "instructions.parquet", columns=["id"]).column("id").to_pylist())
 
     def graph(self, map_id: str) -> nx.Graph | None:
+        from wayframe.corpus.formats.jsonl import is_map_id
+
+        if not is_map_id(map_id):  # a name, never a path: nothing outside maps/ is looked up
+            return None
         if map_id not in self.maps:
             from wayframe.corpus.world.floor import default_map, load_map
 

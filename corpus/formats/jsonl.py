@@ -28,6 +28,7 @@ from typing import Any, TextIO
 
 from wayframe.corpus.datasets.dataset import Annotation, Instruction
 from wayframe.corpus.datasets.tokenizer import Token, tokenize
+from wayframe.corpus.limits import loads
 from wayframe.schema.errors import FrameError, Problem, WayframeError
 from wayframe.schema.frames import Frame
 from wayframe.schema.pose import Pose
@@ -105,9 +106,14 @@ def build_record(
     if not isinstance(text, str):
         bad("text", "missing" if text is None else f"must be a string, not {type(text).__name__}")
         text = None
+    elif not text.strip():
+        bad("text", "is empty (nothing to annotate)")
+        text = None
     giver = _string(fields, "giver", bad)
     route = _string(fields, "route", bad)
     map_id = _string(fields, "map", bad) or DEFAULT_MAP
+    if not is_map_id(map_id):
+        bad("map", f"{map_id!r} is not a map id (letters, digits, '_', '-', '.'; not starting with '.')")
     area = _string(fields, "area", bad)
     goal = fields.get("goal")
     if goal is not None and (not isinstance(goal, str) or not goal.strip()):
@@ -137,6 +143,11 @@ def build_record(
         return Rejected(line, raw, tuple(problems))
     absent = frozenset(k for k in ("giver", "route", "map", "area", "goal") if k not in fields)
     return Record(line, instruction, tuple(annotations), raw, absent)
+
+
+def is_map_id(map_id: str) -> bool:
+    """A map id names `maps/<id>.json`: a plain name, never a path (the validator's rule)."""
+    return bool(map_id) and not map_id.startswith(".") and all(c.isalnum() or c in "_-." for c in map_id)
 
 
 def _string(fields: Mapping[str, Any], key: str, bad: FieldProblems, *, required: bool = False) -> str:
@@ -188,7 +199,7 @@ def _tokens(text: str, tokens: Any, offsets: Any, bad: FieldProblems) -> tuple[T
     out = []
     previous_end = 0
     for i, (tok, (s, e)) in enumerate(zip(tokens, offsets)):
-        if s < previous_end or text[s:e] != tok:
+        if not 0 <= s < e <= len(text) or s < previous_end or text[s:e] != tok:
             bad(f"offsets[{i}]", f"{s}..{e} does not hold token {tok!r} in the text (in order)")
             return None
         previous_end = e
@@ -273,6 +284,11 @@ def _created(value: Any, field: str, bad: FieldProblems, now: datetime | None) -
     if moment.tzinfo is None:
         bad(field, f"{value!r} has no time zone (add Z for UTC)")
         return None
+    try:
+        moment.astimezone(UTC).timestamp()
+    except (OverflowError, ValueError, OSError):
+        bad(field, f"{value!r} is out of range once in UTC")
+        return None
     return moment
 
 
@@ -337,9 +353,9 @@ def read_jsonl(
         n += 1
         where = f"{name} line {number}"
         try:
-            obj = json.loads(line)
-        except json.JSONDecodeError as err:
-            yield Rejected(number, line, (Problem(where, f"not valid JSON ({err.msg} at column {err.colno})"),))
+            obj = loads(line, where)
+        except WayframeError as err:
+            yield Rejected(number, line, (Problem("", str(err)),))
             continue
         if not isinstance(obj, dict):
             yield Rejected(number, line, (Problem(where, "must be a JSON object, one instruction per line"),))
@@ -350,13 +366,32 @@ def read_jsonl(
 
 
 def numbered_lines(handle: TextIO, name: str) -> Iterator[tuple[int, str]]:
-    """(line number, line without its end) for each line; a decoding error names its line."""
+    """(line number, line without its end) for each line; a decoding error names its line, and a
+    line longer than the cap (`WAYFRAME_MAX_LINE_BYTES`, `corpus.limits`) is refused before it is
+    held whole."""
+    for number, line in enumerate(capped_lines(handle, name), 1):
+        yield number, line.rstrip("\r\n")
+
+
+def capped_lines(handle: TextIO, name: str) -> Iterator[str]:
+    """The lines of `handle` (ends kept), each at most the line cap: one line never takes more memory."""
+    from wayframe.corpus.limits import cap, human
+
+    most = cap("WAYFRAME_MAX_LINE_BYTES")
     number = 0
-    try:
-        for number, line in enumerate(handle, 1):
-            yield number, line.rstrip("\r\n")
-    except UnicodeDecodeError as err:
-        raise WayframeError(f"{name} line {number + 1}: not UTF-8 text ({err.reason})") from None
+    while True:
+        number += 1
+        try:
+            line = handle.readline(most + 1)
+        except UnicodeDecodeError as err:
+            raise WayframeError(f"{name} line {number}: not UTF-8 text ({err.reason})") from None
+        if not line:
+            return
+        if len(line) > most:
+            raise WayframeError(
+                f"{name} line {number}: longer than {human(most)} (set WAYFRAME_MAX_LINE_BYTES to allow more)"
+            )
+        yield line
 
 
 def iso(moment: datetime) -> str:

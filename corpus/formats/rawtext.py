@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TextIO
 
 from wayframe.corpus.datasets.dataset import Annotation, Instruction
-from wayframe.corpus.formats.jsonl import Record, Rejected, build_record, read_jsonl
+from wayframe.corpus.formats.jsonl import Record, Rejected, build_record, capped_lines, read_jsonl
 from wayframe.schema.errors import Problem, WayframeError
 
 CSV_COLUMNS = ("id", "text", "start", "start_node", "start_heading", "goal", "giver", "route", "map", "area")
@@ -28,7 +28,7 @@ def default_id(name: str, n: int) -> str:
 
 def read_raw_csv(handle: TextIO, name: str, *, now: datetime | None = None) -> Iterator[Record | Rejected]:
     """Stream the rows of a CSV file of raw instructions."""
-    reader = csv.reader(handle)
+    reader = csv.reader(capped_lines(handle, name))
     try:
         header = next(reader)
     except StopIteration:
@@ -70,11 +70,7 @@ def read_raw_csv(handle: TextIO, name: str, *, now: datetime | None = None) -> I
         for key in ("goal", "map", "area"):
             if key in fields and not str(fields[key]).strip():
                 del fields[key]
-        record = build_record(fields, line=first, raw=raw, where=where, now=now)
-        if not cells["text"].strip():  # an empty cell is a data error: there is nothing to annotate
-            empty = Problem(f"{where}, field text", "is empty (nothing to annotate)")
-            record = Rejected(first, raw, (empty, *(record.problems if isinstance(record, Rejected) else ())))
-        yield record
+        yield build_record(fields, line=first, raw=raw, where=where, now=now)  # empty text: as in every format
 
 
 def _csv_line(row: list[str]) -> str:

@@ -166,7 +166,7 @@ def records(draw: st.DrawFn) -> tuple[Instruction, tuple[Annotation, ...]]:
         tokens,
         draw(_free),
         draw(_free),
-        draw(st.sampled_from(["default", "floor 2"])),
+        draw(st.sampled_from(["default", "floor-2"])),
         start,
         draw(st.none() | st.sampled_from(["R214", "J3"])),
         draw(_free),
