@@ -12,14 +12,25 @@ a double stub on the hall pointing at its room (`╨` room above, `╥` below, `
 `o` on a diagonal hall); room numbers beside their doors where they fit without touching another
 label (else a `·` room mark); the pose as an arrow (`> ^ < v`, `↗ ↖ ↙ ↘` between the axes, taken
 on screen); the route over the halls in heavy lines (`━ ┃ ╋ ╱ ╲ ...`); the goal as `◆`, with its
-room label always shown. World x and y are scaled independently to fill the box (a schematic, not
-to scale). The static layer (halls, doors, labels) is computed once per (graph, size) and cached;
-a render copies it and overlays route, pose, goal and highlights, well under a millisecond.
+room label always shown.
+
+What part of the floor is drawn is a `Viewport`: None (the default) fits the whole floor, x and y
+scaled independently to fill the box (a schematic, not to scale); a `Viewport(scale, center)` draws
+at `scale` metres per character cell, across and down alike (so the floor is drawn twice as tall
+as it is, which gives the doors along a north-south hall a row each), the world point `center`
+in the middle, and crops whatever lies outside. `view_around` makes the viewport that shows some
+nodes, `auto_view` the UI's default (the whole floor when it is legible at that size, else the
+route), `zoomed` / `panned` step a viewport. A diagonal hall is drawn cell by cell: straight runs in
+`─`/`│`, every step between rows and columns a `/` or `\\`, so it stays connected at any scale; a
+label that does not fit (beside another, or cut by the edge of the view) is left out.
+The static layer (halls, doors, labels) is computed once per (graph, size, viewport) and cached
+(the last few per graph); a render copies it and overlays route, pose, goal and highlights.
 """
 
 from __future__ import annotations
 
 import math
+import statistics
 import weakref
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -55,6 +66,13 @@ GOAL_MARK = "◆"
 ROOM_MARK = "·"
 ARROWS = (">", "↗", "^", "↖", "<", "↙", "v", "↘")
 """Pose arrows for screen directions 0, 45, ..., 315 degrees."""
+MIN_SCALE, MAX_SCALE = 0.1, 1000.0
+"""Metres per cell a viewport may have: closer than 10 cm per cell shows nothing more."""
+ZOOM = 1.5
+"""One zoom step multiplies or divides the scale by this."""
+VIEW_MARGIN = 3.0
+"""Metres kept around the nodes `view_around` shows (a room label beside a door fits)."""
+_CACHED_VIEWS = 16
 
 # arms (N, E, S, W) -> box character
 _BOX = {
@@ -131,7 +149,17 @@ class _Layer:
     sy: float
 
 
-_CACHE: weakref.WeakKeyDictionary[nx.Graph, dict[tuple[int, int, int, int], _Layer]] = weakref.WeakKeyDictionary()
+@dataclass(frozen=True)
+class Viewport:
+    """Draw at `scale` metres per cell (a column and a row alike), the world point `center` (x, y)
+    in the middle of the box; what lies outside is cropped."""
+
+    scale: float
+    center: tuple[float, float]
+
+
+_LayerKey = tuple[int, int, int, int, Viewport | None]
+_CACHE: weakref.WeakKeyDictionary[nx.Graph, dict[_LayerKey, _Layer]] = weakref.WeakKeyDictionary()
 
 
 def render_map(
@@ -143,19 +171,26 @@ def render_map(
     route: Sequence[str] = (),
     goal: str | None = None,
     highlight: Iterable[str] = (),
+    view: Viewport | None = None,
 ) -> RenderedMap:
     """Draw `graph` in a `width` x `height` character box with the pose arrow, the route (node ids
-    walked, in order), the goal marker and highlighted nodes on top. Unknown node ids are an error."""
+    walked, in order), the goal marker and highlighted nodes on top; `view` picks the part of the
+    floor (None: all of it, fitted). Unknown node ids are an error; what `view` crops is not drawn."""
     if width < MIN_WIDTH or height < MIN_HEIGHT:
         raise WayframeError(f"map rendering needs at least {MIN_WIDTH}x{MIN_HEIGHT} characters, got {width}x{height}")
     if width > MAX_WIDTH or height > MAX_HEIGHT:
         raise WayframeError(f"map rendering takes at most {MAX_WIDTH}x{MAX_HEIGHT} characters, got {width}x{height}")
-    layer = _static_layer(graph, width, height)
+    if view is not None and not (MIN_SCALE <= view.scale <= MAX_SCALE):
+        raise WayframeError(f"map scale must be {MIN_SCALE} to {MAX_SCALE:g} metres per column, got {view.scale:g}")
+    layer = _static_layer(graph, width, height, view)
     for node in (*route, *highlight, *((pose.node,) if pose else ()), *((goal,) if goal else ())):
         if node not in layer.cells:
             raise WayframeError(f"map {graph.graph.get('name', '?')!r}: no node {node!r}")
     chars = [row[:] for row in layer.chars]
     styles = [row[:] for row in layer.styles]
+
+    def inside(cell: tuple[int, int]) -> bool:
+        return 0 <= cell[0] < height and 0 <= cell[1] < width
 
     def put(cell: tuple[int, int], ch: str | None, style: str) -> None:
         r, c = cell
@@ -164,19 +199,22 @@ def render_map(
         styles[r][c] = style
 
     for node in highlight:
-        put(layer.cells[node], None, "x")
+        if inside(layer.cells[node]):
+            put(layer.cells[node], None, "x")
     for a, b in zip(route, route[1:]):
         if a == b:
             continue
-        seg = _segment_char(layer.cells[a], layer.cells[b]).translate(_HEAVY)
-        for r, c in layer.edge_cells.get((a, b)) or _line(layer.cells[a], layer.cells[b]):
-            if styles[r][c] not in ("l", "r"):
-                put((r, c), seg if chars[r][c] == " " else chars[r][c].translate(_HEAVY), "t")
+        cells = layer.edge_cells.get((a, b))
+        if cells is None:
+            cells = _line(layer.cells[a], layer.cells[b])
+        for (r, c), glyph in zip(cells, _glyphs(layer.cells[a], cells, layer.cells[b])):
+            if inside((r, c)) and styles[r][c] not in ("l", "r"):
+                put((r, c), (glyph if chars[r][c] == " " else chars[r][c]).translate(_HEAVY), "t")
     for node in route:
         r, c = layer.cells[node]
-        if styles[r][c] in ("h", "d", "x"):
+        if inside((r, c)) and styles[r][c] in ("h", "d", "x"):
             put((r, c), chars[r][c].translate(_HEAVY), "t")
-    if goal is not None:
+    if goal is not None and inside(layer.cells[goal]):
         label = layer.label_cells.get(goal) or _force_label(layer, goal, chars, styles)
         for cell in label:
             put(cell, None, "g")
@@ -185,47 +223,169 @@ def render_map(
             put(mark, GOAL_MARK, "g")
     if pose is not None:
         cell = layer.cells[pose.node]
-        if graph.nodes[pose.node].get("kind") == "room":
+        if graph.nodes[pose.node].get("kind") == "room" and inside(cell):
             door = next((m for m in graph[pose.node] if graph.nodes[m].get("kind") == "door"), None)
             cells = layer.edge_cells.get((door, pose.node), []) if door is not None else []
-            between = [(r, c) for r, c in cells if styles[r][c] not in ("l", "g")]
+            between = [(r, c) for r, c in cells if inside((r, c)) and styles[r][c] not in ("l", "g")]
             if between:
                 cell = between[len(between) // 2]
             else:
                 beside = _beside(cell, layer.label_cells.get(pose.node, []), chars, styles)
                 cell = beside if beside is not None else layer.cells[door] if door else cell
-        put(cell, _arrow(pose.heading, layer.sx, layer.sy), "p")
+        if inside(cell):
+            put(cell, _arrow(pose.heading, layer.sx, layer.sy), "p")
     return RenderedMap(
         tuple("".join(row) for row in chars),
         tuple("".join(row) for row in styles),
-        MappingProxyType(layer.cells),
+        MappingProxyType({n: cell for n, cell in layer.cells.items() if inside(cell)}),
     )
+
+
+# ---------------------------------------------------------------- viewports
+
+
+def floor_bounds(graph: nx.Graph) -> tuple[float, float, float, float]:
+    """(x0, y0, x1, y1): the bounding box of every node, in metres."""
+    xs = [float(x) for _, x in graph.nodes(data="x")]
+    ys = [float(y) for _, y in graph.nodes(data="y")]
+    if not xs:
+        raise WayframeError(f"map {graph.graph.get('name', '?')!r} has no nodes to draw")
+    return min(xs), min(ys), max(xs), max(ys)
+
+
+def fit_scale(box: tuple[float, float, float, float], width: int, height: int) -> float:
+    """Metres per cell at which `box` (x0, y0, x1, y1) just fits `width` x `height`."""
+    x0, y0, x1, y1 = box
+    return max((x1 - x0) / max(width - 1, 1), (y1 - y0) / max(height - 1, 1), MIN_SCALE)
+
+
+def legible_scale(graph: nx.Graph) -> float:
+    """The coarsest scale at which neighbouring hallway points (the median hall edge: doors along a
+    hall) are still a cell apart; a floor drawn coarser than this runs its doors together."""
+    lengths = [
+        math.dist((graph.nodes[u]["x"], graph.nodes[u]["y"]), (graph.nodes[v]["x"], graph.nodes[v]["y"]))
+        for u, v, kind in graph.edges(data="kind")
+        if kind == "hall"
+    ]
+    return max(statistics.median(lengths), MIN_SCALE) if lengths else MAX_SCALE
+
+
+def clamped(graph: nx.Graph, view: Viewport, width: int, height: int) -> Viewport:
+    """`view` moved as little as needed to stay over the floor: on an axis where the floor fits
+    the view it is centred, on the others no empty space beyond the floor's edge is shown."""
+    x0, y0, x1, y1 = floor_bounds(graph)
+    scale = min(max(view.scale, MIN_SCALE), MAX_SCALE)
+    centre = []
+    for lo, hi, c, half in (
+        (x0, x1, view.center[0], (width - 1) / 2 * scale),
+        (y0, y1, view.center[1], (height - 1) / 2 * scale),
+    ):
+        centre.append((lo + hi) / 2 if hi - lo <= 2 * half else min(max(c, lo + half), hi - half))
+    return Viewport(scale, (centre[0], centre[1]))
+
+
+def view_around(
+    graph: nx.Graph, nodes: Iterable[str], width: int, height: int, *, scale: float | None = None
+) -> Viewport:
+    """The viewport centred on `nodes` (ids on `graph`), at `scale` or else the closest scale that
+    shows them all with `VIEW_MARGIN` metres around, no closer than `legible_scale`; clamped."""
+    points = [(float(graph.nodes[n]["x"]), float(graph.nodes[n]["y"])) for n in nodes if n in graph]
+    if not points:
+        x0, y0, x1, y1 = floor_bounds(graph)
+        points = [((x0 + x1) / 2, (y0 + y1) / 2)]
+    xs, ys = [p[0] for p in points], [p[1] for p in points]
+    box = (min(xs) - VIEW_MARGIN, min(ys) - VIEW_MARGIN, max(xs) + VIEW_MARGIN, max(ys) + VIEW_MARGIN)
+    if scale is None:
+        scale = max(fit_scale(box, width, height), legible_scale(graph))
+    centre = ((box[0] + box[2]) / 2, (box[1] + box[3]) / 2)
+    return clamped(graph, Viewport(scale, centre), width, height)
+
+
+def whole_floor_legible(graph: nx.Graph, width: int, height: int) -> bool:
+    """Whether the whole floor, fitted to `width` x `height`, keeps neighbouring doors apart: a
+    column spans at most `legible_scale`, a row (twice as tall on screen) at most twice that."""
+    x0, y0, x1, y1 = floor_bounds(graph)
+    legible = legible_scale(graph)
+    return (x1 - x0) / max(width - 1, 1) <= legible and (y1 - y0) / max(height - 1, 1) <= legible * CELL_ASPECT
+
+
+def auto_view(graph: nx.Graph, nodes: Iterable[str], width: int, height: int) -> Viewport | None:
+    """The UI's default: None (the whole floor, fitted) when it is legible at this size or when
+    showing `nodes` (route, start, goal) takes most of it anyway, else the viewport around them."""
+    if whole_floor_legible(graph, width, height):
+        return None
+    view = view_around(graph, nodes, width, height)
+    return None if view.scale >= fit_scale(floor_bounds(graph), width, height) else view
+
+
+def zoomed(graph: nx.Graph, view: Viewport | None, steps: int, width: int, height: int) -> Viewport | None:
+    """`view` zoomed in (`steps` > 0) or out by `ZOOM` per step; zooming out until the whole floor
+    fits gives None (the fitted floor). From None, zooming in starts at the floor's centre."""
+    whole = fit_scale(floor_bounds(graph), width, height)
+    if view is None:
+        x0, y0, x1, y1 = floor_bounds(graph)
+        view = Viewport(whole, ((x0 + x1) / 2, (y0 + y1) / 2))
+    scale = min(max(view.scale / ZOOM**steps, MIN_SCALE), MAX_SCALE)
+    if scale >= whole * (1 - 1e-9):
+        return None
+    return clamped(graph, Viewport(scale, view.center), width, height)
+
+
+def panned(graph: nx.Graph, view: Viewport | None, dx: int, dy: int, width: int, height: int) -> Viewport | None:
+    """`view` moved a quarter of its width per `dx` (east positive) and of its height per `dy`
+    (north positive); None (the fitted floor) has nothing to pan and stays None."""
+    if view is None:
+        return None
+    step_x = (width - 1) / 4 * view.scale
+    step_y = (height - 1) / 4 * view.scale
+    moved = Viewport(view.scale, (view.center[0] + dx * step_x, view.center[1] + dy * step_y))
+    return clamped(graph, moved, width, height)
 
 
 # ---------------------------------------------------------------- the static layer
 
 
-def _static_layer(graph: nx.Graph, width: int, height: int) -> _Layer:
-    key = (width, height, graph.number_of_nodes(), graph.number_of_edges())
+def _static_layer(graph: nx.Graph, width: int, height: int, view: Viewport | None) -> _Layer:
+    key = (width, height, graph.number_of_nodes(), graph.number_of_edges(), view)
     per_graph = _CACHE.setdefault(graph, {})
     layer = per_graph.get(key)
     if layer is None:
-        layer = per_graph[key] = _build_layer(graph, width, height)
+        layer = per_graph[key] = _build_layer(graph, width, height, view)
+        while len(per_graph) > _CACHED_VIEWS:  # zooming and panning make new layers: keep the newest
+            del per_graph[next(iter(per_graph))]
     return layer
 
 
-def _build_layer(graph: nx.Graph, width: int, height: int) -> _Layer:
+def _build_layer(graph: nx.Graph, width: int, height: int, view: Viewport | None) -> _Layer:
     if graph.number_of_nodes() == 0:
         raise WayframeError(f"map {graph.graph.get('name', '?')!r} has no nodes to draw")
     try:
         xy = {n: (float(d["x"]), float(d["y"])) for n, d in graph.nodes(data=True)}
     except (KeyError, TypeError, ValueError):
         raise WayframeError(f"map {graph.graph.get('name', '?')!r}: a node lacks numeric coordinates") from None
-    xs, ys = [p[0] for p in xy.values()], [p[1] for p in xy.values()]
-    x0, y1 = min(xs), max(ys)
-    sx = (width - 1) / max(max(xs) - x0, 1e-9)
-    sy = (height - 1) / max(y1 - min(ys), 1e-9)
-    cells = {n: (round((y1 - y) * sy), round((x - x0) * sx)) for n, (x, y) in xy.items()}
+    if view is None:
+        xs, ys = [p[0] for p in xy.values()], [p[1] for p in xy.values()]
+        x0, y1 = min(xs), max(ys)
+        sx = (width - 1) / max(max(xs) - x0, 1e-9)
+        sy = (height - 1) / max(y1 - min(ys), 1e-9)
+        cells = {n: (round((y1 - y) * sy), round((x - x0) * sx)) for n, (x, y) in xy.items()}
+    else:
+        sx = sy = 1 / view.scale
+        (cx, cy), mid_r, mid_c = view.center, (height - 1) / 2, (width - 1) / 2
+        cells = {n: (round(mid_r - (y - cy) * sy), round(mid_c + (x - cx) * sx)) for n, (x, y) in xy.items()}
+
+    def inside(cell: tuple[int, int]) -> bool:
+        return 0 <= cell[0] < height and 0 <= cell[1] < width
+
+    def beyond(a: tuple[int, int], b: tuple[int, int]) -> bool:
+        """Both ends past the same edge of the box: nothing between them is drawn."""
+        return (
+            (a[0] < 0 and b[0] < 0)
+            or (a[0] >= height and b[0] >= height)
+            or (a[1] < 0 and b[1] < 0)
+            or (a[1] >= width and b[1] >= width)
+        )
+
     chars = [[" "] * width for _ in range(height)]
     styles = [[" "] * width for _ in range(height)]
     kind = {n: graph.nodes[n].get("kind") for n in graph}
@@ -233,19 +393,21 @@ def _build_layer(graph: nx.Graph, width: int, height: int) -> _Layer:
 
     # hall lines
     for u, v, ekind in graph.edges(data="kind"):
+        if beyond(cells[u], cells[v]):
+            edge_cells[(u, v)] = edge_cells[(v, u)] = []
+            continue
         inner = _line(cells[u], cells[v])
         edge_cells[(u, v)] = inner
         edge_cells[(v, u)] = inner[::-1]
         if ekind != "hall":
             continue
-        ch = _segment_char(cells[u], cells[v])
-        for cell in inner:
-            r, c = cell
-            chars[r][c], styles[r][c] = _merge(chars[r][c], ch), "h"
+        for (r, c), ch in zip(inner, _glyphs(cells[u], inner, cells[v])):
+            if inside((r, c)):
+                chars[r][c], styles[r][c] = _merge(chars[r][c], ch), "h"
 
     # hallway points: junction shapes and doors (drawn after lines so they win their cell)
     for n in graph:
-        if kind[n] not in HALL_KINDS:
+        if kind[n] not in HALL_KINDS or not inside(cells[n]):
             continue
         r, c = cells[n]
         arms = set()
@@ -271,6 +433,9 @@ def _build_layer(graph: nx.Graph, width: int, height: int) -> _Layer:
         door = next((m for m in graph[n] if kind[m] == "door"), None)
         if door is not None:
             doors[n] = cells[door]
+        if not inside(cells[n]):
+            label_cells[n] = []
+            continue
         placed = _place_label(chars, text, cells[n], doors.get(n))
         if placed:
             for (r, c), ch in zip(placed, text):
@@ -302,6 +467,27 @@ def _line(a: tuple[int, int], b: tuple[int, int]) -> list[tuple[int, int]]:
             r += sr
         out.append((r, c))
     return out[:-1]
+
+
+def _glyphs(a: tuple[int, int], inner: Sequence[tuple[int, int]], b: tuple[int, int]) -> list[str]:
+    """The line character of each cell of `inner` (the cells between `a` and `b`): the segment's
+    own character (`_segment_char`) along a straight or a near-45-degree line; on a line that is
+    steeper or shallower, `─`/`│` on its straight runs and `/`/`\\` on each cell where it steps
+    sideways, so the line never breaks into separate dashes."""
+    ch = _segment_char(a, b)
+    if ch in "/\\" or a[0] == b[0] or a[1] == b[1]:
+        return [ch] * len(inner)
+    slash = "/" if (b[0] < a[0]) == (b[1] > a[1]) else "\\"
+    path = [a, *inner, b]
+    out = []
+    for p, c, n in zip(path, path[1:], path[2:]):
+        if p[0] == c[0] == n[0]:
+            out.append("─")
+        elif p[1] == c[1] == n[1]:
+            out.append("│")
+        else:
+            out.append(slash)
+    return out
 
 
 def _segment_char(a: tuple[int, int], b: tuple[int, int]) -> str:

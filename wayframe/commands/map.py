@@ -25,6 +25,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     show.add_argument("--frames", metavar="FRAMES", help="frames to follow from --pose, e.g. GHL2,EDR2")
     show.add_argument("--width", type=int, default=100, help="characters per line (default 100)")
     show.add_argument("--height", type=int, default=40, help="lines of map (default 40)")
+    view = show.add_mutually_exclusive_group()
+    view.add_argument("--fit", action="store_true", help="fit the whole floor into --width x --height (the default)")
+    view.add_argument(
+        "--scale",
+        type=float,
+        metavar="M",
+        help="metres per character cell (across and down); a floor larger than the box is cropped "
+        "around --center, else around the route, else the pose",
+    )
+    show.add_argument("--center", metavar="NODE", help="with --scale: the node in the middle of the drawing")
     show.set_defaults(run=run_show)
 
     imp = sub.add_parser(
@@ -148,7 +158,7 @@ def run_export(args: argparse.Namespace) -> int:
 
 def run_show(args: argparse.Namespace) -> int:
     from wayframe.corpus.world.floor import default_map, load_map, room_nodes
-    from wayframe.corpus.world.render import render_map
+    from wayframe.corpus.world.render import MAX_SCALE, MIN_SCALE, render_map, view_around
     from wayframe.schema.errors import ValidationError, WayframeError
     from wayframe.schema.frames import Frame
     from wayframe.schema.pose import Pose
@@ -163,6 +173,12 @@ def run_show(args: argparse.Namespace) -> int:
                 print(problem, file=sys.stderr)
             raise WayframeError(f"{args.map}: {len(err.problems)} problem(s), map not drawn") from None
     name = graph.graph.get("name", "?")
+    if args.center is not None and args.scale is None:
+        raise WayframeError("--center needs --scale (with --fit the whole floor is drawn)")
+    if args.center is not None and args.center not in graph:
+        raise WayframeError(f"--center {args.center}: map {name!r} has no node {args.center!r}")
+    if args.scale is not None and not MIN_SCALE <= args.scale <= MAX_SCALE:
+        raise WayframeError(f"--scale {args.scale:g}: give {MIN_SCALE:g} to {MAX_SCALE:g} metres per cell")
     pose = Pose.parse(args.pose) if args.pose else None
     if pose is not None and pose.node not in graph:
         raise WayframeError(f"--pose {args.pose}: map {name!r} has no node {pose.node!r}")
@@ -193,10 +209,15 @@ def run_show(args: argparse.Namespace) -> int:
         else:
             verdict = f"{pose} {shown}: following failed at {result.reason}"
             status = 1
-    rendered = render_map(graph, width=args.width, height=args.height, pose=pose, route=route, goal=goal)
+    view = None
+    if args.scale is not None:
+        around = [args.center] if args.center else route or ([pose.node] if pose else [])
+        view = view_around(graph, around, args.width, args.height, scale=args.scale)
+    rendered = render_map(graph, width=args.width, height=args.height, pose=pose, route=route, goal=goal, view=view)
     rooms = len(room_nodes(graph))
     areas = sorted({str(a) for _, a in graph.nodes(data="area") if a})
-    print(f"map {name}: {graph.number_of_nodes()} nodes, {rooms} rooms, areas {' '.join(areas) or '-'}")
+    scale = f", {args.scale:g} m per cell" if view is not None else ""
+    print(f"map {name}: {graph.number_of_nodes()} nodes, {rooms} rooms, areas {' '.join(areas) or '-'}{scale}")
     print(rendered.text)
     print(
         "door ╨╥╞╡ (stub toward its room), o on a diagonal; · room, label hidden"
