@@ -1,5 +1,10 @@
 """The map panel: the floor drawn by `corpus.render.render_map`, coloured from its style grid,
-with the start pose, the route of the current segments, the goal, and the verdict line."""
+with the start pose, the route of the current segments, the goal, and the verdict line.
+
+What part of the floor it shows: by default `render.auto_view` (the whole floor when it is legible
+in the panel, else the route with the start, the goal and a previewed goal room), recomputed as the
+route changes; `zoom` and `pan` (keys of the screen) fix a viewport of the annotator's own until
+`reset_view` or another instruction (another map or start) is shown."""
 
 from __future__ import annotations
 
@@ -92,6 +97,8 @@ VERDICT_MARK = {"ok": "✓ ", "elsewhere": "✗ ", "impossible": "✗ ", "nogoal
 
 
 Run = tuple[str, Style]
+WHOLE_FLOOR = "whole floor"
+"""`MapView.chosen_view` when the annotator zoomed out to the whole floor (kept until reset)."""
 
 
 def floor_runs(
@@ -104,13 +111,16 @@ def floor_runs(
     highlight: str | None = None,
     *,
     styles: dict[str, Style],
+    view: Any = None,
 ) -> list[list[Run]]:
     """The floor as (text, style) runs per line, coloured from the renderer's style grid by `styles`
-    (see `map_styles`; the renderer knows nothing of Textual or Rich)."""
+    (see `map_styles`; the renderer knows nothing of Textual or Rich); `view` a `render.Viewport`
+    (None: the whole floor)."""
     from wayframe.corpus.world.render import MIN_HEIGHT, MIN_WIDTH, render_map
 
     rendered = render_map(
         graph,
+        view=view,
         width=max(MIN_WIDTH, width),
         height=max(MIN_HEIGHT, height),
         pose=pose,
@@ -135,14 +145,79 @@ class MapView(Widget):
         self.goal: str | None = None
         self.highlight: str | None = None  # the room previewed as the goal, drawn highlighted
         self.verdict: Verdict | None = None
+        self.chosen_view: Any = None  # a `render.Viewport` zoomed or panned to; None: the automatic view
+        self.view: Any = None  # the viewport last drawn (None: the whole floor, fitted)
         self._lines: list[list[Run]] = []
 
     def show(
         self, graph: Any, start: Pose, goal: str | None, verdict: Verdict | None, highlight: str | None = None
     ) -> None:
         """Draw `graph` from `start` with `verdict`'s route, the goal and a highlighted room."""
+        if graph is not self.graph or start != self.start:
+            self.chosen_view = None  # another instruction: back to the view that fits its route
         self.graph, self.start, self.goal, self.verdict, self.highlight = graph, start, goal, verdict, highlight
         self.refresh_view()
+
+    # -- the viewport -------------------------------------------------------------------------------
+    def _floor_size(self) -> tuple[int, int]:
+        from wayframe.corpus.world.render import MIN_HEIGHT, MIN_WIDTH
+
+        width, height = self.content_size.width, self.content_size.height
+        return max(MIN_WIDTH, width), max(MIN_HEIGHT, height - len(self._verdict_lines(width)))
+
+    def _verdict_lines(self, width: int) -> list[str]:
+        v = self.verdict
+        return [] if v is None else textwrap.wrap(VERDICT_MARK[v.kind] + v.text, max(width, 1)) or [""]
+
+    def _shown_nodes(self) -> list[str]:
+        """What the automatic view fits: the route, the start, the goal and a previewed room."""
+        nodes = list(self.verdict.route) if self.verdict else []
+        nodes += [n for n in (self.start.node if self.start else None, self.goal, self.highlight) if n]
+        return nodes
+
+    def zoom(self, steps: int) -> None:
+        """Zoom in (`steps` > 0) or out from what is shown; out to the whole floor ends zooming."""
+        if self.graph is None:
+            return
+        from wayframe.corpus.world.render import ZOOM, fit_scale, floor_bounds, view_around, zoomed
+
+        width, height = self._floor_size()
+        if self.view is not None:
+            self.chosen_view = zoomed(self.graph, self.view, steps, width, height) or WHOLE_FLOOR
+        elif steps <= 0:
+            self.chosen_view = WHOLE_FLOOR  # zoomed out to the whole floor on purpose: keep it
+        else:  # from the whole floor, zoom in on the route
+            nodes = self._shown_nodes()
+            first = view_around(self.graph, nodes, width, height)
+            whole = fit_scale(floor_bounds(self.graph), width, height)
+            if first.scale >= whole:
+                first = view_around(self.graph, nodes, width, height, scale=whole / ZOOM)
+            self.chosen_view = zoomed(self.graph, first, steps - 1, width, height) if steps > 1 else first
+        self.refresh_view()
+
+    def pan(self, dx: int, dy: int) -> None:
+        """Move the view a quarter of the panel east (`dx` 1), west, north (`dy` 1) or south."""
+        if self.graph is None or self.view is None:
+            return  # the whole floor is shown: nothing to pan to
+        from wayframe.corpus.world.render import panned
+
+        width, height = self._floor_size()
+        self.chosen_view = panned(self.graph, self.view, dx, dy, width, height)
+        self.refresh_view()
+
+    def reset_view(self) -> None:
+        """Back to the automatic view (the route, or the whole floor when it is legible)."""
+        self.chosen_view = None
+        self.refresh_view()
+
+    def _current_view(self, width: int, height: int) -> Any:
+        from wayframe.corpus.world.render import auto_view
+
+        if self.chosen_view is WHOLE_FLOOR:
+            return None
+        if self.chosen_view is not None:
+            return self.chosen_view
+        return auto_view(self.graph, self._shown_nodes(), max(width, 1), max(height, 1))
 
     def on_resize(self) -> None:
         self.refresh_view()
@@ -159,7 +234,9 @@ class MapView(Widget):
         verdict_lines: list[list[Run]] = []
         if v is not None:
             style = verdict_style(v.kind, colours)
-            verdict_lines = [[(chunk, style)] for chunk in textwrap.wrap(VERDICT_MARK[v.kind] + v.text, width) or [""]]
+            verdict_lines = [[(chunk, style)] for chunk in self._verdict_lines(width)]
+        self.view = self._current_view(*self._floor_size())
+        self.border_subtitle = "" if self.view is None else f"{self.view.scale:.2g} m per cell · +/- zoom · 0 all"
         floor = floor_runs(
             self.graph,
             width,
@@ -169,6 +246,7 @@ class MapView(Widget):
             self.goal,
             self.highlight,
             styles=map_styles(colours),
+            view=self.view,
         )
         self._lines = floor[: max(0, height - len(verdict_lines))] + verdict_lines
         self.refresh()
