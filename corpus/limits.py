@@ -8,16 +8,21 @@ Each cap can be set by an environment variable (bytes, or elements for model arr
 |---------------------------------|----------|-----------------------------------------|
 | `WAYFRAME_MAX_IMPORT_BYTES`     | 4 GiB    | a file given to `corpus import`/convert |
 | `WAYFRAME_MAX_LINE_BYTES`       | 1 MiB    | one line of a JSONL, CoNLL or CSV file  |
-| `WAYFRAME_MAX_MAP_BYTES`        | 64 MiB   | a map (.json) or floor-plan file        |
+| `WAYFRAME_MAX_MAP_BYTES`        | 8 MiB    | a map (.json) or floor-plan file        |
 | `WAYFRAME_MAX_MODEL_META_BYTES` | 4 MiB    | a model file's `meta.json`              |
-| `WAYFRAME_MAX_MODEL_ELEMENTS`   | 50 M     | one array of a model file (elements)    |
-| `WAYFRAME_MAX_MODEL_BYTES`      | 1 GiB    | all arrays of a model file, decompressed|
+| `WAYFRAME_MAX_MODEL_ELEMENTS`   | 32 M     | one array of a model file (elements)    |
+| `WAYFRAME_MAX_MODEL_BYTES`      | 128 MiB  | a model file, and its arrays decompressed|
+| `WAYFRAME_MAX_JSON_CONTAINERS`  | 250,000  | objects + lists in one JSON document    |
+
+The defaults keep the memory a refused input can take under 200 MB (a test measures it) while
+leaving room: the bundled map is 53 KB, the shipped model 140 KB with a 74 KB `meta.json`.
 | `WAYFRAME_MAX_MANIFEST_BYTES`   | 16 MiB   | a dataset version's manifest.json       |
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import stat
 from pathlib import Path
@@ -28,10 +33,11 @@ from wayframe.schema.errors import WayframeError
 _DEFAULTS = {
     "WAYFRAME_MAX_IMPORT_BYTES": 4 << 30,
     "WAYFRAME_MAX_LINE_BYTES": 1 << 20,
-    "WAYFRAME_MAX_MAP_BYTES": 64 << 20,
+    "WAYFRAME_MAX_MAP_BYTES": 8 << 20,
     "WAYFRAME_MAX_MODEL_META_BYTES": 4 << 20,
-    "WAYFRAME_MAX_MODEL_ELEMENTS": 50_000_000,
-    "WAYFRAME_MAX_MODEL_BYTES": 1 << 30,
+    "WAYFRAME_MAX_MODEL_ELEMENTS": 32_000_000,
+    "WAYFRAME_MAX_MODEL_BYTES": 128 << 20,
+    "WAYFRAME_MAX_JSON_CONTAINERS": 250_000,
     "WAYFRAME_MAX_MANIFEST_BYTES": 16 << 20,
 }
 JSON_MAX_DEPTH = 200
@@ -132,26 +138,42 @@ def _no_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a number JSON allows")
 
 
-def loads(text: str | bytes, where: str) -> Any:
+def loads(text: str | bytes, where: str, *, one_line: bool = False) -> Any:
     """`json.loads` that refuses, with one line naming `where`: deep nesting, NaN/Infinity,
-    integers of more than 100 digits, invalid UTF-8 and lone surrogates."""
+    integers of more than 100 digits, numbers out of float range, invalid UTF-8 and lone
+    surrogates. `one_line`: the text is one line of a file (errors name the column only)."""
     problem = json_depth_problem(text)
     if problem:
         raise WayframeError(f"{where}: {problem}")
+    raw = text.encode("utf-8", "surrogatepass") if isinstance(text, str) else text
+    most = cap("WAYFRAME_MAX_JSON_CONTAINERS")
+    if raw.count(b"{") + raw.count(b"[") > most:  # an over-count (brackets in strings too): cheap and safe
+        raise WayframeError(f"{where}: more than {most:,} JSON objects and lists (set WAYFRAME_MAX_JSON_CONTAINERS)")
     if isinstance(text, bytes):
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError as err:
             raise WayframeError(f"{where}: not UTF-8 ({err.reason} at byte {err.start})") from None
     try:
-        value = json.loads(text, parse_constant=_no_constant, parse_int=_bounded_int)
+        value = json.loads(text, parse_constant=_no_constant, parse_int=_bounded_int, parse_float=_finite_float)
     except RecursionError:
         raise WayframeError(f"{where}: JSON nested too deep") from None
+    except json.JSONDecodeError as err:
+        if one_line:
+            raise WayframeError(f"{where}: not valid JSON ({err.msg} at column {err.colno})") from None
+        raise WayframeError(f"{where}: bad JSON at line {err.lineno}, column {err.colno}: {err.msg}") from None
     except (ValueError, TypeError) as err:
         raise WayframeError(f"{where}: not valid JSON ({' '.join(str(err).split())})") from None
     bad = _lone_surrogate(value)
     if bad:
         raise WayframeError(f"{where}: {bad}")
+    return value
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"the number {text[:20]}{'...' if len(text) > 20 else ''} is out of range")
     return value
 
 

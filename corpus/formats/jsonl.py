@@ -353,7 +353,7 @@ def read_jsonl(
         n += 1
         where = f"{name} line {number}"
         try:
-            obj = loads(line, where)
+            obj = loads(line, where, one_line=True)
         except WayframeError as err:
             yield Rejected(number, line, (Problem("", str(err)),))
             continue

@@ -279,14 +279,9 @@ def _graph_from_records(
 
 
 def _read_json(path: Path) -> tuple[nx.Graph, list[Problem]]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as err:
-        raise WayframeError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise WayframeError(f"{path}: bad JSON at line {err.lineno}, column {err.colno}: {err.msg}") from None
+    from wayframe.corpus.limits import loads, read_capped
+
+    data = loads(read_capped(path, "map", "WAYFRAME_MAX_MAP_BYTES"), str(path))  # bounded size and depth
     if not isinstance(data, dict):
         raise WayframeError(f"{path}: expected a JSON object with 'nodes' and 'edges', got {type(data).__name__}")
     if data.get("directed"):

@@ -85,9 +85,11 @@ def read_osm(path: str | os.PathLike[str], *, level: str | None = None, name: st
     import shapely
     from shapely.geometry import Point, shape
 
+    from wayframe.corpus.limits import loads, read_capped
+
     p = Path(path)
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
+        data = loads(read_capped(p, "", "WAYFRAME_MAX_MAP_BYTES"), str(p))
     except FileNotFoundError:
         raise WayframeError(f"{p}: no such file") from None
     except UnicodeDecodeError as err:

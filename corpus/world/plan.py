@@ -507,9 +507,11 @@ def _line_of(place: str, lines: dict[str, int], edge_lines: dict[frozenset[str],
 
 def read_plan(path: str | os.PathLike[str]) -> nx.Graph:
     """Parse the plan file at `path` (see `parse_plan`)."""
+    from wayframe.corpus.limits import read_capped
+
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = read_capped(p, "plan file", "WAYFRAME_MAX_MAP_BYTES").decode("utf-8")
     except FileNotFoundError:
         raise WayframeError(f"{p}: no such plan file") from None
     except UnicodeDecodeError as err:

@@ -14,6 +14,7 @@ import io
 import json
 import os
 import zipfile
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -75,6 +76,9 @@ def examples_hash(examples: Sequence[Example]) -> str:
 
 
 def _digest(a: np.ndarray) -> str:
+    """SHA-256 of the array's bytes in C order (hashed in place when already C-contiguous: no copy)."""
+    if a.flags.c_contiguous and a.size:
+        return hashlib.sha256(memoryview(a.reshape(-1).view(np.uint8))).hexdigest()
     return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
 
 
@@ -139,33 +143,35 @@ def load_model(path: str | os.PathLike[str]) -> Any:
 
 
 def read_model(path: str | os.PathLike[str]) -> LoadedModel:
-    """Load and validate a model file; WayframeError naming the file and the problem otherwise."""
+    """Load and validate a model file; WayframeError naming the file and the problem otherwise.
+
+    Bounded before anything is decompressed (`corpus.limits`): the file is a regular file within
+    its cap, `meta.json` within its cap, and every array's `.npy` header (read from the zip member's
+    stream) gives a dtype, shape and size that match the metadata and stay under the caps; only
+    then is an array's data read, exactly that many bytes."""
+    from wayframe.corpus.limits import check_input_file
+
     p = Path(path)
     if not p.exists():
         raise WayframeError(f"{p}: no such model file")
     if p.is_dir():
         raise WayframeError(f"{p}: is a folder, not a model file")
     where = str(p)
+    check_input_file(p, "", "WAYFRAME_MAX_MODEL_BYTES")
     _check_archive(p, where)
     try:
-        with np.load(p, allow_pickle=False) as npz:
-            names = set(npz.files)
+        with zipfile.ZipFile(p) as archive:
+            members = {info.filename: info for info in archive.infolist()}
+            names = {n[: -len(".npy")] if n.endswith(".npy") else n for n in members}
             if META_KEY not in names:
                 raise WayframeError(f"{where}: not a Wayframe model file (no {META_KEY} entry)")
-            meta = _parse_meta(npz[META_KEY], where)
-            arrays = _read_arrays(npz, names, meta, where)
+            if len(names) != len(members) or any(not n.endswith(".npy") for n in members):
+                raise WayframeError(f"{where}: corrupt model file (entries other than .npy arrays)")
+            meta = _parse_meta(_read_meta(archive, members[META_KEY + ".npy"], where), where)
+            arrays = _read_arrays(archive, members, names, meta, where)
     except WayframeError:
         raise
-    except ValueError as err:
-        if "pickle" in str(err):  # numpy's message suggests loading it unsafely: never
-            raise WayframeError(
-                f"{where}: holds pickled (object) data, which a Wayframe model file never does; it is not loaded"
-            ) from None
-        raise WayframeError(
-            f"{where}: not a readable Wayframe model file (corrupt or truncated: "
-            f"{type(err).__name__}: {_one_line(err)})"
-        ) from None
-    except (zipfile.BadZipFile, EOFError, OSError, KeyError) as err:
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, OSError, KeyError, ValueError) as err:
         raise WayframeError(
             f"{where}: not a readable Wayframe model file (corrupt or truncated: "
             f"{type(err).__name__}: {_one_line(err)})"
@@ -175,14 +181,13 @@ def read_model(path: str | os.PathLike[str]) -> LoadedModel:
         model = model_from_arrays(system, arrays, meta["model"])
     except WayframeError:
         raise
-    except (ValueError, KeyError, TypeError, IndexError) as err:
+    except (ValueError, KeyError, TypeError, IndexError, OverflowError, MemoryError) as err:
         raise WayframeError(f"{where}: the data do not make a {system} model ({_one_line(err)})") from None
     return LoadedModel(model, meta)
 
 
 def _check_archive(p: Path, where: str) -> None:
-    """Refuse an empty file or one that is not a zip (.npz) archive before numpy guesses at it
-    (numpy would try to unpickle it and answer with advice to load it unsafely)."""
+    """Refuse an empty file or one that is not a zip (.npz) archive before reading it as one."""
     try:
         with p.open("rb") as handle:
             head = handle.read(4)
@@ -194,13 +199,55 @@ def _check_archive(p: Path, where: str) -> None:
         raise WayframeError(f"{where}: not a Wayframe model file (not an .npz archive)")
 
 
-def _parse_meta(raw: np.ndarray, where: str) -> dict[str, Any]:
-    if raw.dtype != np.uint8 or raw.ndim != 1:
-        raise WayframeError(f"{where}: not a Wayframe model file ({META_KEY} is not UTF-8 bytes)")
+def _npy_header(stream: Any, name: str, where: str) -> tuple[tuple[int, ...], bool, np.dtype]:
+    """(shape, fortran order, dtype) from the header of a `.npy` stream, read without its data."""
+    from numpy.lib import format as npy
+
     try:
-        meta = json.loads(raw.tobytes().decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise WayframeError(f"{where}: corrupt metadata ({_one_line(err)})") from None
+        version = npy.read_magic(stream)
+        if version == (1, 0):
+            shape, fortran, dtype = npy.read_array_header_1_0(stream)
+        elif version == (2, 0):
+            shape, fortran, dtype = npy.read_array_header_2_0(stream)
+        else:
+            raise ValueError(f"npy format version {version}")
+    except (ValueError, SyntaxError, TypeError, OverflowError) as err:
+        raise WayframeError(f"{where}: corrupt model file (array {name!r}: {_one_line(err)})") from None
+    if dtype.hasobject:
+        raise WayframeError(
+            f"{where}: holds pickled (object) data, which a Wayframe model file never does; it is not loaded"
+        )
+    return tuple(int(n) for n in shape), bool(fortran), dtype
+
+
+def _read_meta(archive: zipfile.ZipFile, info: zipfile.ZipInfo, where: str) -> bytes:
+    from wayframe.corpus.limits import cap, human
+
+    most = cap("WAYFRAME_MAX_MODEL_META_BYTES")
+    if info.file_size > most + 4096:
+        raise WayframeError(
+            f"{where}: {META_KEY} is {human(info.file_size)}, more than the {human(most)} allowed "
+            "(set WAYFRAME_MAX_MODEL_META_BYTES to raise it)"
+        )
+    with archive.open(info) as stream:
+        shape, _, dtype = _npy_header(stream, META_KEY, where)
+        if dtype != np.uint8 or len(shape) != 1:
+            raise WayframeError(f"{where}: not a Wayframe model file ({META_KEY} is not UTF-8 bytes)")
+        if shape[0] > most:
+            raise WayframeError(f"{where}: {META_KEY} declares {human(shape[0])}, more than the {human(most)} allowed")
+        data = stream.read(shape[0])
+    if len(data) != shape[0]:
+        raise WayframeError(f"{where}: corrupt model file ({META_KEY} is truncated)")
+    return data
+
+
+def _parse_meta(raw: bytes, where: str) -> dict[str, Any]:
+    from wayframe.corpus.limits import loads
+
+    try:
+        meta = loads(raw, f"{where}: {META_KEY}")
+    except WayframeError as err:
+        raise WayframeError(f"corrupt metadata: {err}") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise WayframeError(f"{where}: not a Wayframe model file (format is not {FORMAT!r})")
     version = meta.get("format_version")
@@ -212,7 +259,7 @@ def _parse_meta(raw: np.ndarray, where: str) -> dict[str, Any]:
             f"up to {FORMAT_VERSION}); upgrade wayframe or retrain the model"
         )
     system = meta.get("system")
-    if system not in SYSTEMS:
+    if not isinstance(system, str) or system not in SYSTEMS:
         raise WayframeError(f"{where}: unknown system {system!r} (known: {', '.join(SYSTEMS)})")
     if meta.get("feature_version") != FEATURE_VERSION:
         raise WayframeError(
@@ -235,23 +282,59 @@ def _parse_meta(raw: np.ndarray, where: str) -> dict[str, Any]:
     return meta
 
 
-def _read_arrays(npz: Any, names: set[str], meta: Mapping[str, Any], where: str) -> dict[str, np.ndarray]:
+def _read_arrays(
+    archive: zipfile.ZipFile,
+    members: Mapping[str, zipfile.ZipInfo],
+    names: set[str],
+    meta: Mapping[str, Any],
+    where: str,
+) -> dict[str, np.ndarray]:
+    from wayframe.corpus.limits import cap, human
+
     listed = meta["arrays"]
     present = {n[len(ARRAY_PREFIX) :] for n in names if n.startswith(ARRAY_PREFIX)}
     extra = names - {META_KEY} - {ARRAY_PREFIX + n for n in present}
     if present != set(listed) or extra:
         odd = sorted((present ^ set(listed)) | extra)
         raise WayframeError(f"{where}: corrupt model file (arrays {', '.join(odd)} missing or unexpected)")
-    arrays = {}
-    for name, info in listed.items():
-        a = npz[ARRAY_PREFIX + name]
-        if not isinstance(info, dict) or a.dtype.str != info.get("dtype") or list(a.shape) != info.get("shape"):
+    most_elements, most_bytes = cap("WAYFRAME_MAX_MODEL_ELEMENTS"), cap("WAYFRAME_MAX_MODEL_BYTES")
+    total = 0
+    headers = {}
+    for name, info in listed.items():  # every header first: nothing decompressed for a file refused
+        if not isinstance(info, dict) or not isinstance(info.get("shape"), list):
+            raise WayframeError(f"{where}: corrupt model file (array {name!r}: metadata {info!r})")
+        with archive.open(members[ARRAY_PREFIX + name + ".npy"]) as stream:
+            shape, fortran, dtype = _npy_header(stream, name, where)
+        if dtype.str != info.get("dtype") or list(shape) != info.get("shape"):
             raise WayframeError(
-                f"{where}: corrupt model file (array {name!r} is {a.dtype.str} {list(a.shape)}, "
-                f"the metadata say {info})"
+                f"{where}: corrupt model file (array {name!r} is {dtype.str} {list(shape)}, the metadata say {info})"
             )
-        if _digest(a) != info.get("sha256"):
+        elements = 1
+        for n in shape:
+            elements *= n
+        if elements > most_elements:
+            raise WayframeError(
+                f"{where}: array {name!r} has {elements:,} elements, more than the {most_elements:,} allowed "
+                "(set WAYFRAME_MAX_MODEL_ELEMENTS to raise it)"
+            )
+        total += elements * dtype.itemsize
+        if total > most_bytes:
+            raise WayframeError(
+                f"{where}: arrays of more than {human(most_bytes)} (set WAYFRAME_MAX_MODEL_BYTES to raise it)"
+            )
+        headers[name] = (shape, fortran, dtype, elements)
+    arrays = {}
+    for name, (shape, fortran, dtype, elements) in headers.items():
+        with archive.open(members[ARRAY_PREFIX + name + ".npy"]) as stream:
+            _npy_header(stream, name, where)
+            data = stream.read(elements * dtype.itemsize)
+        if len(data) != elements * dtype.itemsize:
+            raise WayframeError(f"{where}: corrupt model file (array {name!r} is truncated)")
+        a = np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+        if _digest(a) != listed[name].get("sha256"):
             raise WayframeError(f"{where}: corrupt model file (array {name!r} fails its checksum)")
+        if a.dtype.kind in "fc" and not np.isfinite(a).all():
+            raise WayframeError(f"{where}: array {name!r} holds NaN or infinite values; a model's weights are finite")
         arrays[name] = a
     return arrays
 

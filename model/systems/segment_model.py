@@ -39,6 +39,11 @@ N_LABELS = 1 + len(VALID_FRAMES)
 MAX_K = 5
 
 
+MAX_STORED_INT = 10_000
+"""The largest max_len or epochs a model file may give (a segment longer than this many tokens is
+no route instruction)."""
+
+
 def default_max_len(longest: int) -> int:
     return longest + max(4, longest // 4)
 
@@ -270,6 +275,8 @@ class SegmentModel:
         for key, value in (("max_len", meta["max_len"]), ("epochs", epochs)):
             if not isinstance(value, int) or isinstance(value, bool):
                 raise ValueError(f"{key} must be an integer, not {value!r}")
+            if not 1 <= value <= MAX_STORED_INT:  # sizes decoding arrays: bounded, or one file takes the memory
+                raise ValueError(f"{key} {value} is outside 1..{MAX_STORED_INT}")
         if not isinstance(meta["backend"], bool):
             raise ValueError(f"backend must be true or false, not {meta['backend']!r}")
         return cls(
