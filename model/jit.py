@@ -53,7 +53,7 @@ def _point_numba_cache() -> None:
     os.environ["NUMBA_CACHE_DIR"] = path
     from numba.core import config
 
-    config.CACHE_DIR = path
+    config.CACHE_DIR = path  # type: ignore[attr-defined]
 
 
 def interpret_kernels() -> bool:

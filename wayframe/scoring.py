@@ -215,6 +215,8 @@ def cross_validate(
     learning_fractions: Sequence[float] = (),
     progress: Callable[[Job], None] | None = None,
     source: str | None = None,
+    backend: str = "joblib",
+    scheduler: str | None = None,
 ) -> CrossValidation:
     """Partitioned k-fold cross-validation (`model.evaluation.runs`): each system trained on the other
     folds and tested on each fold, per partition; figures identical whatever `jobs` is.
@@ -244,7 +246,7 @@ def cross_validate(
     if jobs == 0:
         raise WayframeError("jobs 0: give a positive number of workers, or -1 for all cores")
     data, spec, data_parts = training_data(dataset, source)
-    run = evaluate(data, config, jobs=jobs, dataset_spec=spec, progress=progress)
+    run = evaluate(data, config, jobs=jobs, dataset_spec=spec, progress=progress, backend=backend, scheduler=scheduler)
     info = dataclasses.replace(run.info, dataset_parts=data_parts)
     return CrossValidation(run.results, run.learning, info, run.maps)
 

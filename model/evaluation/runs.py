@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import io
 import json
+import logging
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -141,6 +142,32 @@ def plan_jobs(config: EvalConfig) -> list[Job]:
     return jobs
 
 
+def plan_tasks(jobs: Sequence[Job], settings: Mapping[str, Mapping[str, Any]]) -> list[tuple[Job, ...]]:
+    """`jobs` grouped by the model they train: jobs on the same (partition, fold, fraction) whose
+    systems have the same `training_key` and settings (crf and crf-backend) share one training."""
+    from wayframe.model.systems.registry import training_key
+
+    groups: dict[tuple[Any, ...], list[Job]] = {}
+    for job in jobs:
+        given = json.dumps(dict(settings.get(job.system, {})), sort_keys=True)
+        key = (job.partition, job.fold, job.fraction, training_key(job.system), given)
+        groups.setdefault(key, []).append(job)
+    return [tuple(group) for group in groups.values()]
+
+
+BACKENDS = ("joblib", "dask")
+"""Where the fold jobs run: joblib processes on this machine, or a Dask cluster (`distributed`)."""
+
+
+@dataclass(frozen=True)
+class FoldData:
+    """What every job reads: the examples and the maps. Sent to each worker once (Dask: scattered
+    to every worker; joblib: one file the worker processes read once), never with each job."""
+
+    examples: tuple[Example, ...]
+    maps: Mapping[str, nx.Graph]
+
+
 def training_subset(indices: np.ndarray, fraction: float, seed: int, fold: int) -> np.ndarray:
     """A seeded share of a training fold; smaller fractions are prefixes of larger ones (nested)."""
     if fraction >= 1:
@@ -165,15 +192,49 @@ def run_job(
 ) -> list[dict[str, Any]]:
     """Train `job.system` on the other folds (or a share of them) with its training `settings`,
     decode the test fold: one row each."""
-    from wayframe.corpus.world.simulator import Simulator
-    from wayframe.model.systems.registry import train_system
+    return run_task((job,), examples, folds, maps, seed=seed, settings=settings)[0][1]
 
-    train_idx = training_subset(np.flatnonzero(folds != job.fold), job.fraction, seed, job.fold)
-    test_idx = np.flatnonzero(folds == job.fold)
+
+def run_task(
+    task: Sequence[Job],
+    examples: Sequence[Example],
+    folds: np.ndarray,
+    maps: Mapping[str, nx.Graph],
+    *,
+    seed: int = 0,
+    settings: Mapping[str, Any] | None = None,
+) -> list[tuple[Job, list[dict[str, Any]], float]]:
+    """Jobs that share one training (`plan_tasks`): train the model once, decode the test fold as
+    each job's system. (job, rows, train + decode seconds) per job; each job's rows are what
+    `run_job` gives it alone (the shared training time on each)."""
+    from wayframe.model.systems.registry import retarget, train_system
+
+    first = task[0]
+    train_idx = training_subset(np.flatnonzero(folds != first.fold), first.fraction, seed, first.fold)
     train = [examples[i] for i in train_idx]
     t0 = time.perf_counter()
-    model = train_system(job.system, train, maps, seed=seed, **dict(settings or {}))
+    model = train_system(first.system, train, maps, seed=seed, **dict(settings or {}))
     train_seconds = time.perf_counter() - t0
+    out = []
+    for job in task:
+        t0 = time.perf_counter()
+        rows = _decode_rows(job, retarget(model, job.system), len(train), train_seconds, examples, folds, maps)
+        out.append((job, rows, train_seconds + time.perf_counter() - t0))
+    return out
+
+
+def _decode_rows(
+    job: Job,
+    model: Any,
+    n_train: int,
+    train_seconds: float,
+    examples: Sequence[Example],
+    folds: np.ndarray,
+    maps: Mapping[str, nx.Graph],
+) -> list[dict[str, Any]]:
+    from wayframe.corpus.world.simulator import Simulator
+
+    test_idx = np.flatnonzero(folds == job.fold)
     sims: dict[str, Simulator] = {}
     rows = []
     for i in test_idx:
@@ -192,7 +253,7 @@ def run_job(
                 "fold": job.fold,
                 "system": job.system,
                 "fraction": job.fraction,
-                "n_train": len(train),
+                "n_train": n_train,
                 "instruction_id": inst.id,
                 "giver": inst.giver,
                 "route": inst.route,
@@ -302,10 +363,14 @@ def evaluate(
     jobs: int = 1,
     dataset_spec: str | None = None,
     progress: Callable[[Job], None] | None = None,
+    backend: str = "joblib",
+    scheduler: str | None = None,
 ) -> EvalResult:
-    """Cross-validate `config.systems` on `dataset`'s gold examples; `progress(job)` after each job."""
-    from joblib import Parallel, delayed
+    """Cross-validate `config.systems` on `dataset`'s gold examples; `progress(job)` after each job.
 
+    `backend`: "joblib" (`jobs` local processes) or "dask": the jobs run on the Dask cluster whose
+    scheduler is at `scheduler` (e.g. "tcp://10.0.0.5:8786"), or on a `LocalCluster` of `jobs`
+    worker processes (2 when `jobs` is 1 or -1) started for the run when `scheduler` is None."""
     from wayframe.model.io.modelfile import wayframe_version
 
     config.check()
@@ -321,13 +386,10 @@ def evaluate(
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
     timings: dict[str, float] = {}
-    runner = Parallel(n_jobs=jobs, return_as="generator_unordered")
     settings = {s: config.system_settings(s) for s in config.systems}
-    calls = (
-        delayed(_run_job_timed)(job, examples, folds[job.partition], maps, config.seed, settings[job.system])
-        for job in planned
-    )
-    for job, job_rows, seconds in runner(calls):
+    tasks = plan_tasks(planned, settings)
+    data = FoldData(tuple(examples), maps)
+    for job, job_rows, seconds in _run_tasks(tasks, data, folds, config.seed, settings, jobs, backend, scheduler):
         rows.extend(job_rows)
         if job.fraction == 1:
             key = f"{job.partition}/{job.system}"
@@ -359,17 +421,99 @@ def evaluate(
     return EvalResult(_table(main), _table(curve), info, maps)
 
 
-def _run_job_timed(
-    job: Job,
-    examples: Sequence[Example],
-    folds: np.ndarray,
-    maps: Mapping[str, nx.Graph],
+TaskResult = list[tuple[Job, list[dict[str, Any]], float]]
+
+
+def _run_tasks(
+    tasks: Sequence[tuple[Job, ...]],
+    data: FoldData,
+    folds: Mapping[str, np.ndarray],
     seed: int,
-    settings: Mapping[str, Any],
-) -> tuple[Job, list[dict[str, Any]], float]:
-    t0 = time.perf_counter()
-    rows = run_job(job, examples, folds, maps, seed=seed, settings=settings)
-    return job, rows, time.perf_counter() - t0
+    settings: Mapping[str, Mapping[str, Any]],
+    jobs: int,
+    backend: str,
+    scheduler: str | None,
+) -> Iterator[tuple[Job, list[dict[str, Any]], float]]:
+    """Each task's results as it finishes. A task carries its jobs and the fold assignment of its
+    partition (a small integer array); the examples and maps reach each worker once."""
+    if backend not in BACKENDS:
+        raise WayframeError(f"backend {backend!r}: choose one of {', '.join(BACKENDS)}")
+    if scheduler is not None and backend != "dask":
+        raise WayframeError(f"scheduler {scheduler}: a scheduler address needs the dask backend")
+    args = [(task, folds[task[0].partition], seed, settings[task[0].system]) for task in tasks]
+    if backend == "dask":
+        yield from _run_on_dask(args, data, jobs, scheduler)
+    elif jobs == 1:
+        for task, fold_ids, s, given in args:
+            yield from run_task(task, data.examples, fold_ids, data.maps, seed=s, settings=given)
+    else:
+        yield from _run_on_joblib(args, data, jobs)
+
+
+def _run_on_joblib(args: list[tuple[Any, ...]], data: FoldData, jobs: int) -> Iterator[Any]:
+    import pickle
+    import tempfile
+
+    from joblib import Parallel, delayed
+
+    with tempfile.TemporaryDirectory(prefix="wayframe-eval-") as tmp:
+        path = Path(tmp) / "data.pickle"  # process-to-process transport of this run only, removed after
+        path.write_bytes(pickle.dumps(data, protocol=pickle.HIGHEST_PROTOCOL))
+        runner = Parallel(n_jobs=jobs, return_as="generator_unordered")
+        for results in runner(delayed(_task_from_file)(str(path), *a) for a in args):
+            yield from results
+
+
+_LOADED: dict[str, FoldData] = {}
+
+
+def _task_from_file(path: str, task: tuple[Job, ...], fold_ids: np.ndarray, seed: int, given: Any) -> TaskResult:
+    """A joblib worker reads the run's data once (by path), then runs tasks on it."""
+    import pickle
+
+    if path not in _LOADED:
+        _LOADED.clear()
+        _LOADED[path] = pickle.loads(Path(path).read_bytes())
+    data = _LOADED[path]
+    return run_task(task, data.examples, fold_ids, data.maps, seed=seed, settings=given)
+
+
+def _task_on_data(data: FoldData, task: tuple[Job, ...], fold_ids: np.ndarray, seed: int, given: Any) -> TaskResult:
+    return run_task(task, data.examples, fold_ids, data.maps, seed=seed, settings=given)
+
+
+def _run_on_dask(args: list[tuple[Any, ...]], data: FoldData, jobs: int, scheduler: str | None) -> Iterator[Any]:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise WayframeError("--backend dask needs Dask's distributed scheduler: pip install 'wayframe[dask]'") from None
+    cluster = None
+    try:
+        if scheduler is None:
+            workers = jobs if jobs > 1 else 2
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+            client = Client(cluster)
+        else:
+            client = Client(scheduler, timeout="30s")
+    except OSError as err:
+        if cluster is not None:
+            cluster.close()
+        raise WayframeError(f"dask scheduler {scheduler or '(local)'}: cannot connect ({err})") from None
+    try:
+        shared = client.scatter(data, broadcast=True)  # every worker holds it once; jobs name it
+        futures = [client.submit(_task_on_data, shared, *a, pure=False) for a in args]
+        for future in as_completed(futures):
+            yield from future.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 # ---- results files -----------------------------------------------------------------------------

@@ -66,6 +66,9 @@ class SystemSpec:
     description: str
     settings: Mapping[str, int | float] = field(default_factory=lambda: NO_SETTINGS)
     """The training settings the system takes, with their defaults."""
+    trained_as: str = ""
+    """The system whose training makes exactly this system's model ("" = its own): the map enters
+    only its decoding, so with the same data and settings one training serves both (`retarget`)."""
 
     def load(self) -> Any:
         return getattr(importlib.import_module(self.module), self.cls)
@@ -115,6 +118,7 @@ SYSTEMS: dict[str, SystemSpec] = {
             False,
             "the CRF's weights, decoded only along paths feasible on the map",
             CRF_SETTINGS,
+            trained_as="crf",
         ),
         SystemSpec(
             "perceptron",
@@ -207,6 +211,23 @@ def train_system(
     else:
         model = cls.train(examples, maps, seed=seed, backend=spec.backend, **resolved)
     return model
+
+
+def training_key(name: str) -> str:
+    """Systems with the same key train the identical model from the same data and settings."""
+    spec = system_spec(name)
+    return spec.trained_as or spec.name
+
+
+def retarget(model: Segmenter, name: str) -> Segmenter:
+    """`model` as system `name`, which has the same `training_key`: the same weights, decoded as `name`
+    decodes (e.g. a `crf` model as `crf-backend`). The argument itself when it is that system already."""
+    if model.system == name:
+        return model
+    if training_key(model.system) != training_key(name):
+        raise ValueError(f"a {model.system} model is not trained as {name} is")
+    arrays, meta = model.to_arrays()
+    return model_from_arrays(name, arrays, {**meta, "backend": system_spec(name).backend})
 
 
 def model_from_arrays(name: str, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> Segmenter:

@@ -78,6 +78,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--jobs", type=int, default=1, metavar="N", help="folds trained in parallel (default 1; -1 = all cores)"
     )
     p.add_argument(
+        "--backend",
+        choices=("joblib", "dask"),
+        default="joblib",
+        help="where the cross-validation folds run: joblib processes here (--jobs), or a Dask cluster "
+        "(pip install 'wayframe[dask]'); held-out training (--test) runs here (default joblib)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="with --backend dask: the scheduler to use, e.g. tcp://10.0.0.5:8786 (default: a local "
+        "cluster of --jobs worker processes, at least 2, started for the run)",
+    )
+    p.add_argument(
         "--out", default=None, metavar="DIR", help="report folder (default exports/reports/<UTC timestamp>/)"
     )
     p.add_argument(
@@ -145,6 +159,10 @@ def command_line(args: argparse.Namespace, out: Path) -> str:
         if getattr(args, key, None) is not None:
             parts += [option, str(getattr(args, key))]
     parts += ["--jobs", str(args.jobs)]
+    if args.backend != "joblib":
+        parts += ["--backend", args.backend]
+    if args.scheduler:
+        parts += ["--scheduler", args.scheduler]
     if args.learning_curve:
         parts.append("--learning-curve")
     if args.compare != "crf:fs":
@@ -167,6 +185,8 @@ def run(args: argparse.Namespace) -> int:
     pairs = parse_pairs(args.compare)
     if args.jobs == 0:
         raise WayframeError("--jobs 0: give a positive number of workers, or -1 for all cores")
+    if args.scheduler and args.backend != "dask":
+        raise WayframeError(f"--scheduler {args.scheduler}: give --backend dask to use a Dask scheduler")
     out = Path(args.out) if args.out else default_out()
     if out.exists() and not out.is_dir():
         raise WayframeError(f"--out {out}: is a file, not a folder")
@@ -266,7 +286,8 @@ def _train_and_evaluate(args: argparse.Namespace, out: Path) -> EvalResult:
         plan.append(f"held-out on {args.test}")
     print(
         f"evaluating {len(systems)} system(s): {' and '.join(plan)}; training on {len(dataset.examples())} "
-        f"instructions ({spec or 'bundled corpus'}), {args.jobs} job(s)",
+        f"instructions ({spec or 'bundled corpus'}), "
+        + (f"on dask ({args.scheduler or 'a local cluster'})" if args.backend == "dask" else f"{args.jobs} job(s)"),
         flush=True,
     )
     with tqdm(total=n_jobs, unit="model", file=sys.stderr, dynamic_ncols=True) as bar:
@@ -289,6 +310,8 @@ def _train_and_evaluate(args: argparse.Namespace, out: Path) -> EvalResult:
                 learning_fractions=learning,
                 progress=progress,
                 source=spec,
+                backend=args.backend,
+                scheduler=args.scheduler,
             )
         held = None
         if args.test:
