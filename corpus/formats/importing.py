@@ -2,7 +2,8 @@
 a workspace, streaming (memory holds one batch of records, plus the set of instruction ids).
 
 Each record is checked on its own (format, tokens, segments, frames, IOB2) and against the
-workspace: the map is known, the start is a hallway node, the goal a node of the map, the id new,
+workspace: the map is known (the workspace's `maps/`, or a map file given with `--map`, which is
+then added to `maps/`: a workspace may hold instructions on several buildings), the start is a hallway node, the goal a node of the map, the id new,
 a gold annotation follow-able to its goal. With `--strict` (the default) one bad record means
 nothing is imported and every problem is listed with its line; with `--skip-bad` the good records
 go in and the bad ones are written, as they stood, to a rejects file in the input's format (fix
@@ -16,7 +17,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
@@ -110,9 +111,11 @@ def import_file(
     batch: int = BATCH,
     now: datetime | None = None,
     force: bool = False,
+    maps: Sequence[str | os.PathLike[str]] = (),
 ) -> ImportResult:
     """Import `file` into `workspace` (see the module doc). Strict: raises ValidationError with
-    every problem and changes nothing when a record is bad."""
+    every problem and changes nothing when a record is bad. `maps`: map files the records may name
+    (by the map's id) besides the workspace's own; those used are added to its `maps/`."""
     from wayframe.corpus.destinations import check_output, exclusive_text_file, refuse_version_folder
     from wayframe.corpus.formats.jsonl import Record, Rejected
     from wayframe.corpus.store import clean_stale_staging
@@ -132,7 +135,7 @@ def import_file(
         # checked first: the rejects file is put into place last, after the good records went in
         check_output(rejects_path, force=force, what="--rejects", inputs=[source])
     now = now or datetime.now(UTC)
-    checker = _WorkspaceChecks(ws if exists else None, source.name)
+    checker = _WorkspaceChecks(ws if exists else None, source.name, _offered_maps(maps, ws if exists else None))
 
     problems: list[Problem] = []
     n_inst = n_ann = n_bad = 0
@@ -190,10 +193,37 @@ def import_file(
             raise ValidationError(problems, f"{source}: nothing imported, {n_bad} bad record(s)")
         staged.close()
         if exists:
+            from wayframe.corpus.world.floor import save_map
+
+            for map_id, graph in sorted(checker.added_maps().items()):  # the map before the rows that use it
+                save_map(graph, ws / "maps" / f"{map_id}.json")
             _merge_into(ws, staged)
         else:
             _create_workspace(ws, staged, checker.used_maps())
     return ImportResult(source, ws, n_inst, n_ann, n_bad, rejects_path if n_bad else None, not exists, tuple(problems))
+
+
+def _offered_maps(files: Sequence[str | os.PathLike[str]], ws: Path | None) -> dict[str, nx.Graph]:
+    """The maps of `--map` files by their id (each validated); a map whose id the workspace already
+    holds must be that same map, and two files may not give one id."""
+    from wayframe.corpus.formats.jsonl import is_map_id
+    from wayframe.corpus.world.floor import load_map, map_to_json
+
+    out: dict[str, nx.Graph] = {}
+    for file in files:
+        graph = load_map(file)
+        map_id = str(graph.graph.get("name") or Path(file).stem)
+        if not is_map_id(map_id):
+            raise WayframeError(
+                f"--map {file}: its name {map_id!r} cannot be a map id (letters, digits, '-', '_', '.')"
+            )
+        if map_id in out:
+            raise WayframeError(f"--map {file}: a second map named {map_id!r}")
+        held = ws / "maps" / f"{map_id}.json" if ws is not None else None
+        if held is not None and held.is_file() and map_to_json(load_map(held)) != map_to_json(graph):
+            raise WayframeError(f"--map {file}: the workspace's maps/{map_id}.json is a different map of that name")
+        out[map_id] = graph
+    return out
 
 
 def _validator_checked(records: list[Record], name: str) -> Iterator[Record | Rejected]:
@@ -244,9 +274,10 @@ def _csv_header(source: Path) -> str:
 class _WorkspaceChecks:
     """Checks records against the workspace: maps, nodes, ids, gold follow-ability."""
 
-    def __init__(self, ws: Path | None, name: str) -> None:
+    def __init__(self, ws: Path | None, name: str, offered: Mapping[str, nx.Graph] | None = None) -> None:
         self.ws = ws
         self.name = name
+        self.offered = dict(offered or {})
         self.maps: dict[str, nx.Graph | None] = {}
         self.sims: dict[str, Any] = {}
         self.ids: set[str] = set()
@@ -266,11 +297,18 @@ class _WorkspaceChecks:
             path = self.ws / "maps" / f"{map_id}.json" if self.ws is not None else None
             if path is not None and path.is_file():
                 self.maps[map_id] = load_map(path)
+            elif map_id in self.offered:
+                self.maps[map_id] = self.offered[map_id]
             elif map_id == "default":
                 self.maps[map_id] = default_map()
             else:
                 self.maps[map_id] = None
         return self.maps[map_id]
+
+    def added_maps(self) -> dict[str, nx.Graph]:
+        """The used maps the workspace does not hold yet (offered with --map, or the default floor)."""
+        have = self.ws / "maps" if self.ws is not None else None
+        return {k: g for k, g in self.used_maps().items() if have is None or not (have / f"{k}.json").is_file()}
 
     def used_maps(self) -> dict[str, nx.Graph]:
         return {k: g for k, g in self.maps.items() if g is not None}

@@ -13,6 +13,17 @@ _KNOB_HELP = {
     "period_inside_rate": "fraction of segments with a sentence boundary inside",
     "non_action_rate": "scale of text outside segments (greetings, room numbers, sign-offs)",
     "paraphrase": "probability of drawing a phrasing from all paraphrases instead of the canonical one",
+    "door_turns": "probability that a door on a side is said with a turn verb ('hang a right through the 2nd doorway')",
+    "relative_counting": "probability that a count to 2 or 3 is relative or negated ('not this hall, the next')",
+    "corrections": "probability per segment of a correction or restart ('turn left, sorry, right')",
+    "terse": "probability per instruction (times the giver's terse habit) of elliptical text ('2nd door left')",
+    "side_landmarks": "probability per segment of a landmark clause with a side word ('with the windows to your right')",
+    "superlatives": "probability that a first/last ordinal is said 'closest', 'nearest', 'farthest', 'far'",
+    "abbreviations": "probability per side word (times the giver's abbreviation habit) of 'L', 'rt', 'RHS'",
+    "openings": "probability per instruction of leaving the start room first ('exit the room and turn left.')",
+    "closings": "probability per instruction of a closing stop or wait clause ('... and stop', 'wait there')",
+    "turn_and_go": "probability that a hall turn goes on in its clause ('turn left and walk down the hallway')",
+    "side_halls": "multiplier on third side halls (GHL3, GHR3) as gold frames (0 = never)",
 }
 
 
@@ -205,6 +216,15 @@ def add_import_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--force", action="store_true", help="replace an existing rejects file (never the input or a workspace's file)"
     )
+    parser.add_argument(
+        "--map",
+        dest="maps",
+        action="append",
+        default=[],
+        metavar="MAP",
+        help="a map file the records may name by its id (repeatable); the maps used are added to the "
+        "workspace's maps/ (a workspace may hold instructions on several maps)",
+    )
 
 
 def run_import(args: argparse.Namespace) -> int:
@@ -218,6 +238,7 @@ def run_import(args: argparse.Namespace) -> int:
         skip_bad=args.skip_bad,
         rejects=args.rejects,
         force=args.force,
+        maps=args.maps,
         report=lambda p: print(f"wayframe: {p}", file=sys.stderr),
     )
     made = " (new workspace)" if result.created_workspace else ""
