@@ -17,6 +17,9 @@ HELP_TEXT: dict[str, str] = {
     "edit.make": "make a segment of the selection (or the cursor token), then type its frame",
     "edit.frame": "type the frame of the segment at the cursor (edl2), completed as typed",
     "queue.next": "next instruction in the queue",
+    "map.zoom_in": "zoom the map in (+ or =); the map pane starts on the route, start and goal",
+    "map.zoom_out": "zoom the map out, down to the whole floor",
+    "map.reset": "the map's own view again: the route, start and goal (the whole floor when it is legible)",
     "app.help": "this help: keys and the frame guidelines",
     "app.quit": "quit (compacts the journal into the Parquet tables)",
 }
@@ -60,6 +63,13 @@ BINDINGS: list[BindingType] = [
     _b("slash", "filter", "filter the queue", "queue.filter", False, "/"),
     _b("o", "toggle_order", "order: corpus / uncertainty", "queue.order"),
     _b("G", "pick_goal", "pick the goal room on the map", "map.goal"),
+    _b("plus,equals_sign", "map_zoom(1)", "zoom the map in", "map.zoom_in", False, "+"),
+    _b("minus", "map_zoom(-1)", "zoom the map out (to the whole floor)", "map.zoom_out", False, "-"),
+    _b("0", "map_reset", "map: back to the view of the route", "map.reset"),
+    _b("ctrl+left", "map_pan(-1, 0)", "pan the map west", "map.pan_west"),
+    _b("ctrl+right", "map_pan(1, 0)", "pan the map east", "map.pan_east"),
+    _b("ctrl+up", "map_pan(0, 1)", "pan the map north", "map.pan_north"),
+    _b("ctrl+down", "map_pan(0, -1)", "pan the map south", "map.pan_south"),
     _b("c", "compact", "compact the journal into the Parquet tables", "workspace.compact"),
     _b("question_mark", "help", "help", "app.help", True, "?"),
     _b("q", "app.quit", "quit", "app.quit", True),  # the app compacts the journal, then exits

@@ -580,5 +580,14 @@ class AnnotationScreen(Screen[None]):
         )
         self._refresh_instruction()
 
+    def action_map_zoom(self, steps: int) -> None:
+        self.map_view.zoom(steps)
+
+    def action_map_pan(self, dx: int, dy: int) -> None:
+        self.map_view.pan(dx, dy)
+
+    def action_map_reset(self) -> None:
+        self.map_view.reset_view()
+
     def action_help(self) -> None:
         self.app.push_screen(HelpScreen(key_help(self.BINDINGS, self.app.get_key_display)))
