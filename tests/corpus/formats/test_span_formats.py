@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -15,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.helpers.datasets import make_dataset
-from wayframe.corpus.datasets.dataset import Dataset, load_dataset, save_dataset
+from wayframe.corpus.datasets.dataset import Dataset
 from wayframe.corpus.datasets.tokenizer import Token
 from wayframe.corpus.formats.doccano import read_doccano, write_doccano
 from wayframe.corpus.formats.jsonl import Record, Rejected
@@ -176,7 +174,8 @@ def test_label_studio_user_ids_and_predictions_come_in() -> None:
 
 
 def test_hugging_face_export_loads_with_datasets_offline(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    datasets = pytest.importorskip("datasets")
+    import datasets  # the test extra installs it: the load is the real one, offline
+
     from wayframe.corpus.formats.hf import write_hf
 
     monkeypatch.setenv("HF_DATASETS_OFFLINE", "1")
@@ -208,6 +207,3 @@ def test_hf_export_keeps_nothing_but_the_reference(tmp_path: Path) -> None:
     meta = json.loads(pq.read_schema(tmp_path / "x.parquet").metadata[b"huggingface"])
     assert meta["info"]["features"]["tags"]["feature"]["names"][:2] == ["O", TAGS[1]]
     assert pq.read_table(tmp_path / "x.parquet").column("gold").to_pylist() == [False] * 3
-
-
-del os, tempfile, load_dataset, save_dataset
