@@ -13,7 +13,7 @@ import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias, cast
 
 from wayframe.model.evaluation.metrics import (
     Counts,
@@ -275,7 +275,7 @@ def training_data(dataset: TrainingData, source: str | None = None) -> tuple[Dat
     from wayframe.api import dataset_source, open_dataset
     from wayframe.corpus.datasets.union import union
 
-    given = list(dataset) if isinstance(dataset, list | tuple) else [dataset]
+    given: list[DatasetLike] = list(dataset) if isinstance(dataset, list | tuple) else [cast("DatasetLike", dataset)]
     if not given:
         raise WayframeError("no training dataset given")
     opened = [open_dataset(d) for d in given]
