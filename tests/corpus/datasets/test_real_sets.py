@@ -17,7 +17,7 @@ from wayframe.corpus.world.floor import default_map, room_nodes
 
 DEV, TRAIN = real_sets.SETS
 SHIPPED = [s for s in real_sets.SETS if s.annotations.exists()]
-MIN_USED = {"dev-real": 200, "real-train": 350}
+MIN_USED = {"dev-real": 200, "real-train": 400}
 
 
 @pytest.fixture(scope="module")
