@@ -66,12 +66,12 @@ def tasks_of(text: str, name: str) -> Iterator[tuple[int, int, Any, str | None]]
     stripped = text.lstrip()
     if not stripped.startswith("["):
         n = 0
-        for number, line in enumerate(text.splitlines(), 1):
-            if not line.strip():
+        for number, row in enumerate(text.splitlines(), 1):
+            if not row.strip():
                 continue
             n += 1
             try:
-                yield n, number, json.loads(line), None
+                yield n, number, json.loads(row), None
             except json.JSONDecodeError as err:
                 yield n, number, None, f"not valid JSON ({err.msg} at column {err.colno})"
         return
@@ -194,7 +194,8 @@ def from_task(
     if "id" not in fields and isinstance(obj.get("id"), int):
         fields["id"] = str(obj["id"])  # Label Studio's own task id
     fields.setdefault("id", f"labelstudio-{number}")  # no id at all: named by its place
-    text = data.get("text") if isinstance(data.get("text"), str) else ""
+    given = data.get("text")
+    text = given if isinstance(given, str) else ""
     entries: list[dict[str, Any]] = []
     for key in ("annotations", "predictions"):
         value = obj.get(key, [])
