@@ -85,3 +85,19 @@ def key_help(bindings: Iterable[BindingType], key_display: Callable[[Binding], s
         out.append((keys, HELP_TEXT.get(b.id or "", b.description)))
     out.append(("ctrl+p", "command palette"))
     return out
+
+
+# -- the adjudication screen (annotate/screens/adjudication.py) --------------------------------------
+ADJUDICATION_BINDINGS: list[BindingType] = [
+    *(
+        _b(str(k), f"take({k})", f"take version {k}", f"adjudication.take.{k}", k == 1, "1-9" if k == 1 else None)
+        for k in range(1, 10)
+    ),
+    _b("up,k", "row(-1)", "previous row", "adjudication.row_up"),
+    _b("down,j", "row(1)", "next row", "adjudication.row_down"),
+    _b("e", "edit", "edit", "adjudication.edit", True),
+    _b("R", "reject", "reject", "adjudication.reject", True),
+    _b("n,pagedown", "step(1)", "next", "adjudication.next", True),
+    _b("p,pageup", "step(-1)", "previous", "adjudication.previous", True),
+    _b("escape,q", "close", "back", "adjudication.close", True),
+]

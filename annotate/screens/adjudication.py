@@ -13,41 +13,14 @@ from rich.style import Style
 from rich.text import Text
 from textual import events
 from textual.app import ComposeResult
-from textual.binding import Binding, BindingType
 from textual.containers import VerticalScroll
 from textual.screen import Screen
 from textual.widgets import Footer, Input, Static
 
+from wayframe.annotate.keys import ADJUDICATION_BINDINGS
 from wayframe.annotate.review import Review, Version
 from wayframe.annotate.theme import Palette, palette
 from wayframe.annotate.widgets.map_view import VERDICT_MARK, verdict_style
-
-ADJUDICATION_HELP: dict[str, str] = {
-    "adjudication.take": "take annotator row 1..9's version as the adjudicated annotation (gold at the next `dataset adjudicate`)",
-    "adjudication.edit": "edit the current row's version in the annotation screen",
-    "adjudication.reject": "reject the instruction, with a reason (no gold; it leaves the queue)",
-}
-
-ADJUDICATION_BINDINGS: list[BindingType] = [
-    *(
-        Binding(
-            str(k),
-            f"take({k})",
-            f"take version {k}",
-            show=k == 1,
-            id=f"adjudication.take.{k}",
-            key_display="1-9" if k == 1 else None,
-        )
-        for k in range(1, 10)
-    ),
-    Binding("up,k", "row(-1)", "previous row", show=False, id="adjudication.row_up"),
-    Binding("down,j", "row(1)", "next row", show=False, id="adjudication.row_down"),
-    Binding("e", "edit", "edit", id="adjudication.edit"),
-    Binding("R", "reject", "reject", id="adjudication.reject"),
-    Binding("n,pagedown", "step(1)", "next", id="adjudication.next"),
-    Binding("p,pageup", "step(-1)", "previous", id="adjudication.previous"),
-    Binding("escape,q", "close", "back", id="adjudication.close"),
-]
 
 
 def version_text(review: Review, iid: str, version: Version, differing: frozenset[int], colours: Palette) -> Text:
