@@ -87,15 +87,15 @@ class Review:
         self.journalled = set(views)
 
     def versions(self, iid: str) -> list[Version]:
-        """Every annotator's shown version (the adjudicator's own excluded), by annotator name;
-        imported gold is marked."""
+        """Every annotator's shown version (the adjudicator's decision excluded: it is shown apart),
+        by annotator name; imported gold is marked."""
         inst = self.by_id[iid]
         graph = self.ws.dataset.maps[inst.map_id]
         sim = self.ws.simulator(inst.map_id)
         goal = self.ws.goal_of(inst)
         out = []
         for name, (segs, status, gold) in sorted(self.rows.get(iid, {}).items()):
-            if name in (ADJUDICATOR, self.ws.annotator) or status not in SHOWN:
+            if name == ADJUDICATOR or status not in SHOWN:
                 continue
             imported = name in BUNDLED_GOLD or (gold and name not in self.journalled)
             out.append(
