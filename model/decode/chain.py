@@ -390,11 +390,27 @@ def decode(
 
 
 def decode_backend(
-    emit: np.ndarray, trans: np.ndarray, start: np.ndarray, succ: np.ndarray, k: int = 1
+    emit: np.ndarray,
+    trans: np.ndarray,
+    start: np.ndarray,
+    succ: np.ndarray,
+    k: int = 1,
+    *,
+    shortcut: bool = True,
+    hints: Sequence[Sequence[int]] = (),
 ) -> list[tuple[float, tuple[int, ...]]]:
     """The k best well-formed tag sequences whose frames are feasible in turn from pose 0 of `succ`
     (`PoseGraph.succ`: pose id x frame index -> next pose id or -1). Never empty: all-O is feasible
-    unless `emit` forbids it."""
+    unless `emit` forbids it.
+
+    Shortcut, exact: when the plain decoder's k best are all feasible and each scores clearly above
+    the next (by more than rounding could blur), they are the k best feasible sequences, in that
+    order, and the map-aware search would return exactly them: it is skipped, and their scores are
+    summed in the order that search sums them. `shortcut=False` always searches (tests compare).
+
+    `hints`: more tag sequences of this length (e.g. the gold one and the last prediction, in
+    training), repaired and scored like the plain k + 2 best: feasible sequences that may raise the
+    pruning floor. Any hints give the same result; good ones only make the search faster."""
     k = _check_k(k)
     n = emit.shape[0]
     if n == 0:
@@ -409,8 +425,21 @@ def decode_backend(
     # plain k + 2 best repaired (infeasible segments relabelled with a feasible frame, or O).
     plain_best, plain_paths = _viterbi(emit, trans, start, k + 2)
     known: dict[tuple[int, ...], float] = {}
-    for s, path in zip(plain_best, plain_paths):
+    feasible_first = 0  # how many of the plain best, from the first on, are feasible as they are
+    for a, (s, path) in enumerate(zip(plain_best, plain_paths)):
         if s > -np.inf:
+            fixed = _repaired(path, emit, trans, TAG_KIND, TAG_FRAME, succ)
+            known[tuple(fixed)] = _score(emit, trans, start, fixed)
+            if feasible_first == a and np.array_equal(fixed, path):
+                feasible_first += 1
+    if shortcut and feasible_first >= k and _separated(plain_best, k):
+        return [
+            (_search_order_score(emit, trans, start, plain_paths[a]), tuple(int(t) for t in plain_paths[a]))
+            for a in range(k)
+        ]
+    for hint in hints:
+        path = np.asarray(hint, np.int64)
+        if path.shape == (n,) and _score(emit, trans, start, path) > -np.inf:
             fixed = _repaired(path, emit, trans, TAG_KIND, TAG_FRAME, succ)
             known[tuple(fixed)] = _score(emit, trans, start, fixed)
     feasible = sorted((v for v in known.values() if v > -np.inf), reverse=True)
@@ -418,6 +447,23 @@ def decode_backend(
     floor -= 1e-9 * (1.0 + abs(floor)) if np.isfinite(floor) else 0.0  # rounding must not prune a tie
     best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k, _future_bound(emit, trans), floor)
     return _results(best, paths)
+
+
+def _separated(best: np.ndarray, k: int) -> bool:
+    """Each of the first k scores exceeds the next one by more than rounding error (-inf: none)."""
+    for a in range(k):
+        nxt = best[a + 1]
+        if not (best[a] > -np.inf and (nxt == -np.inf or best[a] - nxt > 1e-9 * (1.0 + abs(best[a])))):
+            return False
+    return True
+
+
+def _search_order_score(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, path: np.ndarray) -> float:
+    """A path's score summed as `_viterbi_backend` sums it: ((s + trans) + emit) token by token."""
+    s = float(start[path[0]]) + float(emit[0, path[0]])
+    for i in range(1, path.shape[0]):
+        s = (s + float(trans[path[i - 1], path[i]])) + float(emit[i, path[i]])
+    return s
 
 
 def path_score(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, tags: tuple[int, ...]) -> float:
@@ -480,12 +526,19 @@ class ChainScorer:
         e[:, ~self.labels] = -np.inf
         return e
 
-    def best(self, encoded: tuple[np.ndarray, np.ndarray], succ: np.ndarray | None, k: int = 1):
-        """k best `(score, tag ids)`: plain when `succ` is None, else map-aware from pose 0."""
+    def best(
+        self,
+        encoded: tuple[np.ndarray, np.ndarray],
+        succ: np.ndarray | None,
+        k: int = 1,
+        hints: Sequence[Sequence[int]] = (),
+    ):
+        """k best `(score, tag ids)`: plain when `succ` is None, else map-aware from pose 0 (`hints`:
+        see `decode_backend`)."""
         e = self.emit(encoded)
         if succ is None:
             return decode(e, self.trans, self.start, k)
-        return decode_backend(e, self.trans, self.start, succ, k)
+        return decode_backend(e, self.trans, self.start, succ, k, hints=hints)
 
     def analyses(
         self, tokens: Sequence[str], start: Pose, sim: Simulator | None, k: int, backend: bool

@@ -87,6 +87,7 @@ class ChainPerceptron:
         self.backend = bool(backend)
         self.epochs = int(epochs)
         self._averaged: ChainScorer | None = None
+        self._last: dict[int, tuple[int, ...]] = {}  # training: the last prediction per item (by id)
 
     @property
     def system(self) -> str:
@@ -131,6 +132,7 @@ class ChainPerceptron:
             state=model.state,
             progress=progress,
         )
+        model._last.clear()
         return model
 
     def _scorer(self, w: np.ndarray) -> ChainScorer:
@@ -138,7 +140,14 @@ class ChainPerceptron:
         return ChainScorer(self.vocabulary, state, trans, start, self.labels)
 
     def _decode_raw(self, w: np.ndarray, item: _Item) -> tuple[int, ...]:
-        return self._scorer(w).best(item.encoded, item.succ, 1)[0][1]
+        if item.succ is None:
+            return self._scorer(w).best(item.encoded, None, 1)[0][1]
+        # the gold tags and this item's last prediction are feasible (or repaired) sequences whose
+        # scores make a close pruning floor for the map-aware search; the result does not change
+        hints = (item.y, self._last.get(id(item), ()))
+        pred = self._scorer(w).best(item.encoded, item.succ, 1, hints)[0][1]
+        self._last[id(item)] = pred
+        return pred
 
     def _phi(self, item: _Item, y: tuple[int, ...]) -> SparseVector:
         return chain_phi(item.encoded, y, len(self.vocabulary))

@@ -1,0 +1,76 @@
+"""The map-aware chain decoder's shortcut (plain k best all feasible and clearly separated) and its
+pruning hints (gold, last prediction, anything) return exactly what the full map-aware search
+returns, scores bit for bit, and perceptron-backend trains to the identical weights with them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import wayframe.model.decode.chain as chain
+from tests.helpers.toydata import START, toy_examples, toy_map
+from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.decode.chain import N_TAGS, decode_backend
+from wayframe.model.systems.registry import train_system
+
+
+def _tables() -> list[np.ndarray]:
+    sim = Simulator(toy_map())
+    return [sim.pose_graph(ex.instruction.start).succ for ex in toy_examples(6)]
+
+
+@pytest.mark.parametrize("integer", [True, False])
+def test_the_shortcut_returns_what_the_full_search_returns(integer: bool) -> None:
+    rng = np.random.default_rng(3 if integer else 4)
+    tables = _tables()
+    taken = 0
+    for trial in range(300):
+        n = int(rng.integers(1, 14))
+        if integer:  # perceptron-like weights: small integers, so ties are common
+            emit = rng.integers(-2, 3, (n, N_TAGS)).astype(float)
+            trans = rng.integers(-1, 2, (N_TAGS, N_TAGS)).astype(float)
+            start = rng.integers(-1, 2, N_TAGS).astype(float)
+        else:
+            emit = rng.normal(0, 2, (n, N_TAGS))
+            trans = rng.normal(0, 1, (N_TAGS, N_TAGS))
+            start = rng.normal(0, 1, N_TAGS)
+        emit[:, rng.random(N_TAGS) < 0.3] = -np.inf  # labels the model does not know
+        emit[:, 0] = np.maximum(emit[:, 0], -1.0)  # O stays possible
+        if trial % 3 == 0:  # a strong O bias: the plain best is all O, always feasible
+            emit[:, 0] += 8
+        succ = tables[trial % len(tables)]
+        for k in (1, 2, 3, 5):
+            fast = decode_backend(emit, trans, start, succ, k)
+            full = decode_backend(emit, trans, start, succ, k, shortcut=False)
+            assert fast == full, (trial, k)
+            hints = [full[0][1], tuple(int(t) for t in rng.integers(0, N_TAGS, n)), tuple([0] * n), (0,) * (n + 1)]
+            assert decode_backend(emit, trans, start, succ, k, shortcut=False, hints=hints) == full, (trial, k)
+            plain = chain.decode(emit, trans, start, k)
+            taken += fast == plain
+    assert taken > 100  # the shortcut case does occur (and is then the plain answer)
+
+
+def test_perceptron_backend_trains_to_the_same_weights_without_shortcut_or_hints(monkeypatch) -> None:
+    examples = toy_examples(80)
+    maps = {"toy": toy_map()}
+    fast = train_system("perceptron-backend", examples, maps, epochs=4)
+    full_decode = chain.decode_backend
+    calls = []
+
+    def no_shortcut(*args, **kwargs):
+        calls.append(1)
+        kwargs.pop("hints", None)
+        return full_decode(*args, **kwargs, shortcut=False)
+
+    monkeypatch.setattr(chain, "decode_backend", no_shortcut)
+    full = train_system("perceptron-backend", examples, maps, epochs=4)
+    assert len(calls) >= 4 * 80
+    a, meta_a = fast.to_arrays()
+    b, meta_b = full.to_arrays()
+    assert meta_a == meta_b and a.keys() == b.keys()
+    assert all(np.array_equal(a[key], b[key]) for key in a)
+    sim = Simulator(toy_map())
+    for ex in toy_examples(15, seed=9):
+        assert fast.predict(ex.instruction.words, START, sim, k=3) == full.predict(
+            ex.instruction.words, START, sim, k=3
+        )
