@@ -13,13 +13,13 @@ from collections.abc import Callable, Iterable
 from datetime import date
 from typing import Any
 
-from textual import on, work
+from textual import events, work
 from textual.app import App, SystemCommand
 from textual.screen import Screen
 
+from wayframe.annotate.online_model import Learned, OnlineModelStore, can_keep
 from wayframe.annotate.review_commands import review_commands
 from wayframe.annotate.screens.annotation import AnnotationScreen
-from wayframe.annotate.screens.goal import GoalScreen
 from wayframe.annotate.session import Session
 from wayframe.annotate.suggest import Suggester
 from wayframe.annotate.theme import COLOURS, WAYFRAME_THEME
@@ -48,13 +48,20 @@ class AnnotateApp(App[None]):
         review: Any = None,
         monotonic: Callable[[], float] = time.monotonic,
         today: Callable[[], date] = date.today,
+        resume_model: bool = True,
     ) -> None:
+        """`resume_model`: start from the workspace's own model (`online_model`) when it has one
+        (False when the annotator named a model to start from)."""
         super().__init__()
         self.session = Session(workspace, order=order, only=only, monotonic=monotonic, today=today)
         self.ws = workspace
         self.model_loader = model_loader
         self.k = k
         self.compacted_on_exit = False
+        self.store = OnlineModelStore(workspace.folder)
+        self.resume_model = resume_model
+        self.base = ""  # the model the workspace model started from
+        self._kept: tuple[int, int] | None = None  # (model version, learned) last written
         self.review = review  # an `annotate.review.Review`: open the adjudication screen first
         self.last_export: Any = None  # the result of the palette's export, when it has run
         self.register_theme(WAYFRAME_THEME)
@@ -81,35 +88,77 @@ class AnnotateApp(App[None]):
         return screen
 
     # -- the model --------------------------------------------------------------------------------
-    @on(AnnotationScreen.Ready)
-    def _start_model(self) -> None:
+    def on_annotation_screen_ready(self) -> None:
         if self.model_loader is not None:
             self.load_model()
 
     @work(thread=True, group="model")
     def load_model(self) -> None:
+        """The workspace's own model when it has one, else the loader's (the bundled model)."""
         assert self.model_loader is not None
+        if self.resume_model and self.store.exists():
+            try:
+                model, learned = self.store.load()
+                self.call_from_thread(self._model_ready, model, f"workspace model, from {learned.base}", learned)
+                return
+            except WayframeError as err:  # a damaged file: start again from the bundled model
+                self.call_from_thread(self.notify, f"workspace model not loaded: {err}", severity="warning")
         try:
             model, name = self.model_loader(lambda text: self.call_from_thread(self._model_status, text))
         except Exception as err:  # shown in the UI; annotation works without a model
-            self.call_from_thread(self._model_ready, None, f"unavailable ({err})")
+            self.call_from_thread(self._model_ready, None, f"unavailable ({err})", None)
             return
-        self.call_from_thread(self._model_ready, model, name)
+        self.call_from_thread(self._model_ready, model, name, Learned(name))
 
     def _model_status(self, text: str) -> None:
         self.annotation_screen.model_status(text)
 
-    def _model_ready(self, model: Any, name: str) -> None:
-        suggester = None if model is None else Suggester(model, self.ws.simulator, k=self.k, name=name)
+    def _model_ready(self, model: Any, name: str, learned: Learned | None = None) -> None:
+        suggester = None
+        if model is not None:
+            learned = learned or Learned(name)
+            self.base = learned.base
+            suggester = Suggester(
+                model,
+                self.ws.simulator,
+                k=self.k,
+                name=name,
+                learned=learned.accepted,
+                retrained_on=learned.retrained_on,
+            )
+            self._kept = (suggester.version, suggester.learned)
         self.annotation_screen.model_ready(suggester, name)
 
+    def keep_model(self) -> None:
+        """Write the suggestion model to the workspace if it learned since it was last written (from
+        a thread worker, or on quit)."""
+        suggester = self.session.suggester
+        if suggester is None or not can_keep(suggester.model):
+            return
+        frozen, learned = suggester.frozen(self.store.freeze)
+        state = (suggester.version, learned)
+        if state == self._kept:
+            return
+        self.store.save(frozen, Learned(self.base, learned, suggester.retrained_on))
+        self._kept = state
+
     # -- routing ------------------------------------------------------------------------------------
-    @on(GoalScreen.Previewed)
-    def _preview_goal(self, event: GoalScreen.Previewed) -> None:
-        self.annotation_screen.preview_goal(event.node)
+    async def on_event(self, event: events.Event) -> None:
+        """Every key goes first, in the order typed, to a screen that takes keys itself (`take_key`):
+        Textual would hand a key typed before a binding's action has run to the old focus."""
+        if isinstance(event, events.Key) and not event.is_forwarded:
+            take = getattr(self.screen, "take_key", None)
+            if take is not None and take(event):
+                return
+        await super().on_event(event)
 
     # -- leaving ------------------------------------------------------------------------------------
     async def action_quit(self) -> None:
+        try:
+            await self.annotation_screen.learn_now()
+            self.keep_model()
+        except (WayframeError, OSError) as err:
+            self.notify(f"the suggestion model was not saved: {err}", severity="error")
         try:
             self.ws.compact()
             self.compacted_on_exit = True
@@ -135,4 +184,9 @@ class AnnotateApp(App[None]):
         )
         yield SystemCommand("Flag instruction", "Flag the instruction with a note", annotation.action_flag)
         yield SystemCommand("Skip instruction", "Mark as skipped and move on", annotation.action_skip)
+        yield SystemCommand(
+            "Retrain suggestion model from gold",
+            "Train the suggestion model afresh on the workspace's gold, in the background; swapped in when done",
+            annotation.action_retrain,
+        )
         yield SystemCommand("Annotation help", "Keys and frame guidelines", annotation.action_help)

@@ -15,7 +15,8 @@ def _b(key: str, action: str, description: str, id: str, show: bool = False, key
 HELP_TEXT: dict[str, str] = {
     "accept": "accept the annotation as it stands, learn from it, go to the next unfinished",
     "edit.make": "make a segment of the selection (or the cursor token), then type its frame",
-    "edit.frame": "type the frame of the segment at the cursor (edl2), completed as typed",
+    "edit.frame": "type the frame of the segment at the cursor (edl2), completed as typed; set once whole",
+    "select.phrase": "select from the cursor to the next cue: punctuation, then/and/after, or a verb",
     "queue.next": "next instruction in the queue",
     "map.zoom_in": "zoom the map in (+ or =); the map pane starts on the route, start and goal",
     "map.zoom_out": "zoom the map out, down to the whole floor",
@@ -37,6 +38,13 @@ BINDINGS: list[BindingType] = [
     _b("shift+left,H", "extend(-1)", "extend the selection left", "select.left"),
     _b("shift+right,L", "extend(1)", "extend the selection right", "select.right"),
     _b("v", "anchor", "set / clear the selection anchor", "select.anchor"),
+    _b(
+        "a",
+        "phrase",
+        "select the phrase from the cursor to the next cue (punctuation, then/and, a verb)",
+        "select.phrase",
+    ),
+    _b("e", "grow", "grow the selection over the next phrase", "select.grow"),
     _b("escape", "clear_selection", "clear the selection", "select.clear"),
     _b("m", "make", "segment", "edit.make", True),
     _b("f", "set_frame", "frame", "edit.frame", True),
@@ -52,6 +60,7 @@ BINDINGS: list[BindingType] = [
     _b("right_square_bracket", "nudge('start', 1)", "segment start one token right", "edit.start_right", False, "]"),
     _b("left_curly_bracket", "nudge('end', -1)", "segment end one token left", "edit.end_left", False, "{"),
     _b("right_curly_bracket", "nudge('end', 1)", "segment end one token right", "edit.end_right", False, "}"),
+    _b("X", "clear", "clear every segment (start from scratch)", "edit.clear"),
     _b("u,ctrl+z", "undo", "undo", "edit.undo", True),
     _b("ctrl+r,ctrl+y", "redo", "redo", "edit.redo"),
     _b("F", "flag", "flag with a note", "instruction.flag"),
@@ -70,10 +79,25 @@ BINDINGS: list[BindingType] = [
     _b("ctrl+right", "map_pan(1, 0)", "pan the map east", "map.pan_east"),
     _b("ctrl+up", "map_pan(0, 1)", "pan the map north", "map.pan_north"),
     _b("ctrl+down", "map_pan(0, -1)", "pan the map south", "map.pan_south"),
+    _b("M", "toggle_map", "show / hide the map (more room for the text and suggestions)", "map.toggle"),
     _b("c", "compact", "compact the journal into the Parquet tables", "workspace.compact"),
     _b("question_mark", "help", "help", "app.help", True, "?"),
     _b("q", "app.quit", "quit", "app.quit", True),  # the app compacts the journal, then exits
 ]
+
+
+PASS_THROUGH = frozenset({"tab", "shift+tab", "ctrl+p", "ctrl+q", "ctrl+c", "ctrl+backslash"})
+"""Keys the annotation screen leaves to Textual (focus, the command palette, quitting, copying)."""
+
+
+def key_actions(bindings: Iterable[BindingType]) -> dict[str, str]:
+    """Every key of `bindings` -> its action string (`"move(-1)"`), for the screen's own key routing."""
+    out: dict[str, str] = {}
+    for b in bindings:
+        assert isinstance(b, Binding)
+        for k in b.key.split(","):
+            out.setdefault(k.strip(), b.action)
+    return out
 
 
 def key_help(bindings: Iterable[BindingType], key_display: Callable[[Binding], str]) -> list[tuple[str, str]]:

@@ -185,6 +185,17 @@ class Session:
         self.ws.pick_goal(iid, node)
         self._saved()
 
+    def applied_rank(self) -> int | None:
+        """The rank of the suggestion the instruction holds as it stands (after undo and redo too),
+        or None when it holds the annotator's own segments."""
+        ed = self.editor
+        if ed is None or not ed.suggested:
+            return None
+        spans = tuple(Segment(s.start, s.end, s.frame) for s in ed.spans if s.frame is not None)
+        if len(spans) != len(ed.spans):
+            return None
+        return next((s.rank for s in self.suggestions if tuple(sorted(s.segments)) == spans), None)
+
     # -- the model ---------------------------------------------------------------------------------
     def model_ready(self, suggester: Suggester | None) -> None:
         if self.editor is not None and self.editor.generation == 0:
@@ -215,7 +226,7 @@ class Session:
             return
         best = tuple(Span(s.start, s.end, s.frame) for s in self.suggestions[0].segments)
         if ed.spans != best or not ed.suggested:
-            ed.apply(best, suggested=True)
+            ed.start_from(best)  # not undoable: undo stops at the suggestion
         self._preapplied = ed.generation
         self.applied = 1
         if untouched:  # the wait for a first answer (a cold model compiles) is not annotation time

@@ -71,6 +71,16 @@ def word_class(text: str) -> str:
     return ""
 
 
+_CLAUSE_WORDS = frozenset("then and after once until when before".split())
+
+
+def clause_stop(text: str) -> bool:
+    """Where a phrase ends (before this token): punctuation, a connective (`then`, `and`...) or an
+    action verb (`turn`, `enter`...), which is how instructions start their next step."""
+    word = text.lower()
+    return bool(_PUNCT.match(word)) or word in _CLAUSE_WORDS or word in _WORD_CLASSES["action"]
+
+
 class Editor:
     """The editable annotation of one instruction, with unlimited undo and redo.
 
@@ -218,6 +228,15 @@ class Editor:
         """Replace every span at once (a model suggestion when `suggested`)."""
         self._commit(tuple(spans), suggested=suggested)
 
+    def start_from(self, spans: tuple[Span, ...] | list[Span], *, suggested: bool = True) -> None:
+        """Make `spans` where this instruction starts (the model's pre-applied suggestion): not an
+        undoable edit, so undo stops there instead of emptying the instruction (`clear` empties it)."""
+        spans = tuple(sorted(spans))
+        self._check(spans)
+        self._now = Snapshot(spans, self.cursor, None, suggested)
+        self._anchor_is_sticky = False
+        self.generation += 1
+
     def make_segment(self, frame: Frame | None = None) -> None:
         """The selection (or the cursor token) becomes one span; spans it overlaps are trimmed."""
         if self.n == 0:
@@ -288,7 +307,11 @@ class Editor:
     def nudge(self, edge: Literal["start", "end"], delta: int) -> None:
         """Move one boundary of the span under the cursor by `delta` tokens. Against an adjacent
         span the shared boundary moves (the neighbour shrinks or grows); a span never empties."""
-        i = self._focus(f"move the {edge}")
+        i = self.span_index_at(self.cursor)
+        if i is None:  # just outside a segment: the edge next to the cursor moves
+            i = self._adjacent(edge)
+        if i is None:
+            raise EditRefused(f"move the {edge}: the cursor is not on a segment nor next to one")
         spans = list(self.spans)
         span = spans[i]
         if edge == "start":
@@ -321,6 +344,41 @@ class Editor:
             cursor = min(self.cursor, new - 1)
         self._commit(tuple(spans), cursor=cursor)
 
+    def _adjacent(self, edge: Literal["start", "end"]) -> int | None:
+        """The span whose `edge` touches the cursor token from outside: the one starting right after
+        the cursor (start), the one ending right before it (end); else the other side's one."""
+        after = next((k for k, s in enumerate(self.spans) if s.start == self.cursor + 1), None)
+        before = next((k for k, s in enumerate(self.spans) if s.end == self.cursor), None)
+        return (
+            (after if after is not None else before) if edge == "start" else (before if before is not None else after)
+        )
+
+    def select_phrase(self) -> None:
+        """Select from the cursor up to (not into) the next clause stop (see `clause_stop`)."""
+        self.clear_selection()
+        end = self._phrase_end(self.cursor)
+        self._anchor_is_sticky = True
+        self._now = replace(self._now, anchor=self.cursor, cursor=end)
+
+    def grow_phrase(self) -> None:
+        """Grow the selection (or a phrase from the cursor) over the next phrase."""
+        if self.anchor is None:
+            self.select_phrase()
+            return
+        lo, hi = self.selection()
+        if hi >= self.n:
+            raise EditRefused("grow the selection: it already reaches the end")
+        self._anchor_is_sticky = True
+        self._now = replace(self._now, anchor=lo, cursor=self._phrase_end(hi))
+
+    def _phrase_end(self, first: int) -> int:
+        """The last token of the phrase starting at `first`: the token before the next clause stop
+        after it (a phrase may start on a stop: `turn left ...`), or the last token."""
+        i = first + 1
+        while i < self.n and not clause_stop(self.tokens[i]):
+            i += 1
+        return max(first, i - 1)
+
     def clear(self) -> None:
         """Start from scratch: no spans."""
         if not self.spans:
@@ -329,6 +387,8 @@ class Editor:
 
     def undo(self) -> None:
         if not self._undo:
+            if self.suggested and self.spans:
+                raise EditRefused("undo: this is where the instruction started (the model's suggestion); X clears it")
             raise EditRefused("undo: nothing to undo")
         self._redo.append(self._now)
         self._now = self._undo.pop()
@@ -424,6 +484,19 @@ class FrameEntry:
         self._auto.clear()
         if self.slots:
             self.slots.pop()
+
+    @property
+    def echo(self) -> tuple[str, ...]:
+        """Letters completed for the annotator that they may still type (`s` completed `Z`): once
+        the frame is set, those keys are theirs to type and must not reach the screen's bindings."""
+        return tuple(self.slots[i] for i in self._auto)
+
+    def incomplete(self) -> str:
+        """Why the typed frame cannot be set yet (enter before the frame is whole)."""
+        if not self.slots:
+            return "type a frame first, e.g. edl2 (escape cancels)"
+        slot = SLOTS[len(self.slots)]
+        return f"{self.text} is not a whole frame yet: type the {slot} ({', '.join(self.allowed())})"
 
     def cycle(self, delta: int = 1) -> None:
         """Cycle the next slot's filler through the allowed ones (the slot-by-slot way)."""

@@ -42,7 +42,16 @@ class Suggestion:
 class Suggester:
     """Wraps a segmenter with `predict(tokens, start, sim, k)` and, optionally, `learn(...)`."""
 
-    def __init__(self, model: Any, simulator: Callable[[str], Any], *, k: int = MAX_K, name: str = "") -> None:
+    def __init__(
+        self,
+        model: Any,
+        simulator: Callable[[str], Any],
+        *,
+        k: int = MAX_K,
+        name: str = "",
+        learned: int = 0,
+        retrained_on: int | None = None,
+    ) -> None:
         self.model = model
         self.name = name or type(model).__name__
         self._simulator = simulator
@@ -50,7 +59,24 @@ class Suggester:
         self._lock = threading.Lock()
         self.version = 0
         self._cache: dict[str, tuple[int, tuple[Suggestion, ...]]] = {}
-        self.learned = 0
+        self.learned = learned  # accepted annotations learned online (in this and earlier sessions)
+        self.retrained_on = retrained_on  # gold annotations of the last retrain, if any
+
+    def frozen(self, freeze: Callable[[Any], Any]) -> tuple[Any, int]:
+        """`freeze(model)` (a copy of its arrays) taken between learning steps, with `learned`."""
+        with self._lock:
+            return freeze(self.model), self.learned
+
+    def swap(self, model: Any, retrained_on: int, replay: Callable[[Any], None] | None = None) -> None:
+        """Put a retrained `model` in place (`replay(model)` first teaches it, under the lock, what
+        was accepted while it trained); every cached suggestion is stale from now on."""
+        with self._lock:
+            if replay is not None:
+                replay(model)
+            self.model = model
+            self.version += 1
+            self.retrained_on = retrained_on
+            self.learned = 0
 
     @property
     def can_learn(self) -> bool:

@@ -39,6 +39,7 @@ COLOURS: dict[str, str] = {
     # the instruction panel
     "token-plain": "#9e9e9e",
     "token-selection-background": "#3a3a5a",
+    "segment-alternate-background": "#262630",
     "instruction-raw": "#bcbcbc",
     "instruction-info": "#8a8a8a",
     "instruction-message": "#ffaf00",

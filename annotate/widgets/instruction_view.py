@@ -3,6 +3,7 @@ the token cursor and the selection, and the raw text when it differs from the to
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 from rich.style import Style
@@ -13,24 +14,43 @@ from wayframe.annotate.theme import Palette, palette
 from wayframe.annotate.widgets.quiet import QuietStatic
 
 
+def boundary_marks() -> tuple[str, str]:
+    """The marks that open and close a segment in the text: `⟦ ⟧` (Textual draws in UTF-8 as it
+    does its borders), or `[ ]` when `WAYFRAME_ASCII` is set (a font without them)."""
+    if os.environ.get("WAYFRAME_ASCII"):
+        return "[", "]"
+    return "⟦", "⟧"
+
+
 def render_tokens(editor: Editor, colours: Palette, *, focused: bool = True) -> Text:
-    """Tokens with their spans, the cursor (reverse video) and the selection (underlined)."""
+    """Tokens with their spans, the cursor (reverse video) and the selection (underlined).
+
+    Each segment is marked in the text itself, `⟦take the first door⟧EDR1`, so where one ends and
+    the next begins shows without colour (NO_COLOR) too; every other segment has a shaded
+    background, which tells apart two neighbours with the same frame."""
     text = Text()
+    opening, closing = boundary_marks()
     lo, hi = editor.selection() if editor.anchor is not None else (-1, -1)
-    span_of: dict[int, Span] = {}
-    for each in editor.spans:
+    span_of: dict[int, tuple[int, Span]] = {}
+    for k, each in enumerate(editor.spans):
         for i in range(each.start, each.end):
-            span_of[i] = each
+            span_of[i] = (k, each)
     suggested = editor.suggested
     plain = colours.style("token-plain")
     selected = Style(underline=True, bgcolor=colours["token-selection-background"])
+    shade = Style(bgcolor=colours["segment-alternate-background"])
     for i, tok in enumerate(editor.tokens):
-        span = span_of.get(i)
+        k, span = span_of.get(i, (-1, None))
         style = Style()
         if span is not None:
             style += colours.frame(span.frame, bold=not suggested, italic=suggested)
+            if k % 2:
+                style += shade
         else:
             style += plain
+        mark_style = colours.frame(span.frame, dim=suggested, bold=True) if span is not None else plain
+        if span is not None and i == span.start:
+            text.append(opening, mark_style + (shade if k % 2 else Style()))
         if lo <= i < hi:
             style += selected
         if i == editor.cursor and focused:
@@ -39,9 +59,11 @@ def render_tokens(editor: Editor, colours: Palette, *, focused: bool = True) -> 
         if span is not None and i == span.end - 1:
             label = "????" if span.frame is None else str(span.frame)
             mark = "?" if suggested else ""
-            text.append(f"[{label}{mark}]", colours.frame(span.frame, dim=suggested, bold=True))
+            text.append(closing, mark_style + (shade if k % 2 else Style()))
+            text.append(f"{label}{mark}", mark_style)
         if i < len(editor.tokens) - 1:
-            text.append(" ")
+            gap = span is not None and i + 1 < span.end and k % 2
+            text.append(" ", shade if gap else Style())
     return text
 
 

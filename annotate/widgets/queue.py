@@ -64,15 +64,32 @@ class RowStyles:
 
 @dataclass(frozen=True, slots=True)
 class Row:
+    """One instruction of the queue; `frames`, `annotators` and `flagged` are what the filter reads
+    (the frames and annotators of every annotation of it, this annotator's included)."""
+
     id: str
     text: str
     status: str
+    frames: frozenset[str] = frozenset()
+    annotators: frozenset[str] = frozenset()
+    flagged: bool = False
+
+
+FILTER_FIELDS = ("status", "frame", "flag", "annotator")
+_YES = {"yes": True, "y": True, "true": True, "1": True, "no": False, "n": False, "false": False, "0": False}
 
 
 def matches(row: Row, text: str) -> bool:
-    """A filter is a status (`done`, `todo`, `flagged`, `skipped`, `suggested`, `progress`) or a
-    piece of the id or text; several words must all match."""
+    """Whether `row` passes the filter `text`: words that must all match, each a field test
+    (`status:todo`, `frame:EDL2` or a frame prefix `frame:ED`, `flag:yes`, `annotator:alice`), a
+    bare status (`done`, `todo`, `flagged`, `skipped`, `suggested`, `progress`) or a piece of the
+    id or text."""
     for word in text.lower().split():
+        field, sep, value = word.partition(":")
+        if sep and field in FILTER_FIELDS:
+            if not _field_matches(row, field, value):
+                return False
+            continue
         status = STATUS_WORDS.get(word, word)
         if status in STATUS_MARK:
             if row.status != status:
@@ -80,6 +97,16 @@ def matches(row: Row, text: str) -> bool:
         elif word not in row.id.lower() and word not in row.text.lower():
             return False
     return True
+
+
+def _field_matches(row: Row, field: str, value: str) -> bool:
+    if field == "status":
+        return row.status == STATUS_WORDS.get(value, value)
+    if field == "frame":
+        return any(f.lower().startswith(value) for f in row.frames)
+    if field == "flag":
+        return row.flagged == _YES.get(value, True)
+    return any(a.lower() == value for a in row.annotators)
 
 
 def row_strip(row: Row, width: int, current: bool, styles: RowStyles) -> Strip:
@@ -145,7 +172,7 @@ class QueueList(Widget):
         width = self.content_size.width
         i = self.top + y
         if i >= len(self.rows):
-            return Strip.blank(width)
+            return Strip.blank(width, self.rich_style)  # a style, never None: NO_COLOR filters every segment
         return row_strip(self.rows[i], width, i == self.current, self._row_styles())
 
     def _row_styles(self) -> RowStyles:
@@ -208,6 +235,12 @@ class QueuePanel(Vertical):
         self._show(changed=index)
 
     def set_filter(self, text: str) -> None:
+        """Filter the rows by `text` (see `queue_filter`); the filter input shows it."""
+        box = self.query_one("#filter", Input)
+        if box.value != text:
+            box.value = text
+        if text.strip() == self.filter_text:
+            return
         self.filter_text = text.strip()
         self._rebuild()
 
@@ -237,10 +270,6 @@ class QueuePanel(Vertical):
         self.query_one(QueueList).show(self._shown, current, changed)
 
     def on_input_changed(self, event: Input.Changed) -> None:
+        # the filter is typed through the annotation screen (`set_filter`), which also fills the
+        # input: its Changed messages arrive later, with older values, and are not a new filter
         event.stop()
-        self.set_filter(event.value)
-
-    def on_input_submitted(self, event: Input.Submitted) -> None:
-        self.set_filter(event.value)
-        if self._shown:
-            self.post_message(self.Picked(self._shown[0].id))

@@ -67,8 +67,8 @@ def export_version(
     name = check_name(name or source.resolve().name)
     instructions, annotations, maps = read_checked(source, "not exported")
     content = table_hash(instructions, annotations, maps)
-    base = exports_root(root)
-    numbers = version_numbers(name, root)
+    base = exports_root(root, start=source)  # the workspace's project, wherever this runs from
+    numbers = version_numbers(name, base)
     if numbers:
         latest = base / name / f"v{numbers[-1]}"
         previous = read_manifest(latest)

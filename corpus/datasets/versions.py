@@ -10,8 +10,9 @@ exports/<name>/v3/
 Versions are written by `corpus.annotation.release.export_version` (it needs the workspace); this
 module names, finds, reads, hashes, verifies and compares them. `verify` recomputes every file's
 hash and names each file changed, missing or added since export; when the files match, it checks
-the manifest's content hash and row counts, and the tables themselves with the dataset validator. The exports root is `./exports` unless
-`WAYFRAME_EXPORTS` or an explicit root says otherwise. A version is named `NAME@vN`
+the manifest's content hash and row counts, and the tables themselves with the dataset validator. The exports root is the project's `exports/`
+(found by `exports_root` from a workspace or the current folder: a `wayframe.toml`, or a
+`pyproject.toml` beside `exports/`) unless `WAYFRAME_EXPORTS` or an explicit root says otherwise. A version is named `NAME@vN`
 (`NAME@latest` for the newest).
 """
 
@@ -47,11 +48,49 @@ CONTENT_HASH_METHOD = (
 # ----------------------------------------------------------------------------- names and places
 
 
-def exports_root(root: str | os.PathLike[str] | None = None) -> Path:
-    """The folder holding every exported dataset: `root`, else `$WAYFRAME_EXPORTS`, else `./exports`."""
+PROJECT_FILE = "wayframe.toml"
+
+
+def exports_root(root: str | os.PathLike[str] | None = None, *, start: str | os.PathLike[str] | None = None) -> Path:
+    """The folder holding every exported dataset, wherever the command runs from: `root`, else
+    `$WAYFRAME_EXPORTS`, else the project's: walking up from `start` (a workspace) and then from
+    the current folder, the first folder that holds a `wayframe.toml` (its `exports = "..."`,
+    relative to it, default `exports/`) or a `pyproject.toml` beside an `exports/` folder; else the
+    project this wayframe is installed from when it has `exports/`; else `./exports`."""
     if root is not None:
         return Path(root)
-    return Path(os.environ.get(EXPORTS_ENV) or "exports")
+    if os.environ.get(EXPORTS_ENV):
+        return Path(os.environ[EXPORTS_ENV])
+    for origin in (start, Path.cwd()):
+        if origin is None:
+            continue
+        for folder in (Path(origin).resolve(), *Path(origin).resolve().parents):
+            found = _project_exports(folder)
+            if found is not None:
+                return found
+    installed = Path(__file__).resolve().parents[2]  # the source tree of an editable install
+    if (installed / "pyproject.toml").is_file() and (installed / "exports").is_dir():
+        return installed / "exports"
+    return Path("exports")
+
+
+def _project_exports(folder: Path) -> Path | None:
+    """The exports folder of the project rooted at `folder`, or None when `folder` is no project root."""
+    project = folder / PROJECT_FILE
+    if project.is_file():
+        import tomllib
+
+        try:
+            config = tomllib.loads(project.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+            raise WayframeError(f"{project}: not readable TOML ({err})") from None
+        value = config.get("exports", "exports")
+        if not isinstance(value, str) or not value:
+            raise WayframeError(f"{project}: exports must be a folder name, not {value!r}")
+        return folder / value
+    if (folder / "pyproject.toml").is_file() and (folder / "exports").is_dir():
+        return folder / "exports"
+    return None
 
 
 def is_spec(text: str) -> bool:

@@ -419,7 +419,8 @@ def _build_layer(graph: nx.Graph, width: int, height: int, view: Viewport | None
             elif arm:
                 arms.add(arm[0] if len(arm) == 2 else arm)  # a diagonal arm counts by its vertical part
         if kind[n] == "door" and room_dir is not None:
-            chars[r][c] = _DOOR_BY_DIR.get(room_dir, "o")
+            # a diagonal doorway (a small view) takes the door of its vertical part, never a bare `o`
+            chars[r][c] = _DOOR_BY_DIR.get(room_dir) or _DOOR_BY_DIR.get(room_dir[:1], "o")
             styles[r][c] = "d"
         else:
             chars[r][c] = _BOX[frozenset(a for a in arms if a in "NESW")]
@@ -576,10 +577,23 @@ def _beside(
         return cell
     if not label:
         return None
-    row = label[0][0]
-    for col in (label[0][1] - 1, label[-1][1] + 1):
-        if 0 <= col < len(chars[0]) and chars[row][col] == " ":
-            return (row, col)
+    row, width = label[0][0], len(chars[0])
+
+    def blank(rc: tuple[int, int]) -> bool:
+        return 0 <= rc[0] < len(chars) and 0 <= rc[1] < width and chars[rc[0]][rc[1]] == " "
+
+    def alone(rc: tuple[int, int], away: int) -> bool:
+        """Blank, and not touching another room's label on its far side (it would read as that one's)."""
+        beyond = (rc[0], rc[1] + away)
+        return blank(rc) and (not 0 <= beyond[1] < width or styles[beyond[0]][beyond[1]] not in ("l", "g"))
+
+    before, after = (row, label[0][1] - 1), (row, label[-1][1] + 1)
+    for rc, away in ((before, -1), (after, 1)):
+        if alone(rc, away):
+            return rc
+    for rc in ((row - 1, label[0][1]), (row + 1, label[0][1])):  # above or below its label
+        if blank(rc):
+            return rc
     return None
 
 

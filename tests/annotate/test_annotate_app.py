@@ -54,13 +54,14 @@ async def test_session_accept_build_undo_redo_quit_reopen(tmp_path: Path) -> Non
         await settle(pilot)
         assert model.learned == [("EDL2",)]  # learned online from the accepted annotation
         assert app.session.current.id == "t2"
-        await pilot.press("u")  # drop the pre-applied suggestion: start from scratch
+        await pilot.press("u")  # undo stops at the pre-applied suggestion: it is where t2 starts
+        assert spans(app) != [] and "X clears it" in app.session.message
+        await pilot.press("X")  # start from scratch
         assert spans(app) == []
         await pilot.press(*["right"] * 5)  # to "take"
         await pilot.press(*["shift+right"] * 6)  # select "take the first door on the rigth"
-        await pilot.press("m")  # make a segment; the frame dialog opens
-        await pilot.press("e", "d", "r", "1")  # e completes to ED; r, 1 fill side and ordinal
-        await pilot.press("enter")
+        await pilot.press("m")  # make a segment; the frame entry opens
+        await pilot.press("e", "d", "r", "1")  # e completes to ED; r, 1 fill side and ordinal: set at once
         await pilot.pause()
         assert spans(app) == [(5, 12, "EDR1")]
         assert app.annotation_screen.map_view.verdict.kind == "ok"
@@ -106,12 +107,15 @@ async def test_frame_entry_refuses_invalid_and_completes(tmp_path: Path) -> None
         await pilot.press("f")
         assert "cursor is not on a segment" in app.session.message
         await pilot.press("m", "g")  # G completes to GH
-        screen = app.screen
-        assert screen.entry.text == "GH"
+        screen = app.annotation_screen
+        assert screen.entry.frame.text == "GH"
         await pilot.press("d")  # D cannot follow GH... and H was completed already
-        assert "refused" in screen.message
-        await pilot.press("s", "enter")  # S completes to Z
+        assert "refused" in screen.entry.message
+        await pilot.press("enter")
+        assert screen.entry.message == "GH is not a whole frame yet: type the side (L, R, S)"
+        await pilot.press("s")  # S completes to Z: the frame is whole, and set without enter
         await pilot.pause()
+        assert screen.entry is None
         assert spans(app) == [(0, 1, "GHSZ")]
         await pilot.press("exclamation_mark")  # cycle the action slot: G -> E (entity follows)
         assert spans(app) == [(0, 1, "EDSZ")]
@@ -168,7 +172,7 @@ async def test_stale_suggestion_never_overwrites_an_edit(tmp_path: Path) -> None
         await pilot.press("n")  # t2, suggestion pre-applied
         await settle(pilot)
         gen = app.session.editor.generation
-        await pilot.press("u", "m")
+        await pilot.press("X", "m")
         await pilot.press("escape")  # leave the new span without a frame
         suggestion = app.session.suggestions
         app.annotation_screen._suggestions_ready("t2", gen, suggestion)  # a late result tagged with an old generation

@@ -33,7 +33,7 @@ CHILD = textwrap.dedent(
             await settle(pilot)
             await pilot.press("enter")            # accept t1's suggestion
             await settle(pilot)
-            await pilot.press("u", *["right"] * 5, *["shift+right"] * 6, "m", "e", "d", "r", "1", "enter")
+            await pilot.press("X", *["right"] * 5, *["shift+right"] * 6, "m", "e", "d", "r", "1")
             await pilot.pause()
             print("READY", app.session.current.id, flush=True)
             await asyncio.sleep(600)              # killed here, mid-session

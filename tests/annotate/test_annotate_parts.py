@@ -85,3 +85,16 @@ def test_raw_text_shown_only_when_spacing_says_more_than_the_tokens() -> None:
 
 def test_tiny_map_is_valid() -> None:
     assert validate_map(tiny_map(), "tiny") == []
+
+
+def test_queue_filter_fields_and_free_text() -> None:
+    from wayframe.annotate.widgets.queue import Row, matches
+
+    row = Row("i7", "turn left at the hall", "flagged", frozenset({"EDL2", "GHR1"}), frozenset({"alice"}), True)
+    assert matches(row, "status:flagged frame:EDL2 flag:yes annotator:alice")
+    assert matches(row, "frame:gh left")  # a frame prefix, and a word of the text
+    assert not matches(row, "status:todo")
+    assert not matches(row, "frame:EDR")
+    assert not matches(row, "flag:no")
+    assert not matches(row, "annotator:bob")
+    assert matches(Row("i8", "x", "to do"), "status:todo flag:no")

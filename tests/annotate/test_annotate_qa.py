@@ -12,8 +12,6 @@ from pathlib import Path
 
 from tests.helpers.workspace import StandInModel, make_tiny_workspace, settle
 from wayframe.annotate.app import AnnotateApp
-from wayframe.annotate.screens.frame_entry import FrameScreen
-from wayframe.annotate.screens.goal import GoalScreen
 from wayframe.corpus.annotation.workspace import Workspace
 
 
@@ -39,8 +37,9 @@ async def test_goal_dialog_leaves_the_map_visible_and_previews_on_it(tmp_path: P
             await pilot.press("g", "t", "3", "enter")  # t3 has no goal
             await pilot.press("G")
             await pilot.pause()
-            assert isinstance(app.screen, GoalScreen)
-            dialog = app.screen.query_one("#goal-dialog").region
+            screen = app.annotation_screen
+            assert screen.entry is not None and screen.entry.kind == "goal"
+            dialog = screen.entry_bar.region
             assert not overlaps(dialog, app.annotation_screen.map_view.region), (
                 size,
                 dialog,
@@ -95,7 +94,7 @@ async def test_seconds_keep_counting_when_the_annotator_worked_before_the_model_
     async with app.run_test(size=(120, 36)) as pilot:
         await settle(pilot)
         clock[0] += 30.0
-        await pilot.press("m", "e", "l", "1", "enter")  # an edit before any model answered
+        await pilot.press("m", "e", "l", "1")  # an edit before any model answered (a whole frame is set)
         await pilot.pause()
         app._model_ready(StandInModel(), "stand-in")  # the model arrives late
         await settle(pilot)
@@ -143,12 +142,12 @@ async def test_refused_make_keeps_its_reason_and_opens_no_dialog(tmp_path: Path)
         assert app.session.current.id == "e1"
         await pilot.press("m")
         await pilot.pause()
-        assert not isinstance(app.screen, FrameScreen)
+        assert app.annotation_screen.entry is None
         assert "no tokens" in app.session.message
-        await pilot.press("n", "v", "right", "f")  # a selection, then f: the dialog names the selection
+        await pilot.press("n", "v", "right", "f")  # a selection, then f: the entry names the selection
         await pilot.pause()
-        assert isinstance(app.screen, FrameScreen) and app.screen.title_text == "Frame for the selection"
-        await pilot.press("e", "l", "2", "enter")
+        assert app.annotation_screen.entry.title == "Frame for the selection"
+        await pilot.press("e", "l", "2")
         await pilot.pause()
         assert [(s.start, s.end, str(s.frame)) for s in app.session.editor.spans] == [(0, 2, "EDL2")]
     ws.close(compact_now=False)
@@ -169,7 +168,7 @@ async def test_reopening_resumes_with_the_cursor_where_it_was(tmp_path: Path) ->
     async with app.run_test(size=(120, 36)) as pilot:
         await settle(pilot)
         await pilot.press("right", "right", "right")  # untouched t1: only the cursor moves
-        await pilot.press("n", "u", "right", "right", "m", "e", "l", "1", "enter")  # t2: an edit at token 2
+        await pilot.press("n", "X", "right", "right", "m", "e", "l", "1")  # t2: an edit at token 2
         await pilot.pause()
         await pilot.press(*["right"] * 4)  # then only cursor moves, to token 6
         assert app.session.current.id == "t2" and app.session.editor.cursor == 6

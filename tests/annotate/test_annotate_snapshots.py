@@ -69,7 +69,7 @@ def test_verdict_reaches_another_room(snap_compare, tmp_path: Path) -> None:
 
 def test_verdict_impossible_frame(snap_compare, tmp_path: Path) -> None:
     app = make_app(tmp_path)
-    assert snap_compare(app, terminal_size=(120, 36), run_before=keys("f", "e", "d", "l", "3", "enter"))
+    assert snap_compare(app, terminal_size=(120, 36), run_before=keys("f", "e", "d", "l", "3"))
     assert SEEN["verdict"].text.startswith("frame 1 (EDL3) is impossible here: only two doors on the left")
 
 
@@ -81,4 +81,31 @@ def test_verdict_without_goal(snap_compare, tmp_path: Path) -> None:
 
 def test_frame_entry_dialog(snap_compare, tmp_path: Path) -> None:
     app = make_app(tmp_path)
-    assert snap_compare(app, terminal_size=(120, 36), run_before=keys("u", "m", "e", "x"))
+    assert snap_compare(app, terminal_size=(120, 36), run_before=keys("X", "m", "e", "x"))
+
+
+def test_main_screen_80x24_stays_usable(snap_compare, tmp_path: Path) -> None:
+    """The compact layout: a narrower queue, the map still there with its doors drawn as doors."""
+    app = make_app(tmp_path)
+    assert snap_compare(app, terminal_size=(80, 24), run_before=keys("right", "shift+right"))
+    assert SEEN["verdict"].kind == "ok"
+
+
+def test_main_screen_80x24_map_hidden(snap_compare, tmp_path: Path) -> None:
+    """M hides the map: the suggestions take its room."""
+    assert snap_compare(make_app(tmp_path), terminal_size=(80, 24), run_before=keys("M"))
+
+
+def test_main_screen_no_color(snap_compare, tmp_path: Path, monkeypatch) -> None:
+    """NO_COLOR (Textual draws in monochrome): segments are marked in the text, the cursor is in
+    reverse video, the route is drawn in heavy lines, the goal as a diamond."""
+    monkeypatch.setenv("NO_COLOR", "1")
+    app = make_app(tmp_path)
+    assert app.no_color
+    assert snap_compare(app, terminal_size=(120, 36), run_before=keys("X", "a", "m", *"edl2"))
+
+
+def test_neighbouring_segments_with_one_frame_are_told_apart(snap_compare, tmp_path: Path) -> None:
+    """Two segments side by side with the same frame: boundary marks and alternating shade."""
+    app = make_app(tmp_path)
+    assert snap_compare(app, terminal_size=(120, 36), run_before=keys("right", "right", "right", "s"))

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wayframe.annotate.state import Editor, EditRefused, FrameEntry, Span, spans_from_segments, word_class
+from wayframe.annotate.state import Editor, EditRefused, FrameEntry, Snapshot, Span, spans_from_segments, word_class
 from wayframe.schema.frames import Frame
 from wayframe.schema.segments import Segment
 
@@ -282,3 +282,57 @@ def test_snapshot_that_does_not_fit_is_refused() -> None:
 
     with pytest.raises(ValueError):
         Editor(["a", "b"], Snapshot((Span(0, 5, EDL1),)))
+
+
+def test_phrase_selection_stops_at_the_next_cue_and_grows_over_the_next() -> None:
+    words = "walk down the hall , then turn left and enter the second door".split()
+    ed = Editor(words)
+    ed.select_phrase()  # from "walk" to the token before ","
+    assert ed.selection() == (0, 4)
+    ed.grow_phrase()  # over ", " up to "then"? the comma is a stop of its own: one token
+    assert ed.selection() == (0, 5)
+    ed.grow_phrase()
+    assert ed.selection() == (0, 6)  # "then" is a connective, then "turn" a verb
+    ed.move_to(6)
+    ed.clear_selection()
+    ed.select_phrase()  # "turn left" (stops before "and")
+    assert ed.selection() == (6, 8)
+    ed.make_segment()
+    assert ed.spans == (Span(6, 8),)
+
+
+def test_nudges_work_from_just_outside_the_segment() -> None:
+    ed = Editor("a b c d e f".split(), Snapshot((Span(2, 4, Frame.parse("EDL2")),), cursor=1))
+    ed.nudge("start", -1)  # the cursor just left of the segment: its start takes the cursor token
+    assert ed.spans == (Span(1, 4, Frame.parse("EDL2")),)
+    ed.move_to(4)  # just right of it
+    ed.nudge("end", 1)
+    assert ed.spans == (Span(1, 5, Frame.parse("EDL2")),)
+    ed.move_to(0)
+    ed.nudge("start", 1)  # next to the start: shrinks it
+    assert ed.spans == (Span(2, 5, Frame.parse("EDL2")),)
+    ed.move_to(0)  # two tokens away: not next to any segment
+    with pytest.raises(EditRefused, match="nor next to one"):
+        ed.nudge("start", -1)
+
+
+def test_the_pre_applied_suggestion_is_where_undo_stops() -> None:
+    ed = Editor("a b c".split())
+    ed.start_from((Span(0, 3, Frame.parse("EDL2")),))
+    ed.delete_segment()
+    ed.undo()
+    assert ed.spans == (Span(0, 3, Frame.parse("EDL2")),) and ed.suggested
+    with pytest.raises(EditRefused, match="X clears it"):
+        ed.undo()
+    ed.clear()
+    assert ed.spans == ()
+
+
+def test_frame_entry_says_what_is_missing_and_what_it_completed() -> None:
+    e = FrameEntry()
+    assert e.incomplete() == "type a frame first, e.g. edl2 (escape cancels)"
+    e.type("e")
+    assert e.text == "ED" and e.echo == ("D",)
+    assert e.incomplete() == "ED is not a whole frame yet: type the side (L, R, S)"
+    e.type("s")
+    assert e.frame is not None and str(e.frame) == "EDSZ" and e.echo == ("Z",)

@@ -201,9 +201,27 @@ def test_diff_lists_added_removed_edited_and_reannotated(ws: Path, tmp_path: Pat
     assert diff_datasets(root / "ws" / "v1", ws).added == ("zz01",)
 
 
-def test_exports_root_defaults(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+def test_exports_root_is_the_projects_from_anywhere(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.delenv(versions.EXPORTS_ENV, raising=False)
-    assert versions.exports_root() == Path("exports")
+    project = tmp_path / "project"
+    (project / "exports").mkdir(parents=True)
+    (project / "pyproject.toml").write_text("[project]\nname = 'x'\n")
+    (project / "work" / "ws").mkdir(parents=True)
+    monkeypatch.chdir(project / "work")
+    assert versions.exports_root() == project / "exports"  # walked up from the current folder
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    assert versions.exports_root(start=project / "work" / "ws") == project / "exports"  # from the workspace
+    (elsewhere / "wayframe.toml").write_text('exports = "releases"\n')
+    assert versions.exports_root() == elsewhere / "releases"  # a project file names its own
+    (elsewhere / "wayframe.toml").write_text("exports = 3\n")
+    with pytest.raises(WayframeError, match="exports must be a folder name"):
+        versions.exports_root()
+    (elsewhere / "wayframe.toml").unlink()
+    installed = Path(versions.__file__).resolve().parents[2]
+    found = versions.exports_root()
+    assert found == (installed / "exports" if (installed / "exports").is_dir() else Path("exports"))
     monkeypatch.setenv(versions.EXPORTS_ENV, str(tmp_path))
     assert versions.exports_root() == tmp_path
     assert versions.exports_root(tmp_path / "x") == tmp_path / "x"
