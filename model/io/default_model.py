@@ -137,8 +137,6 @@ def cache_path(system: str, dataset_hash: str) -> Path:
 def default_model(system: str = DEFAULT_SYSTEM, *, on_train: Callable[[str], None] | None = None) -> Any:
     """The `system` model trained (seed 0, default epochs) on the bundled corpus, from the cache when
     possible. `on_train(message)` is called before training, so a caller can say why it waits."""
-    from wayframe.corpus.datasets.dataset import load_dataset
-
     system_spec(system)
     if system in SHIPPED_SYSTEMS:
         recorded = recorded_corpus_hash(system)
@@ -146,6 +144,8 @@ def default_model(system: str = DEFAULT_SYSTEM, *, on_train: Callable[[str], Non
             shipped = shipped_model(system, recorded)
             if shipped is not None:
                 return shipped
+    from wayframe.corpus.datasets.dataset import load_dataset  # pandas, pyarrow: only when needed
+
     dataset = load_dataset(None, verify=False)
     digest = dataset.content_hash()
     with _LOCK:  # one training per process even when the UI and a worker ask at once
