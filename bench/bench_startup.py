@@ -3,8 +3,8 @@
 reference process that loads CRFsuite's Tagger and tags one instruction (features extracted).
 
 Each row is one child process, measured with `os.wait4` (its own wall time, CPU time and peak
-RSS). Instructions: a short one (interpreted kernels: `follow` decodes up to 48 tokens without
-numba) and a long one (over 48 tokens: compiled kernels from the cache, compiled on the first run).
+RSS). Instructions: a short one and a 58-token one (interpreted kernels: `follow` decodes up to 80
+tokens without numba) and a very long one (over 80 tokens: compiled kernels, cached on the first run).
 The default model is the shipped fs-backend file when it is current for the bundled corpus;
 otherwise (a checkout whose corpus or features changed) a model file trained here is passed with
 --model and the output says so.
@@ -89,7 +89,11 @@ def main() -> int:
         check=True,
     )
     rows = []
-    for label, text in (("short (7 tokens)", SHORT), (f"long ({len(LONG.split())}+ tokens)", LONG)):
+    for label, text in (
+        ("short (7 tokens)", SHORT),
+        (f"long ({len(LONG.split())}+ tokens)", LONG),
+        (f"very long ({2 * len(LONG.split())}+ tokens)", f"{LONG} {LONG}"),
+    ):
         env = {**base, "WAYFRAME_CACHE": str(tmp / f"cache-{len(rows)}")}
         argv = [*WAYFRAME, "follow", text, "--no-map", *model_args]
         rows.append((f"follow {label}, fresh cache", measure(argv, env)))

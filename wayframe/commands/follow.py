@@ -10,9 +10,10 @@ if TYPE_CHECKING:
 
 DEFAULT_POSE = "J6@0"
 """The default start pose: the central cross junction of the default floor (40, 25), facing east."""
-INTERPRET_MAX_TOKENS = 48
+INTERPRET_MAX_TOKENS = 80
 """Up to this many tokens, one decode runs the kernels as plain Python (`wayframe.model.jit`): less
-CPU than importing numba and loading compiled code (about 0.7 s), and nothing to compile."""
+CPU than importing numba and loading compiled code (about 0.7 s; bench/bench_startup.py), and
+nothing to compile on a first run. Longer instructions use the compiled kernels (cached)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
