@@ -55,7 +55,7 @@ _OUTSIDE_SLOT = 99  # the slot value of a token outside every segment
 
 def _slot_table(slot: str) -> np.ndarray:
     """Tag code -> the value of `slot` in the tag's frame (`_OUTSIDE_SLOT` for O)."""
-    table = np.full(len(TAGS), _OUTSIDE_SLOT, dtype=np.int64)
+    table = np.full(len(TAGS), _OUTSIDE_SLOT, dtype=np.int16)
     k = SLOTS.index(slot)
     for f, frame in enumerate(VALID_FRAMES):
         value = FILLERS[slot].index(str(frame)[k])
@@ -141,26 +141,54 @@ def cohen_kappa(a: np.ndarray, b: np.ndarray) -> float:
     return float(cohen_kappa_score(a, b))
 
 
-def nominal_alpha(unit: np.ndarray, value: np.ndarray) -> float:
-    """Krippendorff's alpha (nominal) of ratings given as parallel arrays: the unit each rating is
-    of and its value. 1.0 when every rating has one and the same value (no disagreement is
-    possible, the package refuses that case); NaN without a unit rated twice."""
-    import krippendorff
+PACKAGE_CELLS = 4_000_000
+"""The `krippendorff` package builds a units x values x values array; above this many cells (about
+4,000 doubly-annotated instructions' tokens) alpha is computed from the same coincidences without
+it, from the reliability matrix directly (the same nominal formula; tests check both agree)."""
 
-    unit = np.asarray(unit, dtype=np.int64)
-    value = np.asarray(value, dtype=np.int64)
-    if len(unit) == 0:
+
+def nominal_alpha(data: np.ndarray, *, package_cells: int = PACKAGE_CELLS) -> float:
+    """Krippendorff's alpha (nominal) of a reliability matrix: one row per annotator, one column
+    per unit (a token), values >= 0, -1 where the annotator did not rate the unit. 1.0 when every
+    pairable rating has one and the same value (no disagreement is possible; the package refuses
+    that case); NaN without a unit rated twice.
+
+    Small inputs go to `krippendorff.alpha`; large ones use alpha = 1 - D_o / D_e with
+    D_o = sum over units of (m_u^2 - e_u) / (m_u - 1), e_u the ordered pairs of the unit's ratings
+    (a rating with itself included) that agree, and D_e = (n^2 - sum_c n_c^2) / (n - 1), n_c the
+    pairable ratings of value c (Krippendorff 2011), counted column-wise with no sorting."""
+    data = np.asarray(data)
+    if not np.issubdtype(data.dtype, np.signedinteger):
+        data = data.astype(np.int64)
+    rated = data >= 0
+    m = rated.sum(axis=0, dtype=np.int64)
+    pairable = m >= 2
+    if not pairable.all():  # a unit rated once is not pairable
+        data, rated, m = data[:, pairable], rated[:, pairable], m[pairable]
+    if data.shape[1] == 0:
         return float("nan")
-    units, u = np.unique(unit, return_inverse=True)
-    values, v = np.unique(value, return_inverse=True)
-    counts = np.bincount(u * len(values) + v, minlength=len(units) * len(values)).reshape(len(units), len(values))
-    counts = counts[counts.sum(axis=1) >= 2]
-    if len(counts) == 0:
-        return float("nan")
-    counts = counts[:, counts.sum(axis=0) > 0]
-    if counts.shape[1] < 2:
+    n_c = np.bincount(data[rated])
+    present = np.flatnonzero(n_c)
+    if len(present) < 2:
         return 1.0
-    return float(krippendorff.alpha(value_counts=counts.astype(np.float64), level_of_measurement="nominal"))
+    if data.shape[1] * len(present) ** 2 <= package_cells:
+        import krippendorff
+
+        code = np.full(n_c.shape[0], -1, dtype=np.int64)
+        code[present] = np.arange(len(present))
+        counts = np.zeros((data.shape[1], len(present)))
+        unit = np.broadcast_to(np.arange(data.shape[1]), data.shape)
+        np.add.at(counts, (unit[rated], code[data[rated]]), 1.0)
+        return float(krippendorff.alpha(value_counts=counts, level_of_measurement="nominal"))
+    mf = m.astype(np.float64)
+    agree = mf.copy()  # each rating agrees with itself
+    for a in range(data.shape[0]):
+        for b in range(a + 1, data.shape[0]):
+            agree += 2.0 * (rated[a] & rated[b] & (data[a] == data[b]))
+    d_o = float(((mf**2 - agree) / (mf - 1)).sum())
+    total = float(n_c.sum())
+    d_e = (total**2 - float((n_c.astype(np.float64) ** 2).sum())) / (total - 1)
+    return 1.0 - d_o / d_e
 
 
 def _f1(p_hits: int, p_total: int, r_hits: int, r_total: int) -> float:
@@ -343,7 +371,7 @@ def agreement(
                 overlap_hits_b=int(same_frame["idb"].nunique()),
                 tokens=len(ta),
                 kappa=cohen_kappa(ta, tb),
-                alpha=nominal_alpha(np.concatenate([np.arange(len(ta))] * 2), np.concatenate([ta, tb])),
+                alpha=nominal_alpha(np.stack([ta, tb])),
                 same_destination=int(same_dest.sum()) if maps else 0,
                 both_reach_goal=int(reach.sum()) if maps else 0,
                 with_goal=int(goal.sum()),
@@ -368,24 +396,29 @@ def agreement(
     )
 
 
-def _token_units(rows: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
-    """For every token of every row: its unit (the instruction's token, shared by its annotators)
-    and its position in the tag codes."""
+def _reliability(rows: pd.DataFrame, codes: np.ndarray) -> np.ndarray:
+    """The annotators x tokens matrix of tag codes (-1: not annotated) over every token of the
+    instructions in `rows` (the unit of alpha: one token of one instruction)."""
     inst_code = pd.factorize(rows["instruction_id"])[0]
+    who = pd.factorize(rows["annotator"])[0]
     n = rows["n_tokens"].to_numpy(dtype=np.int64)
     inst_tokens = np.zeros(inst_code.max() + 1, dtype=np.int64)
     inst_tokens[inst_code] = n
     inst_off = np.concatenate([[0], np.cumsum(inst_tokens)[:-1]])
-    return _ranges(inst_off[inst_code], n), _ranges(rows["offset"].to_numpy(), n)
+    unit = _ranges(inst_off[inst_code], n)
+    data = np.full((who.max() + 1, int(inst_tokens.sum())), -1, dtype=np.int16)
+    data[np.repeat(who, n), unit] = codes[_ranges(rows["offset"].to_numpy(), n)]
+    return data
 
 
 def _alphas(rows: pd.DataFrame, codes: np.ndarray) -> dict[str, float]:
     """Krippendorff's alpha over every annotator: per token (IOB2 tag) and per frame slot."""
-    unit, where = _token_units(rows)
-    tags = codes[where].astype(np.int64)
-    out = {"token": nominal_alpha(unit, tags)}
+    data = _reliability(rows, codes)
+    out = {"token": nominal_alpha(data)}
+    missing = data < 0
     for slot in SLOTS:
-        out[slot] = nominal_alpha(unit, _SLOT_TABLES[slot][tags])
+        values = _SLOT_TABLES[slot][np.where(missing, 0, data)]
+        out[slot] = nominal_alpha(np.where(missing, -1, values))
     return out
 
 

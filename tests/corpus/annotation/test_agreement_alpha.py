@@ -35,9 +35,11 @@ def test_token_alpha_equals_the_package_on_the_reliability_matrix() -> None:
 def test_nominal_alpha_by_hand() -> None:
     # 3 units rated twice: (a, a), (a, b), (b, b). Coincidences: aa 2, ab 1+1, bb 2; n = 6, n_a = n_b = 3.
     # D_o = 2 / 6, D_e = (3 * 3 * 2) / (6 * 5) = 0.6, alpha = 1 - (1/3) / 0.6 = 4/9
-    assert nominal_alpha(np.array([0, 0, 1, 1, 2, 2]), np.array([0, 0, 0, 1, 1, 1])) == pytest.approx(4 / 9)
-    assert nominal_alpha(np.array([0, 0, 1, 1]), np.array([5, 5, 5, 5])) == 1.0  # one value only: no disagreement
-    assert np.isnan(nominal_alpha(np.array([0, 1]), np.array([0, 1])))  # no unit rated twice
+    data = np.array([[0, 0, 1], [0, 1, 1]])
+    assert nominal_alpha(data) == pytest.approx(4 / 9)
+    assert nominal_alpha(data, package_cells=0) == pytest.approx(4 / 9)
+    assert nominal_alpha(np.array([[5, 5], [5, 5]])) == 1.0  # one value only: no disagreement
+    assert np.isnan(nominal_alpha(np.array([[0, -1], [-1, 1]])))  # no unit rated twice
 
 
 def test_slot_alpha_sees_only_the_slot_that_differs() -> None:
@@ -83,3 +85,17 @@ def test_imported_gold_is_named(tmp_path: Path) -> None:
         instructions_to_table(INSTRUCTIONS), annotations_to_table([*ANNOTATIONS, vendor]), imported={"vendor"}
     )
     assert r.label("vendor") == "vendor (imported)" and r.label("al") == "al"
+
+
+def test_the_formula_without_the_package_equals_it() -> None:
+    rng = np.random.default_rng(0)
+    for raters, values, units in ((2, 3, 50), (3, 5, 40), (4, 2, 30)):
+        data = rng.integers(0, values, size=(raters, units))
+        data[:, ::7] = data[0, 0]  # some agreement
+        data[rng.random(data.shape) < 0.15] = -1  # missing ratings; some units rated once
+        via_package = nominal_alpha(data)
+        assert nominal_alpha(data, package_cells=0) == pytest.approx(via_package, abs=1e-12)
+        reliability = np.where(data < 0, np.nan, data).astype(float)
+        assert via_package == pytest.approx(
+            krippendorff.alpha(reliability_data=reliability, level_of_measurement="nominal")
+        )
