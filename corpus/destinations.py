@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import TextIO
 
 from wayframe.corpus.store import _fsync_folder, _umask, staging_prefix
-from wayframe.schema.errors import WayframeError
+from wayframe.schema.errors import WayframeError, WriteError
 
 MANIFEST = "manifest.json"
 """The file that makes a folder an exported (immutable) version."""
@@ -181,7 +181,7 @@ def _os_failure(what: str, target: Path, err: OSError) -> WayframeError:
     reason = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded"}.get(
         err.errno or 0, err.strerror or str(err)
     )
-    return WayframeError(f"{what} {target}: cannot write ({reason}); nothing written")
+    return WriteError(f"{what} {target}: cannot write ({reason}); nothing written")
 
 
 @contextlib.contextmanager

@@ -20,7 +20,7 @@ from typing import TextIO
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from wayframe.schema.errors import Problem, ValidationError, WayframeError
+from wayframe.schema.errors import Problem, ValidationError, WayframeError, WriteError
 from wayframe.schema.tables import TABLES, schema_for, table_name_of
 from wayframe.schema.validate import check_layout, loose_type
 
@@ -140,19 +140,36 @@ def atomic_write_files(files: Mapping[Path, bytes]) -> None:
     folder) leaves every old file untouched (and re-raises); only a crash during the final renames,
     a window of a few system calls, can leave some files new and others old."""
     staged: list[tuple[Path, Path]] = []
+    target = Path()
     try:
         for path, data in files.items():
             target = Path(path)
             staged.append((_stage(target, data), target))
         for tmp, target in staged:
             os.replace(tmp, target)
-    except BaseException:
+    except BaseException as err:
         for tmp, _ in staged:
             with contextlib.suppress(OSError):
                 tmp.unlink()
+        if isinstance(err, OSError):
+            raise write_failure(target, err) from None
         raise
     for folder in dict.fromkeys(target.parent for _, target in staged):
         _fsync_folder(folder)
+
+
+def write_failure(target: Path, err: OSError) -> WriteError:
+    """An OSError while writing `target` as one line naming it (a full disk, a read-only folder)."""
+    import errno
+
+    reason = {
+        errno.ENOSPC: "no space left on the device",
+        errno.EDQUOT: "disk quota exceeded",
+        errno.EROFS: "read-only file system",
+        errno.EACCES: "permission denied",
+        errno.EPERM: "not permitted",
+    }.get(err.errno or 0, err.strerror or _one_line(err))
+    return WriteError(f"{target}: cannot write ({reason}); nothing was changed")
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "utf-8") -> None:
@@ -167,7 +184,10 @@ def atomic_text_file(path: str | os.PathLike[str]) -> Iterator[TextIO]:
     target = Path(path)
     if not target.parent.is_dir():
         raise WayframeError(f"{target}: cannot write, folder {target.parent} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=staging_prefix(target.name), suffix=".tmp")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=staging_prefix(target.name), suffix=".tmp")
+    except OSError as err:
+        raise write_failure(target, err) from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
             yield handle
@@ -175,9 +195,11 @@ def atomic_text_file(path: str | os.PathLike[str]) -> Iterator[TextIO]:
             os.fsync(handle.fileno())
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as err:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+        if isinstance(err, OSError):
+            raise write_failure(target, err) from None
         raise
 
 
@@ -286,8 +308,11 @@ def atomic_folder(dest: str | os.PathLike[str], *, replace: bool = False) -> Ite
         raise WayframeError(f"{target}: cannot create, folder {parent} does not exist")
     if target.exists() and not replace:
         raise WayframeError(f"{target}: already exists (refusing to overwrite)")
-    build = Path(tempfile.mkdtemp(dir=parent, prefix=staging_prefix(target.name), suffix=".tmp"))
-    os.chmod(build, 0o777 & ~_umask())  # mkdtemp makes it private; the result is an ordinary folder
+    try:
+        build = Path(tempfile.mkdtemp(dir=parent, prefix=staging_prefix(target.name), suffix=".tmp"))
+        os.chmod(build, 0o777 & ~_umask())  # mkdtemp makes it private; the result is an ordinary folder
+    except OSError as err:
+        raise write_failure(target, err) from None
     try:
         yield build
         for sub in [build, *(d for d in build.rglob("*") if d.is_dir())]:
@@ -306,7 +331,9 @@ def atomic_folder(dest: str | os.PathLike[str], *, replace: bool = False) -> Ite
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(build, target)
-    except BaseException:
+    except BaseException as err:
         shutil.rmtree(build, ignore_errors=True)
+        if isinstance(err, OSError):
+            raise write_failure(target, err) from None
         raise
     _fsync_folder(parent)

@@ -36,3 +36,8 @@ class ValidationError(WayframeError):
         first = str(self.problems[0]) if self.problems else "invalid input"
         more = f" (and {len(self.problems) - 1} more problem(s))" if len(self.problems) > 1 else ""
         super().__init__(f"{summary}{': ' if summary else ''}{first}{more}")
+
+
+class WriteError(WayframeError, OSError):
+    """A write that failed (a full disk, a read-only folder) reported as one line naming the file;
+    still an OSError for callers that handle those."""

@@ -50,18 +50,44 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        _check_common_options(args)
         return int(run(args) or 0)
     except WayframeError as err:
-        print(f"wayframe: error: {err}", file=sys.stderr)
+        print(f"wayframe: error: {_one_line(str(err))}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("wayframe: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:
         # The reader went away (`| head`): silence the flush at exit and report it as SIGPIPE would.
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except OSError as err:  # last resort: the causes are handled where they are; a miss is still one line
+        where = err.filename or "wayframe"
+        print(f"wayframe: error: {_one_line(str(where))}: {err.strerror or _one_line(str(err))}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("wayframe: error: out of memory (the input is too large for this machine)", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print("wayframe: error: the input is nested too deeply", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("wayframe: interrupted", file=sys.stderr)
+        return 130
+
+
+def _check_common_options(args: argparse.Namespace) -> None:
+    """Options shared by several commands, checked once: a seed is a whole number 0..2**32-1."""
+    seed = getattr(args, "seed", None)
+    if seed is not None and not 0 <= seed < 2**32:
+        raise WayframeError(f"--seed {seed}: must be a whole number from 0 to {2**32 - 1}")
+
+
+def _one_line(text: str) -> str:
+    """`text` on one line with control characters escaped (what a user or a file supplied can hold
+    anything; the terminal must see one line)."""
+    from wayframe.schema.printable import printable
+
+    return printable(text)
 
 
 if __name__ == "__main__":

@@ -70,7 +70,7 @@ def default_annotator() -> str:
 
 
 def check_annotator(name: str) -> str:
-    if not _NAME.match(name):
+    if not _NAME.fullmatch(name):
         raise WayframeError(
             f"annotator {name!r}: use letters, digits, '.', '_' or '-' (at most 64, starting with a letter or digit)"
         )

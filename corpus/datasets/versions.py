@@ -95,19 +95,27 @@ def _project_exports(folder: Path) -> Path | None:
 
 def is_spec(text: str) -> bool:
     """Does `text` name a version (`NAME@vN` or `NAME@latest`)?"""
-    return SPEC_PATTERN.match(text) is not None
+    return SPEC_PATTERN.fullmatch(text) is not None
 
 
 def parse_spec(spec: str) -> tuple[str, int | None]:
     """`"corpus@v3"` -> ("corpus", 3); `"corpus@latest"` -> ("corpus", None)."""
-    m = SPEC_PATTERN.match(spec.strip())
+    m = SPEC_PATTERN.fullmatch(spec)
     if m is None:
         raise WayframeError(f"{spec!r}: not a dataset version; write NAME@vN (e.g. corpus@v2) or NAME@latest")
     return m["name"], None if m["latest"] else int(m["n"])
 
 
+NAME_MAX = 100
+"""The longest dataset name: it is a folder name and part of every spec."""
+
+
 def check_name(name: str) -> str:
-    if not NAME_PATTERN.match(name):
+    """`name` when it is a dataset name: the whole of it matches NAME_PATTERN (a trailing newline
+    does not slip past `$`), at most NAME_MAX characters."""
+    if len(name) > NAME_MAX:
+        raise WayframeError(f"dataset name of {len(name)} characters: at most {NAME_MAX}")
+    if not NAME_PATTERN.fullmatch(name):
         raise WayframeError(
             f"dataset name {name!r}: use letters, digits, '.', '_' or '-', starting with a letter or digit"
         )

@@ -101,6 +101,22 @@ def _first_character(path: Path) -> str:
 
 
 def import_file(
+    file: str | os.PathLike[str], workspace: str | os.PathLike[str] = DEFAULT_WORKSPACE, **options: Any
+) -> ImportResult:
+    """Import `file` into `workspace` (see the module doc and `_import_file` for the options). Strict:
+    raises ValidationError with every problem and changes nothing when a record is bad; an OS
+    failure (a full disk, a read-only folder) is one line naming the workspace, nothing changed."""
+    try:
+        return _import_file(file, workspace, **options)
+    except WayframeError:
+        raise
+    except OSError as err:
+        from wayframe.corpus.store import write_failure
+
+        raise write_failure(Path(workspace), err) from None
+
+
+def _import_file(
     file: str | os.PathLike[str],
     workspace: str | os.PathLike[str] = DEFAULT_WORKSPACE,
     *,
@@ -421,7 +437,12 @@ def _concatenate(target: Path, parts: list[Path], name: str, batch: int = BATCH)
     from wayframe.schema.tables import schema_for
 
     schema = schema_for(name)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=staging_prefix(target.name), suffix=".tmp")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=staging_prefix(target.name), suffix=".tmp")
+    except OSError as err:
+        from wayframe.corpus.store import write_failure
+
+        raise write_failure(target, err) from None
     try:
         with os.fdopen(fd, "wb") as handle:
             writer = pq.ParquetWriter(handle, schema, compression="zstd")
@@ -435,9 +456,13 @@ def _concatenate(target: Path, parts: list[Path], name: str, batch: int = BATCH)
             os.fsync(handle.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as err:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+        if isinstance(err, OSError):
+            from wayframe.corpus.store import write_failure
+
+            raise write_failure(target, err) from None
         raise
 
 

@@ -45,28 +45,60 @@ def table(header: Sequence[str], rows: Sequence[Sequence[object]], caption: str 
     return Table(tuple(header), tuple(tuple(str(c) for c in r) for r in rows), caption)
 
 
+_MD_ESCAPES = str.maketrans({"&": "&amp;", "<": "&lt;", ">": "&gt;", "[": "\\[", "]": "\\]"})
+
+
+def _md_text(text: str, *, one_line: bool = False) -> str:
+    """Report text for Markdown: HTML and link syntax escaped (no raw `<script>`, no live `[x](javascript:...)`
+    link), control characters escaped, and with `one_line` no newline (a heading or cell stays one)."""
+    from wayframe.schema.printable import printable
+
+    lines = text.translate(_MD_ESCAPES).split("\n")
+    if one_line:
+        return printable(" ".join(lines))
+    # a user's text cannot start a heading, quote or list inside a paragraph
+    return "\n".join(
+        printable(line)
+        if not line.lstrip().startswith(("#", ">", "-", "+", "=")) or k == 0
+        else "\\" + printable(line.lstrip())
+        for k, line in enumerate(lines)
+    )
+
+
 def _md_cell(text: str) -> str:
-    return text.replace("|", "\\|").replace("\n", " ")
+    return _md_text(text, one_line=True).replace("|", "\\|")
+
+
+def _fence(text: str) -> str:
+    """A code fence longer than any run of backticks in `text`, so the text cannot close it."""
+    longest = run = 0
+    for c in text:
+        run = run + 1 if c == "`" else 0
+        longest = max(longest, run)
+    return "`" * max(3, longest + 1)
 
 
 def to_markdown(title: str, sections: Sequence[Section], figure_folder: str = "plots") -> str:
-    out = [f"# {title}", ""]
+    out = [f"# {_md_text(title, one_line=True)}", ""]
     for s in sections:
-        out += [f"{'#' * s.level} {s.title}", ""]
+        out += [f"{'#' * s.level} {_md_text(s.title, one_line=True)}", ""]
         for b in s.blocks:
             if isinstance(b, str):
-                out += [b, ""]
+                out += [_md_text(b), ""]
             elif isinstance(b, Table):
                 if b.caption:
-                    out += [f"*{b.caption}*", ""]
+                    out += [f"*{_md_text(b.caption, one_line=True)}*", ""]
                 out.append("| " + " | ".join(_md_cell(h) for h in b.header) + " |")
                 out.append("|" + "|".join(" --- " for _ in b.header) + "|")
                 out += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in b.rows]
                 out.append("")
             elif isinstance(b, Figure):
-                out += [f"![{b.caption}]({figure_folder}/{b.name}.png)", "", f"*{b.caption}*", ""]
+                caption = _md_text(b.caption, one_line=True)
+                out += [f"![{caption}]({figure_folder}/{b.name}.png)", "", f"*{caption}*", ""]
             else:
-                out += ["```", b.text.rstrip("\n"), "```", ""]
+                body = b.text.rstrip("\n")
+                fence = _fence(body)
+                out += [fence, body, fence, ""]
     return "\n".join(out).rstrip() + "\n"
 
 

@@ -102,7 +102,7 @@ def test_a_failed_save_leaves_the_old_dataset_whole(tmp_path, monkeypatch: pytes
 
     monkeypatch.setattr(os, "fsync", failing_fsync)
     with pytest.raises(
-        WayframeError, match=r"dataset not saved \(the old files are untouched\): No space left on device"
+        WayframeError, match=r"dataset not saved \(the old files are untouched\): .*no space left on the device"
     ):
         save_dataset(smaller, folder)
     monkeypatch.setattr(os, "fsync", real_fsync)

@@ -6,6 +6,8 @@ import argparse
 import sys
 from typing import Any
 
+from wayframe.schema.printable import printable
+
 _KNOB_HELP = {
     "ambiguity": "probability of leaving out a slot the map resolves ('the second right' for a door)",
     "noise": "multiplier on every giver's keyword typo rate",
@@ -153,7 +155,7 @@ def run_validate(args: argparse.Namespace) -> int:
         args.path = str(DEFAULT_FOLDER)
     problems = validate_path(args.path)
     for problem in problems:
-        print(problem)
+        print(printable(problem))
     if problems:
         print(f"{args.path}: {len(problems)} problem(s)", file=sys.stderr)
         return 1
@@ -239,7 +241,7 @@ def run_import(args: argparse.Namespace) -> int:
         rejects=args.rejects,
         force=args.force,
         maps=args.maps,
-        report=lambda p: print(f"wayframe: {p}", file=sys.stderr),
+        report=lambda p: print(f"wayframe: {printable(p)}", file=sys.stderr),
     )
     made = " (new workspace)" if result.created_workspace else ""
     print(

@@ -8,6 +8,8 @@ import json
 import sys
 from typing import Any
 
+from wayframe.schema.printable import printable
+
 DEFAULT_WORKSPACE = "workspace"
 
 
@@ -196,8 +198,8 @@ def run_versions(args: argparse.Namespace) -> int:
     print(f"{'version':<{width}}  {'created':<25}  {'instr':>7}  {'annot':>7}  {'gold':>7}  hash          message")
     for v in found:
         print(
-            f"{v.spec:<{width}}  {v.created:<25}  {v.instructions:>7}  {v.annotations:>7}  {v.gold:>7}  "
-            f"{v.content_hash[:12]}  {v.message}"
+            f"{printable(v.spec):<{width}}  {printable(v.created):<25}  {v.instructions:>7}  {v.annotations:>7}  "
+            f"{v.gold:>7}  {printable(v.content_hash[:12])}  {printable(v.message)}"
         )
     return 0
 
@@ -213,15 +215,15 @@ def run_show(args: argparse.Namespace) -> int:
         print(json.dumps(m, indent=2, ensure_ascii=False))
         return 0
     rows = m["rows"]
-    print(f"{m['spec']}  ({folder})")
-    print(f"  created   {m['created']}   parent {m['parent'] or '-'}")
-    print(f"  message   {m['message'] or '-'}")
+    print(f"{printable(m['spec'])}  ({printable(folder)})")
+    print(f"  created   {printable(m['created'])}   parent {printable(m.get('parent') or '-')}")
+    print(f"  message   {printable(m.get('message') or '-')}")
     print(f"  wayframe  {m['wayframe_version']}   schema version {m['schema_version']}")
     print(
         f"  rows      {rows['instructions']} instructions, {rows['annotations']} annotations, "
         f"{rows['gold']} gold ({rows['gold_segments']} segments), {rows['maps']} map(s)"
     )
-    print("  annotators " + ", ".join(f"{k} {v}" for k, v in m["annotators"].items()))
+    print("  annotators " + ", ".join(f"{printable(k)} {printable(v)}" for k, v in m["annotators"].items()))
     print(f"  content   {m['content_hash']}  (versions.table_hash, not Dataset.content_hash)")
     print(
         "  files     "
@@ -267,7 +269,7 @@ def run_diff(args: argparse.Namespace) -> int:
             return
         print(f"{title}:")
         for line in lines[:limit]:
-            print(f"  {line}")
+            print(f"  {printable(line)}")
         if limit is not None and len(lines) > limit:
             print(f"  ... and {len(lines) - limit} more (--limit 0 lists all)")
 
@@ -286,8 +288,8 @@ def run_verify(args: argparse.Namespace) -> int:
         print(f"{r.spec}: ok, {r.checked} file(s) match the manifest")
         return 0
     for line in r.problems():
-        print(line, file=sys.stderr)
-    print(f"{r.spec}: {len(r.problems())} problem(s): the version was changed after export")
+        print(printable(line), file=sys.stderr)
+    print(f"{printable(r.spec)}: {len(r.problems())} problem(s): the version was changed after export")
     return 1
 
 
@@ -393,7 +395,7 @@ def run_adjudicate(args: argparse.Namespace) -> int:
         print(f"  rejected by the adjudicator (no gold, not queued): {len(result.rejected)}")
     print(f"  gold flags changed: {result.changed}" + (" (dry run: nothing written)" if args.dry_run else ""))
     for dis in result.disagreements[:10]:
-        print(f"    {dis.instruction_id}: {dis.reason}")
+        print(f"    {printable(dis.instruction_id)}: {printable(dis.reason)}")
     if len(result.disagreements) > 10:
         print(f"    ... and {len(result.disagreements) - 10} more in the queue")
     return 0

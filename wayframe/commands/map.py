@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from wayframe.schema.printable import printable
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     group = subparsers.add_parser("map", help="building maps: draw one, follow frames on it")
@@ -75,7 +77,7 @@ def _listing(err: Exception, where: str, what: str) -> Exception:
     if not isinstance(err, ValidationError):
         return err
     for problem in err.problems:
-        print(problem, file=sys.stderr)
+        print(printable(problem), file=sys.stderr)
     return WayframeError(f"{where}: {len(err.problems)} problem(s), {what}")
 
 
@@ -170,7 +172,7 @@ def run_show(args: argparse.Namespace) -> int:
             graph = load_map(args.map)
         except ValidationError as err:
             for problem in err.problems:
-                print(problem, file=sys.stderr)
+                print(printable(problem), file=sys.stderr)
             raise WayframeError(f"{args.map}: {len(err.problems)} problem(s), map not drawn") from None
     name = graph.graph.get("name", "?")
     if args.center is not None and args.scale is None:
