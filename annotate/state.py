@@ -344,6 +344,39 @@ class Editor:
             cursor = min(self.cursor, new - 1)
         self._commit(tuple(spans), cursor=cursor)
 
+    def edge_to_cursor(self, edge: Literal["start", "end"]) -> None:
+        """Move one boundary to the cursor in one key, however far it is: the start of the segment
+        under the cursor (else of the next one) to the cursor token, or the end of the segment under
+        the cursor (else of the previous one) to just after it. A neighbour in the way is trimmed."""
+        c = self.cursor
+        spans = list(self.spans)
+        i = self.span_index_at(c)
+        if edge == "start":
+            if i is None:
+                i = next((k for k, s in enumerate(spans) if s.start > c), None)
+            if i is None:
+                raise EditRefused("start to the cursor: no segment at or after the cursor")
+            if spans[i].start == c:
+                raise EditRefused("start to the cursor: the segment already starts here")
+            if i > 0 and spans[i - 1].end > c:
+                if spans[i - 1].start >= c:
+                    raise EditRefused("start to the cursor: the previous segment would vanish")
+                spans[i - 1] = replace(spans[i - 1], end=c)
+            spans[i] = replace(spans[i], start=c)
+        else:
+            if i is None:
+                i = next((k for k in range(len(spans) - 1, -1, -1) if spans[k].end <= c), None)
+            if i is None:
+                raise EditRefused("end to the cursor: no segment at or before the cursor")
+            if spans[i].end == c + 1:
+                raise EditRefused("end to the cursor: the segment already ends here")
+            if i + 1 < len(spans) and spans[i + 1].start <= c:
+                if spans[i + 1].end <= c + 1:
+                    raise EditRefused("end to the cursor: the next segment would vanish")
+                spans[i + 1] = replace(spans[i + 1], start=c + 1)
+            spans[i] = replace(spans[i], end=c + 1)
+        self._commit(tuple(spans))
+
     def _adjacent(self, edge: Literal["start", "end"]) -> int | None:
         """The span whose `edge` touches the cursor token from outside: the one starting right after
         the cursor (start), the one ending right before it (end); else the other side's one."""

@@ -65,6 +65,7 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
         await idle()
         await pilot.pause()
         screen = app.screen
+        scr, se = app.annotation_screen, app.session
         paint = screen._compositor_refresh
 
         def timed_paint() -> None:
@@ -76,7 +77,7 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
         async def timed(action, suggestions: bool = True) -> float:
             t = time.perf_counter()
             action()
-            while suggestions and app.suggestions_for != app.current.id:
+            while suggestions and se.suggestions_for != se.current.id:
                 await asyncio.sleep(0.0005)
             ready = time.perf_counter()
             while painted[0] < ready:
@@ -85,22 +86,23 @@ async def in_app(folder: Path, n: int) -> tuple[list[float], ...]:
 
         for _ in range(n):
             await idle()
-            cursor.append(await timed(lambda: app.action_move(1), suggestions=False))
+            cursor.append(await timed(lambda: scr.action_move(1), suggestions=False))
         for _ in range(n):
-            moves.append(await timed(app.action_next))
+            moves.append(await timed(scr.action_next))
         far = [i.id for i in ws.instructions][len(ws.instructions) // 2 :]
         random.Random(0).shuffle(far)
         for iid in far[: n // 2]:  # `g` jump: nothing prefetched for it
             await idle()
-            jumps.append(await timed(lambda iid=iid: app.load(iid)))
+            jumps.append(await timed(lambda iid=iid: scr.load(iid)))
         for _ in range(n):
+            await pilot.pause()  # the suggestion is painted (an accept needs it on screen)
 
             def accept() -> None:
-                app.action_accept()
-                if app.message.startswith("the route does not reach"):
-                    app.action_accept()
-                elif app.message.startswith("nothing to accept"):
-                    app.action_skip()
+                scr.action_accept()
+                if se.message.startswith("the route does not reach"):
+                    scr.action_accept()
+                elif se.message.startswith("nothing to accept"):
+                    scr.action_skip()
 
             accepts.append(await timed(accept))
         await idle()

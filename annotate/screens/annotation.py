@@ -499,6 +499,9 @@ class AnnotationScreen(Screen[None]):
     def action_cue(self, direction: int) -> None:
         self._edit(lambda ed: ed.next_cue(direction))
 
+    def action_segment(self, direction: int) -> None:
+        self._edit(lambda ed: ed.next_segment(direction))
+
     def action_edge(self, end: int) -> None:
         self._edit(lambda ed: ed.move_to(ed.n - 1 if end else 0))
 
@@ -558,6 +561,9 @@ class AnnotationScreen(Screen[None]):
 
     def action_nudge(self, edge: Literal["start", "end"], delta: int) -> None:
         self._edit(lambda ed: ed.nudge(edge, delta))
+
+    def action_edge_to_cursor(self, edge: Literal["start", "end"]) -> None:
+        self._edit(lambda ed: ed.edge_to_cursor(edge))
 
     def action_undo(self) -> None:
         self._edit(lambda ed: ed.undo())

@@ -145,3 +145,18 @@ async def test_uncertainty_order_starts_at_the_most_uncertain_and_next_follows_i
         await settle(pilot)
         assert app.session.current.id == order[2]
     ws.close(compact_now=False)
+
+
+@run_async
+async def test_boundary_and_segment_keys_in_a_burst(tmp_path: Path) -> None:
+    ws, app = open_app(tmp_path)
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        assert spans(app) == [(0, 7, "EDL2")]
+        burst(app, ["l", "l", "left_parenthesis", "end", "h", "right_parenthesis", "home", "greater_than_sign"])
+        await settle(pilot)
+        assert spans(app) == [(2, 6, "EDL2")] and app.session.editor.cursor == 2  # `>`: to the segment
+        burst(app, ["home", "a", "m", *"gh", "s"])  # select the phrase, make it GHSZ (no enter)
+        await settle(pilot)
+        assert spans(app) == [(0, 7, "GHSZ")]  # no cue after "enter": the phrase is the whole text
+    ws.close(compact_now=False)

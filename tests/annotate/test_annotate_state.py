@@ -336,3 +336,25 @@ def test_frame_entry_says_what_is_missing_and_what_it_completed() -> None:
     assert e.incomplete() == "ED is not a whole frame yet: type the side (L, R, S)"
     e.type("s")
     assert e.frame is not None and str(e.frame) == "EDSZ" and e.echo == ("Z",)
+
+
+def test_a_boundary_moves_to_the_cursor_in_one_key() -> None:
+    f = Frame.parse("EDL2")
+    ed = Editor("a b c d e f g h".split(), Snapshot((Span(1, 3, f), Span(3, 6, f)), cursor=5))
+    with pytest.raises(EditRefused, match="already ends here"):
+        ed.edge_to_cursor("end")  # inside segment 2, which already ends after the cursor
+    ed.move_to(7)
+    ed.edge_to_cursor("end")  # outside: the previous segment grows to the cursor
+    assert ed.spans == (Span(1, 3, f), Span(3, 8, f))
+    ed.move_to(0)
+    ed.edge_to_cursor("start")  # outside: the next segment's start comes to the cursor
+    assert ed.spans == (Span(0, 3, f), Span(3, 8, f))
+    ed.move_to(1)
+    ed.edge_to_cursor("end")  # inside segment 1: shrinks it (the freed token is outside both)
+    assert ed.spans == (Span(0, 2, f), Span(3, 8, f))
+    ed.move_to(4)
+    ed.edge_to_cursor("end")  # segment 1 is not under the cursor; segment 2 is: it shrinks to 3..4
+    assert ed.spans == (Span(0, 2, f), Span(3, 5, f))
+    with pytest.raises(EditRefused, match="already starts here"):
+        ed.move_to(0)
+        ed.edge_to_cursor("start")

@@ -25,7 +25,10 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--annotator", metavar="NAME", help="whose journal to write (default: the login name)")
     parser.add_argument(
-        "--model", metavar="PATH", help="model file for suggestions (default: the bundled fs-backend model)"
+        "--model",
+        metavar="PATH",
+        help="model file to start the suggestions from (default: the workspace's own model, "
+        "WORKSPACE/model/online.npz, else the bundled fs-backend model)",
     )
     parser.add_argument(
         "--order",
@@ -96,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
             order=args.order,
             only=only,
             review=review,
+            resume_model=args.model is None,  # --model starts from that model, not the workspace's
         )
     except BaseException:
         ws.close(compact_now=False)
