@@ -341,14 +341,83 @@ class CompactResult:
     from_journals: int  # of which come from journals
     annotators: tuple[str, ...]
     goals: int  # goals written into instructions.parquet
+    skipped: dict[str, str] = field(default_factory=dict)  # annotator -> why their journal was left out
 
 
-def read_journals(folder: str | os.PathLike[str]) -> dict[str, JournalView]:
-    """Every annotator's journal in the workspace, by annotator name."""
+def read_journals(folder: str | os.PathLike[str], skipped: dict[str, str] | None = None) -> dict[str, JournalView]:
+    """Every annotator's journal in the workspace, by annotator name. With `skipped` (a dict), a
+    journal that cannot be read is left out and its reason recorded there instead of raised: one
+    annotator's damaged journal never blocks the others (`wayframe annotate WS --repair` fixes it)."""
     out = {}
     for path in sorted(journal_folder(folder).glob("*.jsonl")):
-        out[path.stem] = view_of(read_journal(path), str(path))
+        try:
+            out[path.stem] = view_of(read_journal(path), str(path))
+        except WayframeError as err:
+            if skipped is None:
+                raise
+            skipped[path.stem] = str(err)
     return out
+
+
+QUARANTINE = "quarantine"
+"""WORKSPACE/quarantine/: journal lines `repair_journals` moved out, one file per annotator and run."""
+
+
+@dataclass(frozen=True, slots=True)
+class RepairResult:
+    annotator: str
+    kept: int
+    moved: tuple[tuple[int, str], ...]  # (line number, reason) of each line moved to quarantine
+    quarantine: Path | None
+
+
+def repair_journals(folder: str | os.PathLike[str], now: datetime | None = None) -> list[RepairResult]:
+    """Move every bad line (not UTF-8, not a journal entry) of every journal into
+    `WORKSPACE/quarantine/<annotator>.<time>.jsonl`, keeping the good ones in order; each journal is
+    rewritten atomically while its lock is held (an annotator working now makes it fail with one
+    line). A torn last line (a kill mid-write) is dropped as on reopening."""
+    from wayframe.corpus.destinations import refuse_version_folder
+    from wayframe.corpus.store import atomic_write_bytes
+
+    ws = Path(folder)
+    if not is_workspace(ws):
+        raise WayframeError(f"{ws}: not a workspace (no instructions.parquet)")
+    refuse_version_folder(ws, "repair journals in it")
+    stamp = (now or datetime.now(UTC)).strftime("%Y%m%dT%H%M%SZ")
+    results = []
+    for path in sorted(journal_folder(ws).glob("*.jsonl")):
+        fd = os.open(path, os.O_RDWR)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise WayframeError(f"{path}: the annotator has the workspace open; close it first") from None
+            data = path.read_bytes()
+            lines = data.split(b"\n")[:-1]  # the last piece has no newline: torn, or empty
+            good: list[bytes] = []
+            bad: list[bytes] = []
+            moved: list[tuple[int, str]] = []
+            for number, raw in enumerate(lines, 1):
+                if not raw.strip():
+                    continue
+                try:
+                    _parse_entry(raw.decode("utf-8"), f"line {number}")
+                except (UnicodeDecodeError, WayframeError) as err:
+                    reason = "not UTF-8 text" if isinstance(err, UnicodeDecodeError) else str(err)
+                    moved.append((number, reason))
+                    bad.append(raw)
+                    continue
+                good.append(raw)
+            quarantine = None
+            if moved:
+                quarantine = ws / QUARANTINE / f"{path.stem}.{stamp}.jsonl"
+                quarantine.parent.mkdir(exist_ok=True)
+                atomic_write_bytes(quarantine, b"".join(line + b"\n" for line in bad))
+                atomic_write_bytes(path, b"".join(line + b"\n" for line in good))
+            results.append(RepairResult(path.stem, len(good), tuple(moved), quarantine))
+        finally:
+            os.close(fd)
+    return results
 
 
 def compact(folder: str | os.PathLike[str]) -> CompactResult:
@@ -360,8 +429,9 @@ def compact(folder: str | os.PathLike[str]) -> CompactResult:
     from wayframe.corpus.destinations import refuse_version_folder
 
     refuse_version_folder(ws, "compact journals into it")
+    skipped: dict[str, str] = {}
     with compact_lock(ws):
-        views = read_journals(ws)
+        views = read_journals(ws, skipped)
         instructions = read_table(ws / "instructions.parquet", "instructions")
         ann_path = ws / "annotations.parquet"
         base = read_table(ann_path, "annotations") if ann_path.exists() else None
@@ -372,7 +442,7 @@ def compact(folder: str | os.PathLike[str]) -> CompactResult:
         if goals_written:
             write_table(instructions, ws / "instructions.parquet", "instructions")
     n_journal = sum(len(v.records) for v in views.values())
-    return CompactResult(table.num_rows, n_journal, tuple(views), goals_written)
+    return CompactResult(table.num_rows, n_journal, tuple(views), goals_written, skipped)
 
 
 def _apply_goals(instructions: pa.Table, views: dict[str, JournalView]) -> tuple[int, pa.Table]:
@@ -494,17 +564,33 @@ class Workspace:
         annotator: str | None = None,
         *,
         create_from: str | os.PathLike[str] | None = None,
+        create: bool | None = None,
         clock: Any = None,
     ) -> Workspace:
-        """Open `folder` (created from `create_from`, default the bundled corpus, if missing)."""
+        """Open `folder`. A missing one is created (from `create_from`, default the bundled corpus)
+        only when asked: `create` True, or `create_from` given, or `folder` is the default
+        `./workspace`; a mistyped path is an error, never a new empty workspace."""
         from wayframe.corpus.datasets.dataset import load_dataset
+        from wayframe.corpus.destinations import refuse_version_folder
 
         ws = Path(folder)
         name = check_annotator(annotator or default_annotator())
+        refuse_version_folder(ws, "annotate in it")
         if not ws.exists():
+            if create is None:
+                create = create_from is not None or ws == Path(DEFAULT_WORKSPACE)
+            if not create:
+                raise WayframeError(
+                    f"{ws}: no such workspace (give --new to create it from the bundled corpus, "
+                    "or --from DATASET to create it from a dataset)"
+                )
             create_workspace(ws, create_from)
         elif not is_workspace(ws):
             raise WayframeError(f"{ws}: exists but is not a workspace (no instructions.parquet)")
+        from wayframe.corpus.store import clean_stale_staging
+
+        for place in (ws, ws / "journals", ws / "maps"):  # what killed imports and saves left
+            clean_stale_staging(place)
         dataset = load_dataset(ws)
         journal = Journal(journal_path(ws, name), clock=clock)
         try:

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from wayframe.schema.errors import WayframeError
+from wayframe.schema.printable import printable
 
 
 def register(subparsers: Any) -> None:
@@ -57,12 +58,22 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--compact", action="store_true", help="do not open the UI: fold every journal into the Parquet tables and exit"
     )
+    parser.add_argument(
+        "--new", action="store_true", help="create WORKSPACE (from the bundled corpus, or --from) if it does not exist"
+    )
+    parser.add_argument(
+        "--repair",
+        action="store_true",
+        help="do not open the UI: move bad journal lines to WORKSPACE/quarantine/ and list them",
+    )
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from wayframe.corpus.annotation.workspace import Workspace, compact, is_workspace
 
+    if args.repair:
+        return run_repair(args)
     if args.compact:
         if not is_workspace(args.workspace):
             raise WayframeError(f"{args.workspace}: not a workspace (no instructions.parquet)")
@@ -72,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
             f"({result.from_journals} from journals of {', '.join(result.annotators) or 'nobody'}); "
             f"{result.goals} goal(s) set"
         )
+        for who, why in result.skipped.items():
+            print(f"wayframe: {printable(who)}'s journal left out: {printable(why)} (fix: --repair)", file=sys.stderr)
         return 0
 
     from wayframe.annotate.app import AnnotateApp
@@ -86,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     only = read_queue_ids(args.queue, args.workspace) if args.queue else None
     adjudicating = args.queue == "adjudication"
     annotator = args.annotator or ("adjudicator" if adjudicating else None)
-    ws = Workspace.open(args.workspace, annotator, create_from=args.source)
+    ws = Workspace.open(args.workspace, annotator, create_from=args.source, create=args.new or None)
     try:
         review = None
         if adjudicating:
@@ -108,6 +121,21 @@ def run(args: argparse.Namespace) -> int:
         app.run()
     finally:
         ws.close(compact_now=not app.compacted_on_exit)
+    return 0
+
+
+def run_repair(args: argparse.Namespace) -> int:
+    """`--repair`: move every bad journal line to WORKSPACE/quarantine/ and say which."""
+    from wayframe.corpus.annotation.workspace import repair_journals
+
+    results = repair_journals(args.workspace)
+    for r in results:
+        for number, reason in r.moved:
+            print(f"{printable(r.annotator)} line {number}: {printable(reason)}")
+        if r.moved:
+            print(f"{printable(r.annotator)}: {len(r.moved)} bad line(s) moved to {r.quarantine}; {r.kept} kept")
+    if not any(r.moved for r in results):
+        print(f"{args.workspace}: every journal line is good ({sum(r.kept for r in results)} entries)")
     return 0
 
 
