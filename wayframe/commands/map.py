@@ -222,7 +222,7 @@ def run_show(args: argparse.Namespace) -> int:
     print(f"map {name}: {graph.number_of_nodes()} nodes, {rooms} rooms, areas {' '.join(areas) or '-'}{scale}")
     print(rendered.text)
     print(
-        "door ╨╥╞╡ (stub toward its room), o on a diagonal; · room, label hidden"
+        "door ╨╥╞╡ (stub toward its room); · room, label hidden"
         + ("; > pose" if pose else "")
         + ("; ━ route; ◆ goal" if route else "")
     )
