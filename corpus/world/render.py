@@ -9,7 +9,7 @@ Style legend (`STYLES`): ` ` none, `h` hall, `d` door, `r` room mark, `l` room l
 
 Drawing: halls with box-drawing lines (`─ │ ┌ ┬ ┼ ...`; non-axis halls with `/` and `\\`); a door as
 a double stub on the hall pointing at its room (`╨` room above, `╥` below, `╞` right, `╡` left;
-`o` on a diagonal hall); room numbers beside their doors where they fit without touching another
+a diagonal doorway takes the stub of its vertical part, never a bare `o`); room numbers beside their doors where they fit without touching another
 label (else a `·` room mark); the pose as an arrow (`> ^ < v`, `↗ ↖ ↙ ↘` between the axes, taken
 on screen); the route over the halls in heavy lines (`━ ┃ ╋ ╱ ╲ ...`); the goal as `◆`, with its
 room label always shown.
@@ -415,7 +415,7 @@ def _build_layer(graph: nx.Graph, width: int, height: int, view: Viewport | None
         for m in graph[n]:
             arm = _arm(cells[n], cells[m], sx, sy)
             if kind[m] == "room":
-                room_dir = arm
+                room_dir = arm or _world_side(graph, n, m)  # the room in the door's cell: by the floor
             elif arm:
                 arms.add(arm[0] if len(arm) == 2 else arm)  # a diagonal arm counts by its vertical part
         if kind[n] == "door" and room_dir is not None:
@@ -513,6 +513,15 @@ def _merge(old: str, new: str) -> str:
     if {old, new} == {"─", "│"}:
         return "┼"
     return old
+
+
+def _world_side(graph: nx.Graph, door: str, room: str) -> str:
+    """N, S, E or W: which way `room` lies from `door` on the floor (y grows north)."""
+    dx = float(graph.nodes[room]["x"]) - float(graph.nodes[door]["x"])
+    dy = float(graph.nodes[room]["y"]) - float(graph.nodes[door]["y"])
+    if abs(dy) >= abs(dx):
+        return "N" if dy > 0 else "S"
+    return "E" if dx > 0 else "W"
 
 
 def _arm(a: tuple[int, int], b: tuple[int, int], sx: float, sy: float) -> str:

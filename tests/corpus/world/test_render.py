@@ -140,3 +140,27 @@ def test_overlays_never_hide_another_rooms_label() -> None:
             assert plain <= shown, (width, height, room)
             if width >= 60:  # the goal's label always finds a place at the sizes the UI uses
                 assert g.nodes[room]["label"] in shown, (width, height, room)
+
+
+def test_goal_mark_is_never_put_against_another_rooms_label() -> None:
+    """Goal 442's own cell is under room 440's label: its mark goes to the far side of its own
+    label (`440 442◆`), not between the two (`440◆442` reads as 440's)."""
+    from wayframe.corpus.world.render import _beside
+
+    row = list("440 442    ")
+    chars = [list(" " * len(row)), row, list(" " * len(row))]
+    styles = [list(" " * len(row)), list("lll lll    "), list(" " * len(row))]
+    mark = _beside((1, 1), [(1, 4), (1, 5), (1, 6)], chars, styles)
+    assert mark == (1, 7)
+    row2 = list("440 442 443")
+    chars[1], styles[1] = row2, list("lll lll lll")
+    assert _beside((1, 1), [(1, 4), (1, 5), (1, 6)], chars, styles) == (0, 4)  # both sides taken: above it
+
+
+def test_small_views_draw_doors_as_doors() -> None:
+    """A view small enough that doorways run diagonally on screen still draws doors (never `o`)."""
+    from wayframe.corpus.world.floor import default_map
+    from wayframe.corpus.world.render import render_map
+
+    drawn = render_map(default_map(), width=40, height=8)
+    assert "o" not in "".join(drawn.lines)
