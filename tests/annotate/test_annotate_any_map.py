@@ -85,7 +85,9 @@ async def test_building2_suggestion_verdict_goal_picker_and_view(tmp_path: Path)
         for s in se.suggestions:
             result = sim.follow(se.current.start, [seg.frame for seg in s.segments])
             assert (s.destination, s.failed_at) == (result.destination, result.failed_at)
-        while not any(s.reaches(se.current.goal) for s in se.suggestions):  # the first one with a way to its goal
+        for _ in range(30):  # the first instruction with a suggestion that reaches its goal
+            if any(s.reaches(se.current.goal) for s in se.suggestions):
+                break
             await pilot.press("n")
             await settle(pilot)
         best = next(s for s in se.suggestions if s.reaches(se.current.goal))
@@ -203,7 +205,8 @@ async def test_two_map_workspace_ui_compaction_validate_export(tmp_path: Path) -
         se, mv = app.session, app.annotation_screen.map_view
         assert se.current.id == "t1" and mv.graph.graph["name"] == "tiny"
         assert mv.view is None  # the tiny floor is legible whole
-        assert "102" in pane_text(app)
+        tiny_drawing = pane_text(app)
+        assert "102" in tiny_drawing
         await accept(pilot, app)  # t1 as the model suggests
         await pilot.press("g")
         await pilot.pause()
@@ -211,7 +214,12 @@ async def test_two_map_workspace_ui_compaction_validate_export(tmp_path: Path) -
         await settle(pilot)
         assert se.current.id == "b2-s0001" and se.current.map_id == "building2"
         assert mv.graph.graph["name"] == "building2" and set(mv.verdict.route) <= set(mv.graph)
-        assert "433" in pane_text(app) and "102" not in pane_text(app)  # the map pane switched floors
+        goal_label = mv.graph.nodes[se.current.goal]["label"]
+        drawing = pane_text(app)  # the map pane switched floors: building 2 around this route
+        assert goal_label in drawing and "◆" in drawing and drawing != tiny_drawing
+        assert mv.view is not None and {se.current.start.node, se.current.goal} <= set(
+            render_map(mv.graph, width=mv._floor_size()[0], height=mv._floor_size()[1], view=mv.view).cells
+        )
         await accept(pilot, app)
         await pilot.press("g")
         await pilot.pause()
