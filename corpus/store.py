@@ -60,14 +60,14 @@ def staging_prefix(name: str) -> str:
     return f".{name}.{os.getpid()}."
 
 
-_STAGING_PID = re.compile(r"^\.(?:.*?)\.(\d+)\.[^.]*(?:\.tmp|\.old)?$")
+_STAGING_PID = re.compile(r"^\.(?P<name>.+?)\.(?P<pid>\d+)\.[a-z0-9_]{8}(?:\.tmp)?$")
 
 
 def _writer_alive(name: str) -> bool:
     m = _STAGING_PID.match(name)
     if m is None:
         return True  # not ours to judge: never removed
-    pid = int(m[1])
+    pid = int(m["pid"])
     if pid == os.getpid():
         return True
     try:
@@ -79,9 +79,11 @@ def _writer_alive(name: str) -> bool:
     return True
 
 
-def clean_stale_staging(folder: str | os.PathLike[str]) -> list[Path]:
-    """Remove the staging files and folders (`.NAME.<pid>.*.tmp`, `.import.<pid>.*`) that a killed
-    writer left in `folder`: those whose process is gone. Returns what was removed."""
+def clean_stale_staging(folder: str | os.PathLike[str], only: tuple[str, ...] = ()) -> list[Path]:
+    """Remove the staging files and folders (`.NAME.<pid>.<8 chars>.tmp`, `.import.<pid>.<8 chars>`)
+    that a killed writer left in `folder`: those whose process is gone. `only` limits it to those
+    NAMEs (in a folder that is not Wayframe's own, e.g. a new workspace's parent). Returns what was
+    removed."""
     removed: list[Path] = []
     base = Path(folder)
     try:
@@ -91,6 +93,9 @@ def clean_stale_staging(folder: str | os.PathLike[str]) -> list[Path]:
     for p in entries:
         # `.old` folders are left alone: after a kill mid-swap one may hold the only copy
         if not p.name.startswith(".") or not (p.name.endswith(".tmp") or p.name.startswith(".import.")):
+            continue
+        m = _STAGING_PID.match(p.name)
+        if only and (m is None or m["name"] not in only):
             continue
         if _writer_alive(p.name):
             continue

@@ -145,7 +145,10 @@ def _import_file(
     exists = ws.exists()
     if exists and not (ws / "instructions.parquet").is_file():
         raise WayframeError(f"{ws}: exists but is not a workspace (no instructions.parquet)")
-    clean_stale_staging(ws if exists else ws.parent)
+    if exists:
+        clean_stale_staging(ws)
+    else:  # the parent is the user's folder: only what an import of this workspace would leave
+        clean_stale_staging(ws.parent, only=("import", ws.name))
     rejects_path = Path(rejects) if rejects else source.with_name(f"{source.stem}.rejects{source.suffix}")
     if skip_bad:
         # checked first: the rejects file is put into place last, after the good records went in

@@ -51,7 +51,18 @@ def run_cli(*argv: str, suite: str = "cli") -> Outcome:
         except BaseException:  # noqa: BLE001 - what the suite exists to find
             code, tb = 99, traceback.format_exc()
     outcome = Outcome(code, out.getvalue(), err.getvalue(), tb)
-    record(suite, " ".join(argv)[:200], "traceback" if tb else "clean" if outcome.clean_error else "other")
+    result = (
+        "traceback"
+        if tb
+        else "clean"
+        if outcome.clean_error
+        else "accepted"
+        if code == 0
+        else "listed"  # refused with every problem listed, one per line (dataset verify)
+        if "Traceback" not in outcome.err
+        else "other"
+    )
+    record(suite, " ".join(argv)[:200], result)
     return outcome
 
 

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.faults.cases import run_cli
 from tests.helpers.datasets import make_dataset, write_dataset
-from wayframe.cli import main
 from wayframe.corpus.annotation.release import export_version
 from wayframe.corpus.destinations import check_output, exclusive_write_bytes
 from wayframe.schema.errors import WayframeError
@@ -20,9 +20,8 @@ BAD_CONLL = "# id = good1\n# start = J5@0\nturn\nleft\n\n# id = bad1\n# start = 
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
+    o = run_cli(*argv, suite="overwrite")
+    return o.code, o.out, o.err
 
 
 def digest(folder: Path) -> dict[str, str]:

@@ -13,6 +13,7 @@ from pathlib import Path
 import pyarrow as pa
 import pytest
 
+from tests.faults.cases import run_cli
 from tests.helpers.datasets import make_dataset, write_dataset
 from wayframe.cli import main
 from wayframe.corpus.annotation.release import export_version
@@ -46,10 +47,9 @@ def writable(folder: Path) -> None:
 
 
 def verify(capsys, root: Path, spec: str = "d@v1") -> tuple[int, str]:
-    code = main(["dataset", "verify", spec, "--exports", str(root)])
-    out, err = capsys.readouterr()
-    assert "Traceback" not in err
-    return code, out + err
+    o = run_cli("dataset", "verify", spec, "--exports", str(root), suite="immutability")
+    assert "Traceback" not in o.err and not o.traceback
+    return o.code, o.out + o.err
 
 
 def test_untouched_versions_verify(capsys, versions) -> None:

@@ -65,10 +65,10 @@ def test_stale_staging_is_cleaned_on_the_next_run(tmp_path: Path) -> None:
     folder = write_dataset(tmp_path / "ws", make_dataset(3, ("seed",)))
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
     pid = int(dead.stdout)  # a process that has exited
-    stale = [folder / f".import.{pid}.abcd1234", folder / f".annotations.parquet.{pid}.xyz.tmp"]
+    stale = [folder / f".import.{pid}.abcd1234", folder / f".annotations.parquet.{pid}.xyz12345.tmp"]
     stale[0].mkdir()
     stale[1].write_bytes(b"half")
-    live = folder / f".annotations.parquet.{os.getpid()}.mine.tmp"
+    live = folder / f".annotations.parquet.{os.getpid()}.mine1234.tmp"
     live.write_bytes(b"in progress")
     src = tmp_path / "one.jsonl"
     src.write_text(json.dumps({"id": "new1", "text": "go left", "start": "J5@0"}) + "\n")
