@@ -34,6 +34,11 @@ class AnnotateApp(App[None]):
     """Segment instructions into action frames against the map, with live model suggestions."""
 
     CSS_PATH = "app.tcss"
+    KEEP_EVERY = 10
+    """The workspace model is written after this many accepted annotations (and on quit, and after a
+    retrain): writing it costs ~150 ms of CPU, which after every accept slowed the next paint on a
+    loaded machine. A kill loses at most that many online steps, never an annotation (the journal
+    has them all; a retrain learns from them)."""
     TITLE = "Wayframe annotate"
     ENABLE_COMMAND_PALETTE = True
 
@@ -129,11 +134,13 @@ class AnnotateApp(App[None]):
             self._kept = (suggester.version, suggester.learned)
         self.annotation_screen.model_ready(suggester, name)
 
-    def keep_model(self) -> None:
-        """Write the suggestion model to the workspace if it learned since it was last written (from
-        a thread worker, or on quit)."""
+    def keep_model(self, *, force: bool = False) -> None:
+        """Write the suggestion model to the workspace once it learned `KEEP_EVERY` more accepted
+        annotations (any change with `force`: on quit, after a retrain); from a thread worker."""
         suggester = self.session.suggester
         if suggester is None or not can_keep(suggester.model):
+            return
+        if not force and self._kept is not None and suggester.learned - self._kept[1] < self.KEEP_EVERY:
             return
         frozen, learned = suggester.frozen(self.store.freeze)
         state = (suggester.version, learned)
@@ -156,7 +163,7 @@ class AnnotateApp(App[None]):
     async def action_quit(self) -> None:
         try:
             await self.annotation_screen.learn_now()
-            self.keep_model()
+            self.keep_model(force=True)
         except (WayframeError, OSError) as err:
             self.notify(f"the suggestion model was not saved: {err}", severity="error")
         try:

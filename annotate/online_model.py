@@ -3,7 +3,8 @@
 `WORKSPACE/model/online.npz` is a model file in the project's safe format (`model.io.modelfile`:
 numpy arrays and JSON, never pickle); `online.json` beside it says what it has learned from (the
 model it started from, accepted annotations learned online, gold it was last retrained on). Both
-are written together atomically, off the UI thread, after each accepted annotation and on quit;
+are written together atomically, off the UI thread, every `AnnotateApp.KEEP_EVERY` accepted
+annotations, after a retrain and on quit;
 opening the workspace again loads them, so the suggestions start where the last session stopped.
 Several annotators at once share one file: the last write wins. No Textual here.
 """

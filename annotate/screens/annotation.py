@@ -280,7 +280,7 @@ class AnnotationScreen(Screen[None]):
                 self.app.call_from_thread(self._learned)
                 keep_model = getattr(self.app, "keep_model", None)
                 if keep_model is not None:
-                    keep_model()
+                    keep_model(force=keep)
         except Exception as err:
             self.app.call_from_thread(self._model_failed, f"learning failed: {err}")
 

@@ -65,6 +65,7 @@ def weights(app: AnnotateApp) -> dict[str, np.ndarray]:
 async def test_reopened_workspace_suggests_with_everything_learned(tmp_path: Path) -> None:
     folder = make_tiny_workspace(tmp_path / "ws")
     ws, app = open_app(folder, tmp_path)
+    app.KEEP_EVERY = 2  # written after every second accept (10 by default)
     async with app.run_test(size=SIZE) as pilot:
         await settle(pilot)
         first = {k: v.copy() for k, v in weights(app).items()}
@@ -75,7 +76,8 @@ async def test_reopened_workspace_suggests_with_everything_learned(tmp_path: Pat
                 await pilot.press("enter")
             await settle(pilot)
         assert app.session.suggester.learned == 2
-        assert (folder / MODEL_FILE).is_file()  # written after the accepts, before quitting
+        assert (folder / MODEL_FILE).is_file()  # written after the second accept, before quitting
+        assert json.loads((folder / INFO_FILE).read_text())["accepted"] == 2
         learned = {k: v.copy() for k, v in weights(app).items()}
         assert any(not np.array_equal(first[k], learned[k]) for k in first)  # it did learn
         t3 = app.session.by_id["t3"]
