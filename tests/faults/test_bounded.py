@@ -1,7 +1,7 @@
 """Bounded resources: a bad model file (decompression bomb, huge declared shape, oversized or
 overfull meta.json, wrong checksum), map file (/dev/zero, a fifo, too large, nested too deep) or
-JSONL line is refused with one line, and the process that refuses it stays under 200 MB (peak RSS
-measured with resource.getrusage in a fresh subprocess)."""
+JSONL line is refused with one line, and the process that refuses it stays under 200 MB (its peak
+resident memory, VmHWM, else resource.getrusage, measured in a fresh subprocess)."""
 
 from __future__ import annotations
 
@@ -41,13 +41,27 @@ try:
 except WayframeError as err:
     assert "\\n" not in str(err)
     print("REFUSED", str(err)[:300])
-print("PEAK_MB", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+def peak_mb():
+    # VmHWM: this process's own high-water mark. ru_maxrss would also count the parent's memory at
+    # the fork/vfork before exec (Linux keeps it across execve), i.e. the pytest worker's.
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print("PEAK_MB", peak_mb())
 """
 
 
 def probe(kind: str, path: Path, *extra: str) -> tuple[str, float]:
+    """(outcome, peak RSS in MB) of reading `path` in a fresh process, as `wayframe` would run: the
+    environment without the settings other tests' processes leave (NUMBA_*, WAYFRAME_*)."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "WAYFRAME_"))}
     done = subprocess.run(
-        [sys.executable, "-c", PROBE, kind, str(path), *extra], capture_output=True, text=True, timeout=300
+        [sys.executable, "-c", PROBE, kind, str(path), *extra], capture_output=True, text=True, timeout=300, env=env
     )
     assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr[-2000:]
     lines = done.stdout.splitlines()
