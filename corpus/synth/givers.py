@@ -15,18 +15,22 @@ from functools import lru_cache
 import numpy as np
 
 KEYWORD_TYPOS: dict[str, tuple[str, ...]] = {
-    "left": ("lfet", "letf", "lef", "leftt"),
-    "right": ("rigth", "rite", "rght", "righ"),
-    "first": ("frist", "fisrt", "firts"),
-    "second": ("secound", "secnd", "seccond", "scond"),
-    "third": ("thrid", "therd", "thirx"),
-    "last": ("lsat", "lats", "lasst"),
-    "door": ("dor", "doore", "dorr"),
-    "doors": ("dors", "doores"),
+    "left": ("lfet", "letf", "lef", "leftt", "lefft", "keft"),
+    "right": ("rigth", "rite", "rght", "righ", "rihgt", "riht", "rigt", "ritgh"),
+    "first": ("frist", "fisrt", "firts", "firt", "fist"),
+    "second": ("secound", "secnd", "seccond", "scond", "secnod", "seocnd", "secon"),
+    "third": ("thrid", "therd", "thirx", "thir", "tird"),
+    "last": ("lsat", "lats", "lasst", "las"),
+    "next": ("nxt", "nex", "enxt"),
+    "door": ("dor", "doore", "dorr", "dooor", "odor"),
+    "doors": ("dors", "doores", "doros"),
+    "doorway": ("doorwya", "dorway", "doorwy", "doroway"),
     "room": ("rom", "roon", "rooom"),
-    "hall": ("hal", "hlal"),
-    "hallway": ("halway", "hallwya", "hallawy"),
-    "corridor": ("coridor", "corrider"),
+    "hall": ("hal", "hlal", "hll"),
+    "hallway": ("halway", "hallwya", "hallawy", "hallwy", "hlalway"),
+    "corridor": ("coridor", "corrider", "corridoor"),
+    "farthest": ("fathest", "fartherst", "farthes"),
+    "nearest": ("nearst", "neares"),
     "enter": ("entr", "enetr"),
     "straight": ("strait", "staight", "straigth"),
     "turn": ("trun", "tunr"),
@@ -69,6 +73,10 @@ class Style:
     """Route preference: > 1 likes turning at halls and counting small, < 1 likes counting doors far."""
     ends: float
     """Route preference for `Z` frames ("the last door", "at the end") over numbers."""
+    abbrev: float = 0.0
+    """Multiplier on the `abbreviations` knob: 0 for most givers, who spell side words out."""
+    terse: float = 0.0
+    """Multiplier on the `terse` knob: how readily this giver writes "2nd door left"."""
 
     def typo_for(self, word: str) -> str | None:
         """This giver's misspelling of a keyword, or None when the word is no keyword."""
@@ -116,6 +124,8 @@ def make_givers(n: int, seed: int) -> tuple[Style, ...]:
                 ambiguity=float(rng.lognormal(0.0, 0.6)),
                 turns=float(rng.lognormal(0.0, 0.5)),
                 ends=float(rng.lognormal(0.0, 0.5)),
+                abbrev=float(rng.lognormal(0.5, 0.5)) if rng.random() < 0.3 else 0.0,
+                terse=float(rng.lognormal(0.5, 0.7)) if rng.random() < 0.35 else 0.0,
             )
         )
     return tuple(givers)

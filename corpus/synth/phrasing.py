@@ -31,10 +31,13 @@ from wayframe.schema.frames import Frame
 class Chooser:
     """Seeded choices for one instruction, shaped by the giver's habits and the `paraphrase` knob."""
 
-    def __init__(self, rng: np.random.Generator, style: Style, paraphrase: float) -> None:
+    def __init__(self, rng: np.random.Generator, style: Style, paraphrase: float, superlatives: float = 0.0) -> None:
         self.rng = rng
         self.style = style
         self.paraphrase = paraphrase
+        self.superlatives = superlatives
+        self.seen: Counter[str] = Counter()
+        """Phenomena recorded by the choices themselves (superlatives)."""
 
     def chance(self, p: float) -> bool:
         return bool(self.rng.random() < p)
@@ -48,6 +51,11 @@ class Chooser:
 
     def ordinal(self, k: str) -> str:
         """`second` or `2nd` (the giver's digit habit) for k in 1, 2, 3; `last` variants for Z."""
+        if k in ("1", "Z") and self.superlatives and self.chance(self.superlatives):
+            self.seen["superlative"] += 1
+            if k == "Z":
+                return self.pick("sup.Z", ("farthest", "furthest", "far", "final", "very last", "far end"))
+            return self.pick("sup.1", ("closest", "nearest", "very next", "immediate", "next"))
         if k == "Z":
             return self.pick("ord.Z", ("last", "last", "final", "very last"))
         if self.chance(self.style.digits):
@@ -76,16 +84,9 @@ E_VERBS = (
     "turn into",
     "open",
 )
-AFTER_VERBS = (
-    "enter it",
-    "go in",
-    "go inside",
-    "walk in",
-    "that's the one",
-    "that's it",
-    "go through it",
-    "that is your room",
-)
+AFTER_VERBS = ("enter it", "go in", "go inside", "walk in", "go through it", "step inside", "head in")
+"""Verbs that close a door segment which named the door without saying to go in. Goal descriptions
+("that's the one", "that is your room") are not among them: they stay outside (`GOAL_TAILS`)."""
 DOOR_NOUNS = ("door", "room", "door", "office", "doorway", "classroom")
 PLURAL = {
     "door": "doors",
@@ -100,6 +101,53 @@ PLURAL = {
 }
 HALL_NOUNS = ("hallway", "hall", "corridor", "hallway")
 JUNCTIONS = ("intersection", "hallway", "junction", "corner")
+TURN_AND_GO = (
+    "and head down the {h}",
+    "and continue down the {h}",
+    "and walk along the {h}",
+    "and follow the {h}",
+    "and go straight down the {h}",
+    "and travel down the {h}",
+)
+"""What follows a hall turn in the same clause: the hall word closes the turn's segment."""
+TURN_VERBS = ("hang a {s}", "swing {s}", "take a {s}", "make a {s}", "go {s}", "cut {s}", "hook a {s}", "turn {s}")
+"""Turn verbs that also lead through doors: "hang a right through the 2nd doorway"."""
+RELATIVE_DOORS: dict[str, tuple[str, ...]] = {
+    "2": (
+        "not the first {n} {sp}, the next one",
+        "{v} the {n} after the next one {sp}",
+        "don't take the first {n} {sp}, {v} the next one",
+        "ignore the first {n} {sp} and {v} the next one",
+        "pass the first {n} {sp}, then it's one more {n} past that, {a}",
+        "ignore the first pair of {ns} and {v} the next one {sp}",
+        "{v} the {n} {sp}, not the first one but the one after",
+    ),
+    "3": (
+        "not the first two {ns} {sp}, the next one",
+        "ignore the first two {ns} {sp} and {v} the next one",
+        "{v} the {n} after the next two {sp}",
+        "skip the first two {ns} {sp}, {v} the one after",
+        "go past two {ns} {sp}, then one more {n} past that, {a}",
+    ),
+}
+"""Relative and negated counting of doors: the count is of what the text passes, on that side."""
+RELATIVE_HALLS: dict[str, tuple[str, ...]] = {
+    "2": (
+        "not this {h}, the next one, turn {s}",
+        "not the first {s}, the next one",
+        "don't take the first {s}, take the next one",
+        "skip the first {h} {sp} and turn {s} at the next one",
+        "turn {s} at the {h} after the next one",
+        "ignore the first {s} and take the one after",
+    ),
+    "3": (
+        "not the first two {s}s, the next one",
+        "skip two {hs} {sp} and turn {s} at the next one",
+        "turn {s} at the {h} after the next two",
+        "ignore the first two {hs} {sp}, take the one after",
+    ),
+}
+"""Relative and negated counting of halls ("not this hall, the next" = the second)."""
 
 
 def side_phrase(ch: Chooser, side: str) -> str:
@@ -139,6 +187,38 @@ class Omit:
 
 
 @dataclass(frozen=True, slots=True)
+class Language:
+    """Rates of the real-language phenomena (issue 10), each a probability per opportunity; the
+    corpus knobs of the same names (`SynthesisConfig`) set them. All 0 = the older, tidier language."""
+
+    door_turns: float = 0.0
+    """A door said with a turn verb: "hang a right through the 2nd doorway" (per L/R door segment)."""
+    relative_counting: float = 0.0
+    """Relative and negated counting: "not this hall, the next", "the door after the next one"
+    (per segment that counts to 2 or 3)."""
+    corrections: float = 0.0
+    """A side or ordinal corrected in place, or a restart: "turn left, sorry, right" (per segment)."""
+    terse: float = 0.0
+    """Elliptical instructions, every segment bare: "2nd door left", "first right then third door
+    right" (per instruction, times the giver's `terse`)."""
+    side_landmarks: float = 0.0
+    """Landmark clauses with side words that are not actions: "with the windows to your right"
+    (per segment: inside its approach, or before it outside every segment)."""
+    superlatives: float = 0.0
+    """Other words for ordinals and ends: "closest", "nearest", "very next", "farthest", "far",
+    "very end" (per ordinal word)."""
+    abbreviations: float = 0.0
+    """Side words abbreviated: "L", "rt", "RHS" (per side word, times the giver's `abbrev`)."""
+    openings: float = 0.0
+    """An opening that leaves the start room: "exit the room and turn left." (per instruction)."""
+    closings: float = 0.0
+    """A closing stop or wait clause: "... and stop", "wait there" (per instruction)."""
+    turn_and_go: float = 0.0
+    """A hall turn that goes on down the hall in the same clause: "turn left and walk down the
+    hallway", one segment that ends on the hall word (per G segment)."""
+
+
+@dataclass(frozen=True, slots=True)
 class SegmentContext:
     """Where a segment stands in its instruction, and what the giver may do in it."""
 
@@ -149,6 +229,10 @@ class SegmentContext:
     period_inside: bool
     verbosity: float
     room: str | None = None
+    lang: Language = Language()
+    terse: bool = False
+    after_opening: bool = False
+    """An opening without a closing mark comes just before: the segment opens with "and" / "then"."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -168,7 +252,7 @@ def _fill(template: str, **slots: str) -> str:
     return _ARTICLE.sub("an ", template.format(**slots))
 
 
-def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Target:
+def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str], lang: Language = Language()) -> Target:
     """How the giver names an `E` frame: "take the second door on the left", "it's the 2nd right"."""
     k, side = frame.ordinal, frame.side
     v = ch.pick("everb", E_VERBS)
@@ -184,7 +268,7 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
                 "{v} the {n} straight ahead",
                 "go to the end of the hall and {v} the {n} in front of you",
                 "you will eventually see a {n} facing you, {a}",
-                "the {n} right in front of you at the end is the one",
+                "the one you want is the {n} right in front of you at the end",
                 "walk until you hit the {n} at the end, {a}",
                 "{v} the {n} facing you",
                 "go all the way to the end, the {n} is straight ahead",
@@ -221,6 +305,27 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
             _fill(t, v=v, o=o, n=noun, ns=PLURAL[noun] if k != "2" else noun, b=b), not t.startswith("it's"), _enters(t)
         )
     sp = side_phrase(ch, side)
+    if lang.door_turns and ch.chance(lang.door_turns):
+        seen["door_turn_verb"] += 1
+        tv = ch.pick("turnverb", TURN_VERBS).format(s=SIDE[side])
+        prep = ch.pick("turnprep", ("into", "through", "in through", "into", "at", "on", "in"))
+        if omit.ordinal or (k == "1" and ch.chance(0.5)):
+            t = ch.pick(
+                "e.turn1",
+                (
+                    "{tv} {p} the {n}",
+                    "{tv} {p} the open {n}",
+                    "{tv} and {v} the {n}",
+                    "{tv} and {v} the next {n}",
+                ),
+            )
+        elif k == "Z":
+            t = ch.pick(
+                "e.turnZ", ("{tv} {p} the {o} {n}", "{tv} {p} the {n} at the end", "{tv} {p} the {n} at the very end")
+            )
+        else:
+            t = ch.pick("e.turnk", ("{tv} {p} the {o} {n}", "{tv} {p} the {o} {n} you come to"))
+        return Target(_fill(t, tv=tv, p=prep, n=noun, o=ch.ordinal(k), v=v), True)
     if omit.ordinal:
         seen["ambiguous_ordinal"] += 1
         t = ch.pick(
@@ -247,6 +352,11 @@ def door_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
             ),
         )
         return Target(_fill(t, v=v, o=o, n=noun, sp=sp, sa=sa, a=after), t.startswith(("{v}", "go")), _enters(t))
+    if k in ("2", "3") and lang.relative_counting and ch.chance(lang.relative_counting):
+        seen["relative_counting"] += 1
+        t = ch.pick(f"e.rel{k}", RELATIVE_DOORS[k])
+        text = _fill(t, v=v, n=noun, ns=nouns, sp=sp, a=after)
+        return Target(text, t.startswith(("{v}", "ignore", "pass", "go", "skip")), "{v}" in t or "{a}" in t)
     options = [
         "{v} the {o} {n} {sp}",
         "{v} the {o} {sa} {n}",
@@ -291,7 +401,7 @@ def _pick_index(ch: Chooser, family: str, options: Sequence[str]) -> int:
     return list(options).index(chosen)
 
 
-def hall_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Target:
+def hall_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str], lang: Language = Language()) -> Target:
     """How the giver names a `G` frame: "turn left", "take the 2nd right", "at the end, turn left"."""
     k, side = frame.ordinal, frame.side
     hn = ch.pick("hnoun", HALL_NOUNS)
@@ -327,9 +437,20 @@ def hall_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
                 "at the first {j}, turn {s}",
                 "turn {s} down the next {h}",
                 "take the next {s}",
+                "turn {s} again",
+                "take another {s}",
+                "make another {s}",
+                "go {s} down the {h}",
+                "turn {s} in the {h}",
+                "take a {s} in the {h}",
+                "turn {s} into that {h}",
             ),
         )
-        return Target(_fill(t, s=s, h=hn, j=jn, sp=side_phrase(ch, side)), not t.startswith("at"))
+        text = _fill(t, s=s, h=hn, j=jn, sp=side_phrase(ch, side))
+        if lang.turn_and_go and ch.chance(lang.turn_and_go):
+            seen["turn_and_go"] += 1
+            text += " " + ch.pick("turngo", TURN_AND_GO).format(h=ch.pick("hnoun", HALL_NOUNS))
+        return Target(text, not t.startswith("at"))
     if omit.ordinal:  # the last hall on that side is the only one: "turn left" says it
         seen["ambiguous_ordinal"] += 1
         t = ch.pick(
@@ -355,6 +476,10 @@ def hall_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str]) -> Ta
             ),
         )
         return Target(_fill(t, s=s, h=hn, o=o), not t.startswith(("at", "when")))
+    if lang.relative_counting and ch.chance(lang.relative_counting):
+        seen["relative_counting"] += 1
+        t = ch.pick(f"g.rel{k}", RELATIVE_HALLS[k])
+        return Target(_fill(t, s=s, h=hn, hs=PLURAL[hn], sp=side_phrase(ch, side)), not t.startswith(("not", "the")))
     b_num, b_the = BEFORE[k]
     ph = hn if k == "2" else PLURAL[hn]
     options = (
@@ -485,7 +610,15 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
     clauses that describe no action ("ignoring the rooms to the left and right of you"), and the
     target phrase; with `ctx.period_inside` a sentence boundary splits it.
     """
-    target = hall_target(frame, ctx.omit, ch, seen) if frame.action == "G" else door_target(frame, ctx.omit, ch, seen)
+    if ctx.terse:
+        return terse_text(frame, ctx, ch, seen)
+    lang = ctx.lang
+    if frame.action == "G":
+        target = hall_target(frame, ctx.omit, ch, seen, lang)
+    else:
+        target = door_target(frame, ctx.omit, ch, seen, lang)
+    if lang.corrections and ch.chance(lang.corrections):
+        target = correct(target, frame, ch, seen)
     far = frame.ordinal in ("2", "3", "Z") or frame.side == "S"
     v = ctx.verbosity
     door = frame.action == "E"
@@ -509,6 +642,9 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
             if d is not None:
                 clauses.append(d)
                 seen["distractor"] += 1
+        if lang.side_landmarks and ch.chance(lang.side_landmarks):
+            clauses.append(side_landmark(ch, "inside"))
+            seen["side_landmark_inside"] += 1
     sentence_clause = None
     if ch.chance(min(0.6, (0.05 if door else 0.1) * v * (1.5 if far else 1.0))):
         sentence_clause = ch.pick("vsent", VERBOSE_SENTENCES)
@@ -517,6 +653,8 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
     head = ""
     if ctx.index > 0 and ch.chance(0.75):
         head = ch.pick("conn", CONNECTORS) + " "
+    elif ctx.index == 0 and ctx.after_opening:
+        head = ch.pick("afteropening", ("and ", "then ", "and then ", "and ")) if ch.chance(0.8) else ""
     elif ctx.index == 0 and ch.chance(0.12):
         head = ch.pick("opener", OPENERS) + " "
 
@@ -552,10 +690,86 @@ def segment_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[s
             body = f"{sentence_clause}, {target.text}"
     if frame.action == "E" and not target.enters and ch.chance(0.4):
         body = f"{body}, {ch.pick('after', AFTER_VERBS)}"
-    if ctx.room is not None and ch.chance(0.08 * v):
-        body = f"{body}, room {ctx.room}"
-        seen["room_inside"] += 1
     return head + body
+
+
+def correct(target: Target, frame: Frame, ch: Chooser, seen: Counter[str]) -> Target:
+    """The target with a correction or a restart inside: "turn left, sorry, right", "take the
+    second, no, the third door", "go down the - actually, take the first right". The retracted
+    words stay in the segment (docs/guidelines.md §3)."""
+    mark = ch.pick("corr", (", sorry, ", " - no, ", ", I mean ", ", no wait, ", ", actually, ", " sorry ", ", oops, "))
+    words = target.text.split(" ")
+    if frame.side in SIDE and SIDE[frame.side] in words and ch.chance(0.6):
+        i = words.index(SIDE[frame.side])
+        words[i] = SIDE[OTHER[frame.side]] + mark + words[i]
+        seen["correction"] += 1
+        return Target(" ".join(words), target.verb, target.enters)
+    ordinals = {"first": "second", "second": "third", "third": "second", "2nd": "3rd", "3rd": "2nd", "1st": "2nd"}
+    for i, w in enumerate(words):
+        if w in ordinals and frame.ordinal in ("1", "2", "3"):
+            words[i] = ordinals[w] + mark + w
+            seen["correction"] += 1
+            return Target(" ".join(words), target.verb, target.enters)
+    seen["restart"] += 1
+    start = ch.pick(
+        "restart", ("go down the - ", "walk to the, uh, ", "take the - sorry, ", "turn - ok, ", "go to the, um, ")
+    )
+    return Target(start + target.text, True, target.enters)
+
+
+SIDE_LANDMARKS = (
+    "with the windows to your {x}",
+    "keeping the wall on your {x}",
+    "with the elevators on your {x}",
+    "with the stairs to your {x}",
+    "passing the water fountain on your {x}",
+    "with the vending machines on the {x}",
+    "keeping the windows on your {x} side",
+    "with a glass wall to your immediate {x}",
+)
+"""Landmark clauses that hold side words but are not actions (the side is either)."""
+
+
+def side_landmark(ch: Chooser, where: str) -> str:
+    """ "with the windows to your right": inside an approach (`inside`) or before a segment (`outside`)."""
+    x = SIDE[str(ch.rng.choice(["L", "R"]))]
+    return ch.pick(f"sideland.{where}", SIDE_LANDMARKS).format(x=x)
+
+
+TERSE_DOOR = ("{o} {n} {s}", "{o} {s} {n}", "{s} {o} {n}", "{o} {n} on {s}", "{o} {n} on the {s}", "{o} {s}")
+TERSE_DOOR_ONLY = ("{n} on {s}", "{s} {n}", "{s} into {n}", "{s} through {n}")
+TERSE_DOOR_S = ("door at end", "{n} straight ahead", "straight to end {n}", "end {n}", "{n} at the end")
+TERSE_HALL = {
+    "1": ("{s}", "first {s}", "{s} at first {h}", "1st {s}", "next {s}"),
+    "2": ("{o} {s}", "{o} {h} {s}", "{s} at {o} {h}"),
+    "3": ("{o} {s}", "{o} {h} {s}", "{s} at {o} {h}"),
+    "Z": ("{s} at end", "{s} at the end", "end of hall {s}", "last {s}", "to end then {s}"),
+}
+TERSE_CONNECTORS = ("then", "then", "", "and", "then")
+
+
+def terse_text(frame: Frame, ctx: SegmentContext, ch: Chooser, seen: Counter[str]) -> str:
+    """An elliptical segment: "2nd door left", "first right", "L at end" (no verb, no approach)."""
+    seen["terse"] += 1
+    k, o = frame.ordinal, ch.ordinal(frame.ordinal)
+    noun = ch.pick("tdnoun", ("door", "door", "room", "doorway", "dr"))
+    if frame.action == "E" and frame.side == "S":
+        t = ch.pick("t.S", TERSE_DOOR_S)
+    elif frame.action == "E":
+        t = ch.pick("t.D1" if ctx.omit.ordinal else "t.D", TERSE_DOOR_ONLY if ctx.omit.ordinal else TERSE_DOOR)
+        if t == "{o} {s}":  # "2nd left" for a door: the map must rule out the hall
+            t = "{o} {n} {s}"
+    else:
+        t = ch.pick(f"t.H{k}", TERSE_HALL[k])
+    body = _fill(t, o=o, n=noun, s=SIDE.get(frame.side, ""), h=ch.pick("thall", ("hall", "hallway", "corridor")))
+    if ctx.period_inside:
+        seen["period_inside"] += 1
+        body = f"{ch.pick('tapproach', ('straight', 'down the hall', 'go straight', 'all the way down'))}. {body}"
+    if ctx.index > 0:
+        conn = ch.pick("tconn", TERSE_CONNECTORS)
+        if conn:
+            body = f"{conn} {body}"
+    return body
 
 
 # ---- text outside segments -----------------------------------------------------------------------
@@ -603,6 +817,124 @@ SIGN_OFFS = (
 )
 
 
+EXIT_VERBS = ("exit", "leave", "walk out of", "step out of", "go out of", "come out of", "exit", "leave")
+START_ROOMS = (
+    "the room",
+    "the office",
+    "this room",
+    "the bedroom",
+    "the bathroom",
+    "the classroom",
+    "the lab",
+    "the kitchen",
+    "the closet",
+    "the library",
+)
+EXIT_TAILS = (
+    "",
+    "",
+    " and turn left",
+    " and turn right",
+    ", turn left",
+    ", turn right",
+    " through the door",
+    " and turn around",
+    " into the hall",
+)
+OPENINGS_OTHER = (
+    "once out, turn left.",
+    "once out, turn right.",
+    "turn around.",
+    "step out into the hall.",
+    "go out the door and turn left.",
+    "walk out the door.",
+    "turn around and exit the room.",
+)
+"""Openings that leave the start room (outside every segment, docs/guidelines.md §2): the start
+pose is where the walker stands once in the hall, so a bare turn after leaving is outside too."""
+CLOSINGS_JOINED = (
+    "and stop",
+    "and stop there",
+    "and wait there",
+    "then stop",
+    "and wait inside",
+    "and stop in the doorway",
+)
+CLOSINGS = (
+    "stop there.",
+    "wait there.",
+    "wait inside.",
+    "stop once you are inside.",
+    "stop in the doorway.",
+    "wait by the door.",
+    "stop.",
+    "stand in the doorway and wait.",
+)
+"""Closing stop or wait clauses, after the last specifying word (outside every segment)."""
+GOAL_TAILS = ("that's the one", "that's it", "that is your room", "that's your room", "that'll be your destination")
+"""Goal descriptions said right after the last segment (outside it, like the room number)."""
+
+
+def opening(ch: Chooser) -> str:
+    """ "Exit the bedroom and turn left.": leaving the start room, with at most a bare turn."""
+    if ch.chance(0.2):
+        return ch.pick("opening.other", OPENINGS_OTHER)
+    text = f"{ch.pick('exitverb', EXIT_VERBS)} {ch.pick('startroom', START_ROOMS)}{ch.pick('exittail', EXIT_TAILS)}"
+    return text + ch.pick("exitmark", (".", ".", ",", ""))
+
+
+STOP_VERBS = ("stop", "wait", "stand", "stop", "wait")
+STOP_PLACES = (
+    "in front of the {x}",
+    "next to the {x}",
+    "by the {x}",
+    "at the {x}",
+    "near the {x}",
+    "just inside the {x}",
+    "once you reach the {x}",
+)
+STOP_THINGS = (
+    "door",
+    "desk",
+    "water fountain",
+    "bulletin board",
+    "windows",
+    "chairs",
+    "entrance",
+    "doorway",
+    "table",
+    "sink",
+    "plant",
+)
+
+
+def closing(ch: Chooser) -> str:
+    """A closing stop or wait sentence: "Stop in front of the desk.", "wait there."."""
+    if ch.chance(0.5):
+        return ch.pick("closing", CLOSINGS)
+    place = ch.pick("stopplace", STOP_PLACES).format(x=ch.pick("stopthing", STOP_THINGS))
+    return f"{ch.pick('stopverb', STOP_VERBS)} {place}."
+
+
+TRAILING_LANDMARKS = (
+    "past the kitchen area",
+    "toward the windows",
+    "towards the green chairs",
+    "past the water fountain",
+    "near the elevators",
+    "by the bulletin board",
+    "past the {x} side of the lounge",
+    "with the windows on your {x}",
+    "with the stairs to your {x}",
+)
+"""Landmarks said after the last specifying word of a segment: outside it (docs/guidelines.md §1)."""
+
+
+def trailing_landmark(ch: Chooser) -> str:
+    x = SIDE[str(ch.rng.choice(["L", "R"]))]
+    return ch.pick("trailing", TRAILING_LANDMARKS).format(x=x)
+
+
 def non_action(where: str, ch: Chooser, room: str) -> str:
     """Text that describes no action: `where` is "start", "middle" or "end" of the instruction."""
     pool = {"start": GREETINGS, "middle": INTERJECTIONS, "end": SIGN_OFFS}[where]
@@ -615,8 +947,32 @@ _WORD = re.compile(r"[A-Za-z]+(?:'[a-z]+)?")
 _TEXTING = {"you": "u", "your": "ur", "you're": "ur", "you'll": "u'll"}
 
 
-def finish(text: str, style: Style, ch: Chooser, noise: float, seen: Counter[str]) -> str:
-    """Apply the giver's hand to one piece: misspelt keywords, `u`/`ur`, dropped commas."""
+_SIDE_WORD = re.compile(
+    r"\b(left|right)((?:-| )hand)?( side)?\b(?! (?:in front|after|there|away|next|before|behind|here|now|at the end))"
+)
+ABBREVIATIONS = {"left": ("L", "lt", "l", "lft", "L"), "right": ("R", "rt", "r", "rgt", "R")}
+"""Short forms of side words; "left side" / "left-hand side" may also become "LHS"."""
+
+
+def abbreviate(text: str, rate: float, ch: Chooser, seen: Counter[str]) -> str:
+    """Side words written short at `rate`: "L", "rt", "RHS" ("right" as in "right after" is kept)."""
+
+    def short(m: re.Match[str]) -> str:
+        if not ch.chance(rate):
+            return m.group()
+        seen["abbreviation"] += 1
+        word = m.group(1)
+        if m.group(3) and ch.chance(0.6):
+            return "LHS" if word == "left" else "RHS"
+        return ch.pick(f"abbr.{word}", ABBREVIATIONS[word]) + (m.group(3) or "")
+
+    return _SIDE_WORD.sub(short, text)
+
+
+def finish(text: str, style: Style, ch: Chooser, noise: float, seen: Counter[str], abbreviations: float = 0.0) -> str:
+    """Apply the giver's hand to one piece: short side words, misspelt keywords, `u`/`ur`, dropped commas."""
+    if abbreviations and style.abbrev:
+        text = abbreviate(text, min(1.0, abbreviations * style.abbrev), ch, seen)
     rate = min(1.0, style.typo_rate * noise)
 
     def word(m: re.Match[str]) -> str:

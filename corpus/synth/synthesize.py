@@ -61,8 +61,10 @@ NATURALNESS: dict[str, float] = {
     "EDRZ": 0.5,
     "EDSZ": 1.0,
 }
-"""How readily a giver uses each frame when several routes reach the goal (the paper's 15 only:
-GHL3, GHR3 and GHSZ are never gold, as in the paper's corpus)."""
+"""How readily a giver uses each frame when several routes reach the goal (the paper's 15)."""
+SIDE_HALLS: dict[str, float] = {"GHL3": 0.15, "GHR3": 0.15}
+"""Naturalness of third side halls, times the `side_halls` knob: rare in the paper's Table 1, common
+in buildings. GHSZ stays out (the default floor plans never need it)."""
 EXTRA_FRAME = 0.2
 """Weight factor per frame beyond the shortest plan: givers rarely take detours."""
 
@@ -89,6 +91,28 @@ class SynthesisConfig:
     """Scale of text outside segments: greetings, interjections, room descriptions, sign-offs."""
     paraphrase: float = 0.8
     """Probability that a phrasing is drawn from all paraphrases rather than the canonical one."""
+    door_turns: float = 0.15
+    """Probability that a door on a side is said with a turn verb ("hang a right through the 2nd doorway")."""
+    relative_counting: float = 0.2
+    """Probability that a count to 2 or 3 is said relatively or negated ("not this hall, the next")."""
+    corrections: float = 0.03
+    """Probability per segment of a correction or restart inside it ("turn left, sorry, right")."""
+    terse: float = 0.12
+    """Probability per instruction, times the giver's `terse`, of elliptical text ("2nd door left")."""
+    side_landmarks: float = 0.08
+    """Probability per segment of a landmark clause with a side word that is no action ("with the windows to your right")."""
+    superlatives: float = 0.15
+    """Probability that a first/last ordinal is said as "closest", "nearest", "farthest", "far"..."""
+    abbreviations: float = 0.3
+    """Probability per side word, times the giver's `abbrev` (0 for most givers), of "L", "rt", "RHS"."""
+    openings: float = 0.25
+    """Probability per instruction of an opening that leaves the start room ("exit the room and turn left.")."""
+    closings: float = 0.3
+    """Probability per instruction of a closing stop or wait clause ("... and stop", "wait there")."""
+    turn_and_go: float = 0.25
+    """Probability that a hall turn goes on in its clause ("turn left and walk down the hallway", one segment)."""
+    side_halls: float = 1.0
+    """Multiplier on the naturalness of third side halls (GHL3, GHR3) as gold frames (0 = never)."""
 
     def __post_init__(self) -> None:
         ints = {"instructions": 1, "start_poses": 1, "routes_per_start": 1, "givers": 1, "max_frames": 1}
@@ -98,14 +122,33 @@ class SynthesisConfig:
                 raise WayframeError(f"synthesis config: {name} must be an integer >= {low}, not {v!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise WayframeError(f"synthesis config: seed must be an integer >= 0, not {self.seed!r}")
-        for name in ("ambiguity", "period_inside_rate", "paraphrase"):
+        for name in ("ambiguity", "period_inside_rate", "paraphrase", *LANGUAGE_KNOBS):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise WayframeError(f"synthesis config: {name} must be between 0 and 1, not {v!r}")
-        for name in ("noise", "verbosity", "non_action_rate"):
+        for name in ("noise", "verbosity", "non_action_rate", "side_halls"):
             v = getattr(self, name)
             if not 0.0 <= v <= 10.0:
                 raise WayframeError(f"synthesis config: {name} must be between 0 and 10, not {v!r}")
+
+    def language(self) -> phrasing.Language:
+        """The real-language rates handed to `phrasing`."""
+        return phrasing.Language(**{k: getattr(self, k) for k in LANGUAGE_KNOBS})
+
+
+LANGUAGE_KNOBS = (
+    "door_turns",
+    "relative_counting",
+    "corrections",
+    "terse",
+    "side_landmarks",
+    "superlatives",
+    "abbreviations",
+    "openings",
+    "closings",
+    "turn_and_go",
+)
+"""The knobs of the real-language phenomena (probabilities; `phrasing.Language` holds them)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -162,24 +205,34 @@ def start_poses(graph: nx.Graph, n: int) -> list[tuple[str, list[Pose]]]:
     return out
 
 
-def natural_plans(sim: Simulator, start: Pose, goal: str, max_frames: int) -> tuple[tuple[Frame, ...], ...]:
-    """The planned sequences a giver might describe: only the paper's 15 frames, at most one frame
-    longer than the shortest plan."""
-    plans = [p for p in sim.plan(start, goal, max_frames) if all(str(f) in NATURALNESS for f in p)]
+def naturalness(side_halls: float = 1.0) -> dict[str, float]:
+    """How readily a giver uses each frame: the paper's 15, and GHL3/GHR3 when `side_halls` > 0."""
+    extra = {f: w * side_halls for f, w in SIDE_HALLS.items()} if side_halls > 0 else {}
+    return {**NATURALNESS, **extra}
+
+
+def natural_plans(
+    sim: Simulator, start: Pose, goal: str, max_frames: int, side_halls: float = 1.0
+) -> tuple[tuple[Frame, ...], ...]:
+    """The planned sequences a giver might describe: the paper's 15 frames (and GHL3/GHR3 when
+    `side_halls` > 0), at most one frame longer than the shortest plan."""
+    known = naturalness(side_halls)
+    plans = [p for p in sim.plan(start, goal, max_frames) if all(str(f) in known for f in p)]
     if not plans:
         return ()
     shortest = min(len(p) for p in plans)
     return tuple(p for p in plans if len(p) <= shortest + 1)
 
 
-def plan_weights(plans: Sequence[tuple[Frame, ...]], style: Style | None = None) -> np.ndarray:
+def plan_weights(plans: Sequence[tuple[Frame, ...]], style: Style | None = None, side_halls: float = 1.0) -> np.ndarray:
     """Probability of each plan being the one described: naturalness, detours, giver preferences."""
+    known = naturalness(side_halls)
     shortest = min(len(p) for p in plans)
     w = np.empty(len(plans))
     for i, plan in enumerate(plans):
         v = EXTRA_FRAME ** (len(plan) - shortest)
         for f in plan:
-            v *= NATURALNESS[str(f)]
+            v *= known[str(f)]
             if style is not None:
                 if f.action == "G":
                     v *= style.turns
@@ -191,34 +244,42 @@ def plan_weights(plans: Sequence[tuple[Frame, ...]], style: Style | None = None)
     return w / w.sum()
 
 
-_NF = len(PAPER_FRAMES)
+GOLD_FRAMES: tuple[Frame, ...] = (*PAPER_FRAMES, Frame.parse("GHL3"), Frame.parse("GHR3"))
+"""Frames that can be gold: the paper's 15 and the third side halls (`SIDE_HALL_TARGET` each in the fit)."""
+SIDE_HALL_TARGET = 10
+"""Target count of GHL3 and of GHR3 per 1647 frames in the route fit (times `side_halls`): as rare as
+Table 1's GHR2 and EDR3."""
+_NF = len(GOLD_FRAMES)
 LENGTH_SHARES = np.array([0.30, 0.45, 0.25])
 """Target share of instructions with 1, 2 and 3 actions (mean 1.95; the paper gives only the mean)."""
 
 
-def _expected(plans: Sequence[tuple[Frame, ...]]) -> np.ndarray:
+def _expected(plans: Sequence[tuple[Frame, ...]], side_halls: float = 1.0) -> np.ndarray:
     """Expected count of each of the 15 paper frames in one instruction of a route (average giver),
     followed by the probabilities that the instruction has 1, 2 or 3 actions."""
     out = np.zeros(_NF + 3)
-    for p, plan in zip(plan_weights(plans), plans):
+    for p, plan in zip(plan_weights(plans, side_halls=side_halls), plans):
         for f in plan:
             out[_PAPER_INDEX[f]] += p
         out[_NF + min(len(plan), 3) - 1] += p
     return out
 
 
-_PAPER_INDEX = {f: i for i, f in enumerate(PAPER_FRAMES)}
-_TARGET = np.array([PAPER_COUNTS[str(f)] for f in PAPER_FRAMES], dtype=float)
-_TARGET_SHARE = _TARGET / _TARGET.sum()
+_PAPER_INDEX = {f: i for i, f in enumerate(GOLD_FRAMES)}
 
 
-def _objective(total: np.ndarray, n_routes: int) -> float:
+def _target_share(side_halls: float) -> np.ndarray:
+    target = np.array([PAPER_COUNTS.get(str(f), SIDE_HALL_TARGET * side_halls) for f in GOLD_FRAMES], dtype=float)
+    return target / target.sum()
+
+
+def _objective(total: np.ndarray, n_routes: int, target_share: np.ndarray) -> float:
     """Distance of summed `_expected` vectors from Table 1's shape, 1.96 actions per instruction and
     a unimodal number of actions per instruction."""
     counts = total[:_NF]
     frames = counts.sum()
     share = counts / frames
-    shape = float(np.sum((share - _TARGET_SHARE) ** 2 / (_TARGET_SHARE + 0.01)))
+    shape = float(np.sum((share - target_share) ** 2 / (target_share + 0.01)))
     per = frames / n_routes
     lengths = float(np.sum((total[_NF:] / n_routes - LENGTH_SHARES) ** 2))
     return shape + 0.5 * (per - PAPER_ACTIONS_PER_INSTRUCTION) ** 2 + 0.3 * lengths
@@ -228,6 +289,7 @@ def choose_routes(sim: Simulator, config: SynthesisConfig) -> tuple[Route, ...]:
     """Start poses and goal rooms whose expected frame distribution is closest to Table 1's shape."""
     graph = sim.graph
     rng = np.random.default_rng([config.seed, 0x7011])
+    target = _target_share(config.side_halls)
     rooms = sorted(n for n, d in graph.nodes(data=True) if d.get("kind") == "room")
     # candidates[s][h] = list of (goal, plans, expected vector)
     candidates: list[list[list[tuple[str, tuple[tuple[Frame, ...], ...], np.ndarray]]]] = []
@@ -240,9 +302,9 @@ def choose_routes(sim: Simulator, config: SynthesisConfig) -> tuple[Route, ...]:
             for goal in rooms:
                 if goal not in reachable:
                     continue
-                plans = natural_plans(sim, pose, goal, config.max_frames)
+                plans = natural_plans(sim, pose, goal, config.max_frames, config.side_halls)
                 if plans:
-                    cands.append((goal, plans, _expected(plans)))
+                    cands.append((goal, plans, _expected(plans, config.side_halls)))
             if len(cands) >= config.routes_per_start:
                 per_pose.append(cands)
             else:
@@ -263,7 +325,7 @@ def choose_routes(sim: Simulator, config: SynthesisConfig) -> tuple[Route, ...]:
 
     total = sum((vec(s, j) for s in range(len(picks)) for j in picks[s]), np.zeros(_NF + 3))
     n_routes = len(picks) * k
-    best = _objective(total, n_routes)
+    best = _objective(total, n_routes, target)
     for _ in range(12):  # hill-climb passes; converges in a few
         improved = False
         for s in rng.permutation(len(picks)):
@@ -275,17 +337,21 @@ def choose_routes(sim: Simulator, config: SynthesisConfig) -> tuple[Route, ...]:
                 chosen: list[int] = []
                 acc = rest.copy()
                 for _slot in range(k):
-                    scores = [(_objective(acc + c[2], n_routes), j) for j, c in enumerate(cands) if j not in chosen]
+                    scores = [
+                        (_objective(acc + c[2], n_routes, target), j) for j, c in enumerate(cands) if j not in chosen
+                    ]
                     _, j = min(scores)
                     chosen.append(j)
                     acc = acc + cands[j][2]
-                value = _objective(acc, n_routes)
+                value = _objective(acc, n_routes, target)
                 if value < best - 1e-12:
                     heading[s], picks[s], total, best, improved = h, chosen, acc, value, True
             for slot in range(k):
                 cands = candidates[s][heading[s]]
                 base = total - vec(s, picks[s][slot])
-                scores = [(_objective(base + c[2], n_routes), j) for j, c in enumerate(cands) if j not in picks[s]]
+                scores = [
+                    (_objective(base + c[2], n_routes, target), j) for j, c in enumerate(cands) if j not in picks[s]
+                ]
                 if not scores:
                     continue
                 value, j = min(scores)
@@ -354,24 +420,39 @@ def _instruction(
 ) -> tuple[str, tuple[Segment, ...], tuple[Token, ...]]:
     """One instruction of `route` by `style`: its text, gold segments and tokens (rng from the index)."""
     rng = np.random.default_rng([config.seed, 0x1D5, index])
-    ch = phrasing.Chooser(rng, style, config.paraphrase)
+    lang = config.language()
+    ch = phrasing.Chooser(rng, style, config.paraphrase, lang.superlatives)
     plans = route.plans
-    plan = plans[int(rng.choice(len(plans), p=plan_weights(plans, style)))]
+    plan = plans[int(rng.choice(len(plans), p=plan_weights(plans, style, config.side_halls)))]
     room = str(sim.graph.nodes[route.goal].get("label") or route.goal)
     pieces: list[phrasing.Piece] = []
     seps: list[str] = []
     local: Counter[str] = Counter()
-    chat = config.non_action_rate * style.chatty
+    terse = bool(style.terse) and ch.chance(min(1.0, lang.terse * style.terse))
+    chat = 0.0 if terse else config.non_action_rate * style.chatty
 
-    def add(text: str, segment: int | None) -> None:
+    def add(text: str, segment: int | None, sep: str | None = None) -> None:
         if pieces:
             after_mark = pieces[-1].text.endswith((":", ",", ".", "!", "?")) or pieces[-1].text in ("ok so", "so")
-            seps.append(" " if after_mark else phrasing.separator(ch, style, local))
-        pieces.append(phrasing.Piece(phrasing.finish(text, style, ch, config.noise, local), segment))
+            if sep is None:
+                sep = " " if after_mark else phrasing.separator(ch, style, local)
+                if terse and sep not in (" ", ", "):
+                    sep = " "
+            seps.append(sep)
+        piece = phrasing.finish(text, style, ch, config.noise, local, lang.abbreviations)
+        pieces.append(phrasing.Piece(piece, segment))
 
+    if terse:
+        local["terse_instruction"] += 1
     if ch.chance(min(0.9, 0.5 * chat)):
         local["non_action"] += 1
         add(phrasing.non_action("start", ch, room), None)
+    bare_opening = False
+    if ch.chance(lang.openings):
+        local["opening"] += 1
+        text = phrasing.opening(ch)
+        add(text, None)
+        bare_opening = not text.endswith((".", ","))
     pose = route.start
     for i, frame in enumerate(plan):
         rest = plan[i + 1 :]
@@ -389,17 +470,37 @@ def _instruction(
             period_inside=ch.chance(config.period_inside_rate),
             verbosity=config.verbosity * style.verbosity,
             room=room if not rest else None,
+            lang=lang,
+            terse=terse,
+            after_opening=bare_opening and i == 0,
         )
         if i > 0 and ch.chance(min(0.5, 0.12 * chat)):
             local["non_action"] += 1
             add(phrasing.non_action("middle", ch, room), None)
-        add(phrasing.segment_text(frame, ctx, ch, local), i)
+        if not terse and lang.side_landmarks and ch.chance(lang.side_landmarks / 2):
+            local["side_landmark_outside"] += 1
+            add(phrasing.side_landmark(ch, "outside") + ",", None)
+        add(phrasing.segment_text(frame, ctx, ch, local), i, " " if ctx.after_opening else None)
+        if not terse and lang.side_landmarks and ch.chance(lang.side_landmarks / 2):
+            local["landmark_after"] += 1
+            add(phrasing.trailing_landmark(ch), None, ch.pick("trailsep", (" ", ", ")))
         step = sim.step(pose, frame)
         assert step is not None, f"planned frame {frame} infeasible from {pose}"
         pose = step.pose
+    if not terse and ch.chance(0.08 * config.verbosity * style.verbosity):
+        local["goal_after"] += 1  # the goal's number or description, outside the last segment
+        tail = f"room {room}" if ch.chance(0.6) else ch.pick("goaltail", phrasing.GOAL_TAILS)
+        add(tail, None, ", ")
+    if ch.chance(lang.closings):
+        local["closing"] += 1
+        if ch.chance(0.5) and pieces[-1].segment is not None:
+            add(ch.pick("closing.joined", phrasing.CLOSINGS_JOINED), None, " ")
+        else:
+            add(phrasing.closing(ch), None)
     if ch.chance(min(0.9, 0.7 * chat)):
         local["non_action"] += 1
         add(phrasing.non_action("end", ch, room), None)
+    local.update(ch.seen)
     end = "." if ch.chance(style.punctuation) else ""
     if pieces[-1].text.endswith((".", "!", "?")):
         end = ""
@@ -482,7 +583,9 @@ def phenomenon_rates(synthesis: Synthesis) -> dict[str, float]:
     return {k: v / (n_i if k in PER_INSTRUCTION else synthesis.segments) for k, v in synthesis.phenomena.items()}
 
 
-PER_INSTRUCTION = frozenset({"non_action", "missing_final_period", "run_on"})
+PER_INSTRUCTION = frozenset(
+    {"non_action", "missing_final_period", "run_on", "terse_instruction", "opening", "closing", "goal_after"}
+)
 """Phenomena counted per instruction (the others are counted per segment)."""
 
 

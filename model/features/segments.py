@@ -9,6 +9,7 @@ the length, or on counts inside the segment:
 | `len:` | `len:7-8` | r - q (bucketed) | segment length prior (Table 1: 7 to 18 tokens) |
 | `period-inside` | `period-inside` | a sentence end among tokens q..r-2 | the paper's 389 segments spanning a sentence boundary |
 | `has:` | `has:ord:2` | the class occurs in q..r-1 | which keyword classes the segment contains |
+| `lacks:` | `lacks:dir` | no direction word (side, straight, ahead) occurs in q..r-1 | a stretch with no side ("and head down the hall" after a turn) is rarely an action of its own |
 | `first:`, `last:` | `first:lw=take`, `last:kw=ent:door` | token q, token r-1 | how actions are opened and closed |
 | `before:`, `after:` | `before:lw=then`, `after:<end>` | token q-1, token r | the words just outside: joiners, punctuation |
 
@@ -28,7 +29,7 @@ import numpy as np
 from wayframe.model.features.tokens import KEYWORDS, SENTENCE_END, Vocabulary
 from wayframe.model.jit import njit
 
-SEGMENT_FEATURE_VERSION = 2
+SEGMENT_FEATURE_VERSION = 3
 """Bump when the families below change: model files record it and refuse a mismatch."""
 
 LENGTH_BUCKETS: tuple[tuple[int, int], ...] = (
@@ -47,17 +48,30 @@ LENGTH_BUCKETS: tuple[tuple[int, int], ...] = (
 KEYWORD_CLASSES: tuple[str, ...] = tuple(
     sorted({f"{cls}:{value}" for cls, words in KEYWORDS.items() for value in words.values()})
 )
+LACK_GROUPS: tuple[str, ...] = ("dir",)
+"""Keyword class groups whose absence from a segment is a feature (`lacks:`). Only `dir`: on the
+hand-made test data, absences of entities, ordinals or verbs made the averaged perceptron absorb
+leading O text ("please go straight ,") into segments."""
 FIXED: tuple[str, ...] = (
     ("seg-bias", "period-inside")
     + tuple(f"len:{a}" if a == b else f"len:{a}+" if b >= 10**9 else f"len:{a}-{b}" for a, b in LENGTH_BUCKETS)
     + tuple(f"has:{c}" for c in KEYWORD_CLASSES)
     + ("before:<start>", "after:<end>")
+    + tuple(f"lacks:{g}" for g in LACK_GROUPS)
 )
+
 PERIOD_ROW = 1
 LEN_ROW = 2
 HAS_ROW = LEN_ROW + len(LENGTH_BUCKETS)
 BEFORE_START_ROW = HAS_ROW + len(KEYWORD_CLASSES)
 AFTER_END_ROW = BEFORE_START_ROW + 1
+LACK_ROW = AFTER_END_ROW + 1
+N_FIXED = LACK_ROW + len(LACK_GROUPS)
+_GROUP_OF = np.array(
+    [LACK_GROUPS.index(c.split(":")[0]) if c.split(":")[0] in LACK_GROUPS else -1 for c in KEYWORD_CLASSES],
+    dtype=np.int64,
+)
+"""Keyword class index -> its `LACK_GROUPS` index, or -1."""
 ROLES: tuple[str, ...] = ("first", "last", "before", "after")
 
 
@@ -180,7 +194,9 @@ def segment_scores_kernel(
     """(n, dmax, columns) segment scores; -inf past the end. See `segment_scores`."""
     n = bptr.shape[0] - 1
     ncol = weights.shape[1]
-    nfix = AFTER_END_ROW + 1
+    nfix = N_FIXED
+    ngroups = N_FIXED - LACK_ROW
+    found = np.zeros(ngroups, np.int64)
     first = np.zeros((n, ncol))
     last = np.zeros((n, ncol))
     before = np.zeros((n, ncol))  # [q]: token q-1
@@ -219,11 +235,18 @@ def segment_scores_kernel(
                 if inside:
                     v += weights[PERIOD_ROW, col]
                 out[q, d - 1, col] = v
+            found[:] = 0
             for i in range(npresent):
                 c = present[i]
                 if has_prefix[c, r] - has_prefix[c, q] > 0:
+                    if _GROUP_OF[c] >= 0:
+                        found[_GROUP_OF[c]] = 1
                     for col in range(ncol):
                         out[q, d - 1, col] += weights[HAS_ROW + c, col]
+            for g in range(ngroups):
+                if found[g] == 0:
+                    for col in range(ncol):
+                        out[q, d - 1, col] += weights[LACK_ROW + g, col]
     return out
 
 
@@ -256,7 +279,9 @@ def write_segment_rows(
     """Write the segment weight rows active for segment [q, r) into `out[pos:]`; returns the new
     end. At most `max_segment_rows` entries."""
     n = bptr.shape[0] - 1
-    nfix = AFTER_END_ROW + 1
+    nfix = N_FIXED
+    ngroups = N_FIXED - LACK_ROW
+    found = np.zeros(ngroups, np.int64)
     out[pos] = 0
     out[pos + 1] = LEN_ROW + _BUCKET[min(r - q, _BUCKET.shape[0]) - 1]
     pos += 2
@@ -284,6 +309,12 @@ def write_segment_rows(
         if has_prefix[c, r] - has_prefix[c, q] > 0:
             out[pos] = HAS_ROW + c
             pos += 1
+            if _GROUP_OF[c] >= 0:
+                found[_GROUP_OF[c]] = 1
+    for g in range(ngroups):
+        if found[g] == 0:
+            out[pos] = LACK_ROW + g
+            pos += 1
     if period_prefix[r - 1] - period_prefix[q] > 0:
         out[pos] = PERIOD_ROW
         pos += 1
@@ -296,7 +327,7 @@ def max_segment_rows(bptr: np.ndarray, n_classes: int) -> int:
     widest = 1
     for t in range(bptr.shape[0] - 1):
         widest = max(widest, bptr[t + 1] - bptr[t])
-    return 4 + 4 * widest + n_classes
+    return 4 + 4 * widest + n_classes + (N_FIXED - LACK_ROW)
 
 
 def segment_feature_ids(inputs: SegmentInputs, q: int, r: int) -> np.ndarray:

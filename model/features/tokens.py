@@ -10,12 +10,17 @@ Each token gets a list of feature strings, grouped in families (prefix before `=
 | `pre`, `suf` | `pre2=le`, `suf3=eft` | affixes 1..3 of the lower-cased word: `second`/`2nd`, `hallway`/`hall` |
 | `lw[-2..+2]` | `lw[-1]=the` | neighbouring words (window of 2), `<s>`/`</s>` past the ends |
 | `bi` | `bi[-1]=the|left` | the bigram with the previous word |
-| `kw` | `kw=dir:left`, `kw[+1]=ord:2` | keyword classes: direction, ordinal, entity (door/hall), end, action verb, clause joiner |
-| `kwin` | `kwin=ent:door` | keyword classes of the other tokens within 3 either side (a bag of classes) |
+| `kw` | `kw=ord:2` (for `second`, `2nd`, `two`, `2`, `secnod`), `kw=dir:right` (for `rt`, `RHS`, `rihgt`), `kw[+1]=ord:2` | keyword classes of the cue word the token stands for (`cue_word`: spellings, typos, numerals, abbreviations): direction, ordinal, entity (door/hall), end, action verb, clause joiner, negation, relative counting, correction, stop, exit |
+| `kwin` | `kwin=neg:not` | keyword classes of the other tokens within 3 either side (a bag of classes): "not the first", "after the next" |
 | `sent` | `BOS`, `EOS`, `after_period`, `before_period` | instruction and sentence boundaries |
 
-Keyword classes are the same lists the heuristic uses (`KEYWORDS`). The vocabulary is a plain
-dict fixed at training time; unknown features are dropped when encoding.
+Keyword classes are the same lists the heuristic uses (`KEYWORDS`), looked up for the token's cue
+word: its lower-cased form, or else the one cue word (ordinal, side, door or hall word of length >= 4)
+it is one edit away from (Damerau-Levenshtein distance 1: a letter dropped, added, changed or two
+swapped; "secnod", "rihgt", "hallwya"), found through a precomputed deletion index. Common words one
+edit from a cue word ("past", "wall", "head", "light") are never read as typos (`NOT_TYPOS`). All of
+it is computed once per distinct token string (cached), so encoding stays a dict look-up per token.
+The vocabulary is a plain dict fixed at training time; unknown features are dropped when encoding.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from itertools import chain, repeat
 
 import numpy as np
 
-FEATURE_VERSION = 1
+FEATURE_VERSION = 2
 """Bump when `token_features` changes: model files record it and refuse a mismatch."""
 
 KEYWORDS: dict[str, dict[str, str]] = {
@@ -43,6 +48,16 @@ KEYWORDS: dict[str, dict[str, str]] = {
         "ahead": "straight",
         "forward": "straight",
         "front": "straight",
+        "l": "left",
+        "lt": "left",
+        "lft": "left",
+        "lhs": "left",
+        "r": "right",
+        "rt": "right",
+        "rgt": "right",
+        "rht": "right",
+        "rhs": "right",
+        "rite": "right",
     },
     "ord": {
         "first": "1",
@@ -55,9 +70,18 @@ KEYWORDS: dict[str, dict[str, str]] = {
         "third": "3",
         "3rd": "3",
         "three": "3",
+        "1": "1",
+        "2": "2",
+        "3": "3",
+        "nxt": "1",
+        "closest": "1",
+        "nearest": "1",
+        "immediate": "1",
         "last": "Z",
         "final": "Z",
         "end": "Z",
+        "farthest": "Z",
+        "furthest": "Z",
     },
     "ent": {
         "door": "door",
@@ -68,6 +92,11 @@ KEYWORDS: dict[str, dict[str, str]] = {
         "office": "door",
         "entrance": "door",
         "lab": "door",
+        "dr": "door",
+        "dor": "door",
+        "doorways": "door",
+        "classroom": "door",
+        "rom": "door",
         "hall": "hall",
         "halls": "hall",
         "hallway": "hall",
@@ -77,8 +106,9 @@ KEYWORDS: dict[str, dict[str, str]] = {
         "intersection": "hall",
         "junction": "hall",
         "corner": "hall",
+        "hal": "hall",
     },
-    "end": {"end": "end", "dead": "end", "until": "end", "all": "end", "way": "end"},
+    "end": {"end": "end", "dead": "end", "until": "end", "all": "end", "way": "end", "far": "end", "very": "end"},
     "verb": {
         "enter": "enter",
         "go": "go",
@@ -93,16 +123,108 @@ KEYWORDS: dict[str, dict[str, str]] = {
         "in": "enter",
     },
     "join": {"then": "then", "and": "and", ",": "comma", ".": "period", "after": "then", "when": "then"},
+    "neg": {
+        "not": "not",
+        "don't": "not",
+        "dont": "not",
+        "never": "not",
+        "ignore": "not",
+        "avoid": "not",
+        "skip": "not",
+    },
+    "rel": {
+        "past": "past",
+        "pass": "past",
+        "passing": "past",
+        "after": "after",
+        "beyond": "past",
+        "skip": "past",
+        "next": "next",
+        "another": "next",
+        "more": "next",
+        "again": "next",
+    },
+    "corr": {
+        "sorry": "sorry",
+        "mean": "sorry",
+        "actually": "sorry",
+        "oops": "sorry",
+        "no": "sorry",
+        "instead": "sorry",
+    },
+    "stop": {"stop": "stop", "wait": "stop", "stand": "stop", "destination": "stop", "done": "stop"},
+    "exit": {"exit": "exit", "leave": "exit", "out": "exit", "outside": "exit"},
 }
+FUZZY_CLASSES = ("dir", "ord", "ent")
+"""Cue words a typo can hide: sides, ordinals, door and hall words (the issue 10 list)."""
+NOT_TYPOS = frozenset(
+    "past fast vast cast list lost lest lift loft soft west lent felt belt rest test best "
+    "wall walls tall call fall ball mall hell held hill halt hold half haul "
+    "head heads heat read bead lead "
+    "light night might sight tight fight eight fright bright rights lights "
+    "poor moor doom dear deer boor odor roof roam boom zoom broom groom rooms "
+    "text nest neat seconds thirds font fronts firsts lasts fist fires".split()
+)
+"""Real words one edit from a cue word: read as themselves, never as a misspelt cue."""
 SENTENCE_END = frozenset({".", "!", "?", ";"})
 WINDOW = 2
 KEYWORD_WINDOW = 3
 
 
-def keyword_classes(word: str) -> list[str]:
-    """`'second'` -> `['ord:2']`; a word can be in several classes (`end`: ordinal and end)."""
+def _deletions(word: str) -> set[str]:
+    return {word[:i] + word[i + 1 :] for i in range(len(word))}
+
+
+def _within_one_edit(a: str, b: str) -> bool:
+    """Damerau-Levenshtein (optimal string alignment) distance <= 1."""
+    if a == b:
+        return True
+    la, lb = len(a), len(b)
+    if abs(la - lb) > 1:
+        return False
+    if la == lb:
+        diff = [i for i in range(la) if a[i] != b[i]]
+        if len(diff) == 1:
+            return True
+        return len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]
+    short, long = (a, b) if la < lb else (b, a)
+    return short in _deletions(long)
+
+
+_FUZZY_WORDS = sorted({w for cls in FUZZY_CLASSES for w in KEYWORDS[cls] if len(w) >= 4 and w.isalpha()})
+_DELETION_INDEX: dict[str, set[str]] = {}
+for _w in _FUZZY_WORDS:
+    for _key in {_w} | _deletions(_w):
+        _DELETION_INDEX.setdefault(_key, set()).add(_w)
+
+
+@lru_cache(maxsize=1 << 16)
+def cue_word(word: str) -> str | None:
+    """The cue word `word` stands for: itself (lower-cased) when it is a keyword, else the one
+    side, ordinal, door or hall word it is one edit from (length >= 4, not in `NOT_TYPOS`), else None.
+    `'Secnod'` -> `'second'`, `'RHS'` -> `'rhs'`, `'hallwya'` -> `'hallway'`, `'past'` -> `'past'`."""
     lw = word.lower()
-    return [f"{cls}:{value}" for cls, words in KEYWORDS.items() if (value := words.get(lw)) is not None]
+    if any(lw in words for words in KEYWORDS.values()):
+        return lw
+    if len(lw) < 4 or lw in NOT_TYPOS or not lw.isalpha():
+        return None
+    candidates: set[str] = set()
+    for key in {lw} | _deletions(lw):
+        candidates.update(_DELETION_INDEX.get(key, ()))
+    matches = sorted(c for c in candidates if _within_one_edit(lw, c))
+    if not matches:
+        return None
+    values = {(cls, KEYWORDS[cls][m]) for m in matches for cls in FUZZY_CLASSES if m in KEYWORDS[cls]}
+    return matches[0] if len(values) == 1 else None  # "dors": door and doors agree; an ambiguous typo is no cue
+
+
+def keyword_classes(word: str) -> list[str]:
+    """`'second'` -> `['ord:2']`, also for `'secnod'`, `'2nd'`, `'two'`; a word can be in several
+    classes (`end`: ordinal and end)."""
+    cue = cue_word(word)
+    if cue is None:
+        return []
+    return [f"{cls}:{value}" for cls, words in KEYWORDS.items() if (value := words.get(cue)) is not None]
 
 
 def word_shape(word: str) -> str:

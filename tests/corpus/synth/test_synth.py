@@ -69,13 +69,14 @@ def test_shape_like_the_paper(default: Synthesis) -> None:
     assert 0.30 <= st.memorize <= 0.40
     counts = {r["frame"]: r["count"] for r in st.frames.to_pylist()}
     assert all(counts.get(str(f), 0) > 0 for f in PAPER_FRAMES), counts
-    assert set(counts) == {str(f) for f in PAPER_FRAMES}  # GHL3, GHR3, GHSZ never gold, as in the paper
+    # the paper's 15, plus the third side halls (knob side_halls), rare as Table 1's rarest; GHSZ never gold
+    assert set(counts) == {str(f) for f in PAPER_FRAMES} | {"GHL3", "GHR3"}
     ranked = sorted(counts, key=counts.get, reverse=True)
     assert set(ranked[:2]) == {"GHR1", "GHL1"}
     common = {"EDL1", "EDL2", "EDR1", "EDSZ", "GHRZ", "EDR2"}
     assert common <= set(ranked[2:9])
     total = sum(counts.values())
-    for rare in ("GHL2", "GHR2", "EDR3"):
+    for rare in ("GHL2", "GHR2", "EDR3", "GHL3", "GHR3"):
         assert counts[rare] / total < 0.02
 
 
@@ -159,7 +160,7 @@ def test_natural_plans_are_at_most_one_frame_longer_than_the_shortest(default: S
         assert plans == route.plans and plans
         shortest = min(len(p) for p in plans)
         assert all(len(p) <= shortest + 1 for p in plans)
-        assert all(str(f) not in ("GHL3", "GHR3", "GHSZ") for p in plans for f in p)
+        assert all(str(f) != "GHSZ" for p in plans for f in p)
         assert set(plans) <= set(sim.plan(route.start, route.goal, 3))
         w = plan_weights(plans)
         assert w.sum() == pytest.approx(1.0) and (w > 0).all()
@@ -221,3 +222,10 @@ def test_phenomena_are_reported_per_segment_and_instruction(default: Synthesis) 
         assert rates.get(name, 0) > 0, name
     assert default.segments == sum(len(a.segments) for a in default.dataset.annotations)
     assert np.isclose(rates["period_inside"] * default.segments, default.phenomena["period_inside"])
+
+
+def test_side_halls_zero_keeps_to_the_papers_fifteen_frames() -> None:
+    syn = synthesize(SynthesisConfig(instructions=200, side_halls=0.0))
+    paper = {str(f) for f in PAPER_FRAMES}
+    assert all(str(f) in paper for route in syn.routes for plan in route.plans for f in plan)
+    assert all(str(f) in paper for a in syn.dataset.annotations for f in a.frames)

@@ -25,6 +25,7 @@ DOOR_WORDS = {
     "doorways",
     "classroom",
     "classrooms",
+    "dr",
     "one",
     "it",
 }
@@ -131,9 +132,11 @@ def test_non_action_text_outside_segments_follows_its_rate() -> None:
         rows = list(outside_words(syn))
         return sum(any(re.match(r"\w", w) for w in o) for _, o in rows) / len(rows)
 
-    none = make(non_action_rate=0.0)
+    quiet = dict(openings=0.0, closings=0.0, side_landmarks=0.0, verbosity=0.0)  # their own outside text
+    none = make(non_action_rate=0.0, **quiet)
     assert share_with_words(none) == 0.0  # only punctuation between segments
-    assert share_with_words(make(non_action_rate=1.5)) > share_with_words(make(non_action_rate=0.5)) + 0.1 > 0.1
+    high, low = make(non_action_rate=1.5, **quiet), make(non_action_rate=0.5, **quiet)
+    assert share_with_words(high) > share_with_words(low) + 0.1 > 0.1
 
 
 def test_room_numbers_appear_in_non_action_text() -> None:
@@ -196,3 +199,110 @@ def test_missing_punctuation_from_careless_givers() -> None:
     assert syn.phenomena["missing_comma"] > 0
     lower = [i for i in syn.dataset.instructions if i.text == i.text.lower()]
     assert len(lower) > 0.05 * N
+
+
+# ---- the real-language phenomena (issue 10): each knob makes its phenomenon, 0 removes it ---------
+
+LANGUAGE_OFF = dict(
+    door_turns=0.0,
+    relative_counting=0.0,
+    corrections=0.0,
+    terse=0.0,
+    side_landmarks=0.0,
+    superlatives=0.0,
+    abbreviations=0.0,
+    openings=0.0,
+    closings=0.0,
+)
+
+
+def segment_texts(syn: Synthesis, frame_test=lambda f: True) -> list[str]:
+    return [" ".join(w) for _, s, w in segment_words(syn) if frame_test(s.frame)]
+
+
+def outside_texts(syn: Synthesis) -> list[str]:
+    return [" ".join(w).lower() for _, w in outside_words(syn)]
+
+
+TURN_INTO_DOOR = re.compile(
+    r"\b(hang a|swing|cut|hook a|take a|make a) (left|right)\b.* (into|through|in through) the\b"
+)
+RELATIVE = re.compile(
+    r"\bnot (this|the first)\b|\bafter the next\b|\bignore the first\b|\bone more\b|don't take the first"
+)
+CORRECTION = re.compile(
+    r"\b(left|right|first|second|third|1st|2nd|3rd)( ,)? (sorry|- no|i mean|no wait|actually|oops)\b"
+)
+TERSE = re.compile(
+    r"^(then |and )?(1st|2nd|3rd|first|second|third|last|next|closest|nearest) (door|room|doorway|dr) (left|right)$"
+)
+SIDE_LANDMARK = re.compile(
+    r"\b(with|keeping|passing) (the|a) [a-z ]+ (to|on) (your|the|ur) (immediate )?(left|right)\b"
+)
+SUPERLATIVE = re.compile(r"\b(nearest|farthest|furthest|immediate|far)\b")
+ABBREVIATION = re.compile(r"\b(l|r|lt|rt|lft|rgt|lhs|rhs)\b")
+OPENING = re.compile(r"^(exit|leave|walk out|step out|go out|come out|once out|turn around)\b")
+CLOSING = re.compile(r"\b(stop|wait)\b")
+
+
+@pytest.mark.parametrize(
+    ("knob", "measure", "where"),
+    [
+        ("door_turns", TURN_INTO_DOOR, "doors"),
+        ("relative_counting", RELATIVE, "counted"),
+        ("corrections", CORRECTION, "segments"),
+        ("terse", TERSE, "doors"),
+        ("side_landmarks", SIDE_LANDMARK, "all"),
+        ("superlatives", SUPERLATIVE, "segments"),
+        ("abbreviations", ABBREVIATION, "all"),
+        ("openings", OPENING, "outside"),
+        ("closings", CLOSING, "outside"),
+    ],
+)
+def test_each_language_knob_makes_its_phenomenon_and_zero_removes_it(knob: str, measure, where: str) -> None:
+    def hits(syn: Synthesis) -> int:
+        if where == "outside":
+            texts = outside_texts(syn)
+        elif where == "all":
+            texts = [i.text.lower() for i in syn.dataset.instructions]
+        elif where == "doors":
+            texts = segment_texts(syn, lambda f: f.action == "E")
+        elif where == "counted":
+            texts = segment_texts(syn, lambda f: f.ordinal in ("2", "3"))
+        else:
+            texts = segment_texts(syn)
+        return sum(bool(measure.search(t.lower())) for t in texts)
+
+    off = {**LANGUAGE_OFF, "verbosity": 0.0} if knob in ("side_landmarks", "closings") else LANGUAGE_OFF
+    assert hits(make(noise=0.0, **off)) == 0
+    on = {**off, knob: 0.5}
+    high = {**off, knob: 1.0}
+    low_hits, high_hits = hits(make(noise=0.0, **on)), hits(make(noise=0.0, **high))
+    assert high_hits > low_hits > 0, (low_hits, high_hits)
+
+
+def test_corrections_keep_the_corrected_side_last_and_the_frame_right() -> None:
+    syn = make(noise=0.0, corrections=1.0, abbreviations=0.0)
+    fixed = 0
+    for _, s, words in segment_words(syn):
+        text = " ".join(words)
+        m = re.search(r"\b(left|right)( ,)? (sorry ,?|- no ,|i mean|no wait ,|actually ,|oops ,) (left|right)\b", text)
+        if m and s.frame.side in "LR":
+            fixed += 1
+            assert m.group(4) == {"L": "left", "R": "right"}[s.frame.side] != m.group(1), text
+    assert fixed > 20
+
+
+def test_opening_and_closing_text_stays_outside_every_segment() -> None:
+    syn = make(openings=1.0, closings=1.0)
+    for _, _s, words in segment_words(syn):
+        assert words[0] not in ("exit", "leave", "stop", "wait") and words[-1] not in ("stop", "wait", "there")
+    leaving = re.compile(r"\b(exit|leave|walk out|step out|go out|come out|once out|turn around)\b")
+    assert sum(bool(leaving.search(t)) for t in outside_texts(syn)) > 0.8 * N
+
+
+def test_third_side_halls_are_gold_in_the_default_corpus_and_absent_without_the_knob() -> None:
+    def frames(syn: Synthesis) -> set[str]:
+        return {str(s.frame) for _, s, _ in segment_words(syn)}
+
+    assert not {"GHL3", "GHR3"} & frames(make(side_halls=0.0))
