@@ -53,6 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--epochs", type=int, default=1, help="fs-backend perceptron epochs (default 1)")
     parser.add_argument("--max-iterations", type=int, default=10, help="crf L-BFGS iterations (default 10)")
     parser.add_argument("--engines", default="local,dask", help="local and/or dask (default both)")
+    parser.add_argument(
+        "--corpus-dir", default=None, help="keep the synthesized corpora here (corpus-N), reusing any already there"
+    )
     args = parser.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",")]
     engines = [e.strip() for e in args.engines.split(",")]
@@ -66,13 +69,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'instructions':>12} {'engine':>22} {'wall s':>8} {'peak MiB':>9} {'synth s':>8} {'load':>5}", flush=True)
     seen: dict[str, list[tuple[int, float, float]]] = {}
     for n in sizes:
-        data = tmp / f"corpus-{n}"
+        data = (Path(args.corpus_dir) if args.corpus_dir else tmp) / f"corpus-{n}"
         t0 = time.perf_counter()
-        subprocess.run(
-            [*CLI, "corpus", "synthesize", "--instructions", str(n), "--out", str(data)],
-            check=True,
-            capture_output=True,
-        )
+        if not (data / "instructions.parquet").exists():
+            subprocess.run(
+                [*CLI, "corpus", "synthesize", "--instructions", str(n), "--out", str(data)],
+                check=True,
+                capture_output=True,
+            )
         synth = time.perf_counter() - t0
         for engine in engines:
             extra = ["--jobs", "2"] if engine == "local" else ["--backend", "dask"]
