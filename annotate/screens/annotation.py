@@ -137,7 +137,9 @@ class AnnotationScreen(Screen[None]):
     def _row(self, iid: str) -> Row:
         se = self.session
         status = se.status_of(iid)
-        frames, annotators, flagged = set(), set(), status == "flagged"
+        frames: set[str] = set()
+        annotators: set[str] = set()
+        flagged = status == "flagged"
         for a in se.ws.dataset.annotations_for(iid):
             frames.update(str(s.frame) for s in a.segments)
             annotators.add(a.annotator)

@@ -390,7 +390,8 @@ def verify_version(spec: str, root: str | os.PathLike[str] | None = None) -> Ver
                 content_problems += check_tables(instructions, annotations, folder_maps(folder), str(folder))
             except WayframeError as err:
                 content_problems.append(Problem(str(folder), str(err)))
-    spec_text = m.get("spec") if isinstance(m.get("spec"), str) else f"{folder.parent.name}@{folder.name}"
+    listed_spec = m.get("spec")
+    spec_text = listed_spec if isinstance(listed_spec, str) else f"{folder.parent.name}@{folder.name}"
     return VerifyResult(
         spec_text,
         folder,
@@ -545,7 +546,8 @@ def _content_problems(folder: Path, m: dict[str, Any]) -> list[str]:
         actual = table_summary(instructions, annotations, maps)
     except (KeyError, TypeError, ValueError) as err:  # tables the validator will reject anyway
         return [*out, f"cannot summarise the tables ({err})"]
-    rows = m.get("rows") if isinstance(m.get("rows"), dict) else {}
+    listed_rows = m.get("rows")
+    rows: dict[str, Any] = listed_rows if isinstance(listed_rows, dict) else {}
     for key, value in actual["rows"].items():
         if rows.get(key) != value:
             out.append(f"rows.{key} is {rows.get(key)!r}, the table has {value} rows (manifest edited?)")

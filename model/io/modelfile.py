@@ -78,7 +78,7 @@ def examples_hash(examples: Sequence[Example]) -> str:
 def _digest(a: np.ndarray) -> str:
     """SHA-256 of the array's bytes in C order (hashed in place when already C-contiguous: no copy)."""
     if a.flags.c_contiguous and a.size:
-        return hashlib.sha256(memoryview(a.reshape(-1).view(np.uint8))).hexdigest()
+        return hashlib.sha256(a.reshape(-1).view(np.uint8).data).hexdigest()
     return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
 
 
