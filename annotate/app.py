@@ -63,6 +63,7 @@ class AnnotateApp(App[None]):
         self.model_loader = model_loader
         self.k = k
         self.compacted_on_exit = False
+        self.unsaved = 0  # edits the journal could not take by the time the app quit (see `action_quit`)
         self.store = OnlineModelStore(workspace.folder)
         self.resume_model = resume_model
         self.base = ""  # the model the workspace model started from
@@ -161,6 +162,16 @@ class AnnotateApp(App[None]):
 
     # -- leaving ------------------------------------------------------------------------------------
     async def action_quit(self) -> None:
+        """Finish learning, keep the model, compact; edits kept in memory (the journal could not be
+        written) are tried once more, and if they still fail the app leaves with `unsaved` set and
+        without compacting (the command then prints one line naming the journal and the count)."""
+        session = self.session
+        if session.unsaved():
+            session.journal.retry()
+            self.unsaved = session.unsaved()
+            if self.unsaved:
+                self.exit(return_code=2)
+                return
         try:
             await self.annotation_screen.learn_now()
             self.keep_model(force=True)
@@ -169,7 +180,7 @@ class AnnotateApp(App[None]):
         try:
             self.ws.compact()
             self.compacted_on_exit = True
-        except WayframeError as err:  # the journal is safe; say so and leave anyway
+        except (WayframeError, OSError) as err:  # the journal is safe; say so and leave anyway
             self.notify(f"compaction failed, the journal keeps everything: {err}", severity="error")
         self.exit()
 

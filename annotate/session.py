@@ -9,12 +9,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from datetime import date
+from pathlib import Path
 from typing import Any
 
 from wayframe.annotate.queue_order import FINISHED, ORDERS, next_unfinished, ordered
 from wayframe.annotate.state import Editor, Snapshot, Span
 from wayframe.annotate.suggest import Suggester, Suggestion
-from wayframe.corpus.annotation.workspace import Workspace
+from wayframe.corpus.annotation.workspace import Entry, Journal, Workspace
 from wayframe.schema.errors import WayframeError
 from wayframe.schema.frames import Frame
 from wayframe.schema.segments import Segment
@@ -31,9 +32,64 @@ class Progress:
     order: str
 
 
+def reason_of(err: OSError) -> str:
+    """`No space left on device`, `Permission denied`: what the title bar says went wrong."""
+    return err.strerror or str(err) or type(err).__name__
+
+
+class KeptJournal:
+    """The workspace's journal, kept by the session: an entry that cannot be written (any OSError:
+    a full disk, a read-only workspace) stays in `pending`, in order, and the workspace's view has
+    it all the same; every later write, and `retry` (the screen's timer), first writes the pending
+    entries in order, so the journal on disk ends up with every edit as if nothing had failed."""
+
+    def __init__(self, journal: Journal) -> None:
+        self.journal = journal
+        self.pending: list[tuple[Entry, bool]] = []  # (entry, durable), oldest first
+        self.error: OSError | None = None  # why the oldest pending entry is not on disk
+
+    @property
+    def path(self) -> Path:
+        return self.journal.path
+
+    @property
+    def entries(self) -> list[Entry]:
+        """The entries on disk (the pending ones are not)."""
+        return self.journal.entries
+
+    @property
+    def last_seq(self) -> int:
+        return self.journal.entries[-1].seq if self.journal.entries else 0
+
+    def append(self, kind: str, instruction: str = "", *, durable: bool = True, **data: Any) -> Entry:
+        """Write one entry (after the pending ones); when it cannot be written, keep it pending and
+        return it as it will be written (the workspace folds it into its view either way)."""
+        entry = Entry(self.last_seq + len(self.pending) + 1, self.journal.now(), kind, instruction, data)
+        self.pending.append((entry, durable))
+        self.retry()
+        return entry
+
+    def retry(self) -> bool:
+        """Write the pending entries in order, stopping at the first that fails; whether all are written."""
+        while self.pending:
+            entry, durable = self.pending[0]
+            try:
+                self.journal.append(entry.kind, entry.instruction, durable=durable, at=entry.time, **entry.data)
+            except OSError as err:
+                self.error = err
+                return False
+            self.pending.pop(0)
+        self.error = None
+        return True
+
+    def close(self) -> None:
+        self.journal.close()
+
+
 class Session:
     """The open instruction and everything the annotator did; the journal has each change when a
-    method returns (fsynced by the workspace)."""
+    method returns (fsynced by the workspace), or, when it cannot be written, `journal.pending`
+    keeps it until a later write or `retry` succeeds (`saved` says which)."""
 
     def __init__(
         self,
@@ -47,6 +103,8 @@ class Session:
         if order is not None and order not in ORDERS:
             raise WayframeError(f"--order {order!r}: one of {', '.join(ORDERS)}")
         self.ws = workspace
+        self.journal = KeptJournal(workspace.journal)
+        workspace.journal = self.journal  # type: ignore[assignment]  # every write of the workspace goes through it
         self.by_id = {i.id: i for i in workspace.instructions}
         unknown = [i for i in only or () if i not in self.by_id]
         if unknown:
@@ -97,6 +155,7 @@ class Session:
     def toggle_order(self) -> None:
         self.order = ORDERS[(ORDERS.index(self.order) + 1) % len(ORDERS)]
         self.ws.set_order(self.order)
+        self._after_write()
 
     # -- the open instruction ----------------------------------------------------------------------
     def graph(self) -> Any:
@@ -136,6 +195,7 @@ class Session:
         self.message = note
         self.confirm = None
         self.ws.open_instruction(iid)
+        self._after_write()
         latest = self.suggester.latest(iid) if self.suggester else None
         self.suggestions = latest[1] if latest else ()
         self.suggestions_for = iid if latest else None
@@ -155,6 +215,7 @@ class Session:
             return True
         if ed.cursor != cursor:  # a cursor move is not an edit, but a reopened session resumes there
             self.ws.open_instruction(self.current.id, cursor=ed.cursor)
+            self._after_write()
         return False
 
     def _save_draft(self) -> None:
@@ -166,8 +227,32 @@ class Session:
         self._saved()
         self.confirm = None
 
+    def _after_write(self) -> None:
+        """After a write that is not an edit (a cursor move, an order): it may have written the kept edits."""
+        if self.journal.pending or self.saved.startswith("not saved"):
+            self._saved()
+
     def _saved(self) -> None:
-        self.saved = f"saved ✓ #{self.ws.journal.entries[-1].seq}"
+        kept = self.journal
+        if kept.pending:
+            n = len(kept.pending)
+            reason = reason_of(kept.error) if kept.error is not None else "waiting"
+            self.saved = f"not saved: {reason} ({n} edit{'s' if n != 1 else ''} kept)"
+        else:
+            self.saved = f"saved ✓ #{kept.last_seq}"
+
+    def retry_saving(self) -> bool:
+        """Write the edits kept in memory, if any (the screen's timer); whether `saved` changed."""
+        if not self.journal.pending:
+            return False
+        before = self.saved
+        self.journal.retry()
+        self._saved()
+        return self.saved != before
+
+    def unsaved(self) -> int:
+        """Edits kept in memory that the journal does not have yet."""
+        return len(self.journal.pending)
 
     def finish(self, status: str, segments: tuple[Segment, ...], source: str, note: str = "") -> None:
         """Record the open instruction as done, flagged or skipped, with its seconds."""

@@ -23,6 +23,7 @@ COLOURS: dict[str, str] = {
     # title bar and queue progress
     "title-saved": "#00d787",
     "title-saving": "#ffaf00",
+    "title-unsaved": "#ff5f5f",  # `not saved: <reason>`: the journal cannot be written, edits kept in memory
     "progress-done": "#00d787",
     "progress-order": "#87afd7",
     # queue rows: the status mark, the id, the text, the open instruction's row

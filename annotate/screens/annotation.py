@@ -29,7 +29,7 @@ from wayframe.annotate.entry import Entry, RoomPicker
 from wayframe.annotate.keys import BINDINGS, PASS_THROUGH, key_actions, key_help
 from wayframe.annotate.queue_order import FINISHED
 from wayframe.annotate.screens.help import HelpScreen
-from wayframe.annotate.session import Session
+from wayframe.annotate.session import Session, reason_of
 from wayframe.annotate.state import Editor, EditRefused, FrameEntry, Span
 from wayframe.annotate.suggest import Suggester, Suggestion
 from wayframe.annotate.widgets.entry_bar import EntryBar
@@ -53,6 +53,10 @@ class AnnotationScreen(Screen[None]):
 
     class Ready(Message):
         """The first instruction is open: the app may start loading the model."""
+
+    RETRY_SECONDS = 3.0
+    """How often edits kept in memory (the journal could not be written) are tried again; every
+    edit tries them too."""
 
     def __init__(self, session: Session, *, model_expected: bool) -> None:
         super().__init__()
@@ -120,6 +124,12 @@ class AnnotationScreen(Screen[None]):
         self.post_message(self.Ready())
         self._refresh_progress()
         self.app.theme_changed_signal.subscribe(self, self._theme_changed)
+        self.set_interval(self.RETRY_SECONDS, self.retry_saving)
+
+    def retry_saving(self) -> None:
+        """Write the edits kept in memory, if any; the title bar says when they are saved."""
+        if self.session.retry_saving():
+            self._refresh_title()
 
     def _theme_changed(self, theme: Theme) -> None:
         """Panels that draw their own text redraw it in the new theme's colours."""
@@ -283,6 +293,8 @@ class AnnotationScreen(Screen[None]):
                 keep_model = getattr(self.app, "keep_model", None)
                 if keep_model is not None:
                     keep_model(force=keep)
+        except OSError as err:  # a full disk, a read-only workspace: the journal still has every annotation
+            self.app.call_from_thread(self._model_failed, f"suggestion model not saved: {reason_of(err)}")
         except Exception as err:
             self.app.call_from_thread(self._model_failed, f"learning failed: {err}")
 
@@ -763,7 +775,7 @@ class AnnotationScreen(Screen[None]):
     def action_compact(self) -> None:
         try:
             result = self.session.ws.compact()
-        except WayframeError as err:
+        except (WayframeError, OSError) as err:
             self._refuse(f"compaction failed: {err}")
             return
         self.session.message = (

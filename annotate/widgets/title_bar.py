@@ -17,7 +17,14 @@ class Title:
     workspace: str
     annotator: str
     model: str
-    saved: str  # `saved ✓ #12` once the journal has it, `saving…` until then
+    saved: str  # `saved ✓ #12` once the journal has it, `saving…` until then, `not saved: <reason> (N edits kept)`
+
+
+def saved_variable(saved: str) -> str:
+    """The theme variable the saved state is drawn in."""
+    if saved.startswith("not saved"):
+        return "title-unsaved"
+    return "title-saved" if saved.startswith("saved") else "title-saving"
 
 
 class TitleBar(QuietStatic):
@@ -38,6 +45,6 @@ class TitleBar(QuietStatic):
         text = Text(no_wrap=True, overflow="ellipsis")
         text.append(" wayframe annotate ", Style(bold=True, reverse=True))
         text.append(f" {t.workspace} · {t.annotator} · model: {t.model} · ")
-        text.append(t.saved, colours.style("title-saved" if t.saved.startswith("saved") else "title-saving", bold=True))
+        text.append(t.saved, colours.style(saved_variable(t.saved), bold=True))
         text.append("   ? help · ctrl+p commands", Style(dim=True))
         self.show(text)

@@ -180,24 +180,38 @@ class Journal:
             os.ftruncate(self._fd, keep)
             os.fsync(self._fd)
 
-    def append(self, kind: str, instruction: str = "", *, durable: bool = True, **data: Any) -> Entry:
-        """Write one entry and (when `durable`) fsync it; when this returns the change is on disk.
+    def append(
+        self, kind: str, instruction: str = "", *, durable: bool = True, at: datetime | None = None, **data: Any
+    ) -> Entry:
+        """Write one entry (dated `at`, default now) and (when `durable`) fsync it; when this returns
+        the change is on disk.
 
         Without fsync the line is still in the kernel once `write` returns, so it survives the
-        process being killed, only not a power cut; the next durable entry fsyncs it too."""
+        process being killed, only not a power cut; the next durable entry fsyncs it too. A failed
+        write or fsync (OSError: disk full, read-only) leaves the journal as it was (a partly
+        written line is cut off again, the seq not used), so the same entry can be retried."""
         if kind not in KINDS:
             raise ValueError(f"journal entry kind {kind!r}")
-        self._seq += 1
-        entry = Entry(self._seq, self._clock(), kind, instruction, data)
+        entry = Entry(self._seq + 1, at or self._clock(), kind, instruction, data)
         line = (entry.to_json() + "\n").encode("utf-8")
-        os.lseek(self._fd, 0, os.SEEK_END)
-        written = 0
-        while written < len(line):
-            written += os.write(self._fd, line[written:])
-        if durable:
-            os.fsync(self._fd)
+        size = os.lseek(self._fd, 0, os.SEEK_END)
+        try:
+            written = 0
+            while written < len(line):
+                written += os.write(self._fd, line[written:])
+            if durable:
+                os.fsync(self._fd)
+        except OSError:
+            with contextlib.suppress(OSError):
+                os.ftruncate(self._fd, size)
+            raise
+        self._seq = entry.seq
         self.entries.append(entry)
         return entry
+
+    def now(self) -> datetime:
+        """The time the next entry gets (the journal's clock)."""
+        return self._clock()
 
     def close(self) -> None:
         if self._fd >= 0:

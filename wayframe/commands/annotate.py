@@ -120,8 +120,21 @@ def run(args: argparse.Namespace) -> int:
     try:
         app.run()
     finally:
-        ws.close(compact_now=not app.compacted_on_exit)
+        ws.close(compact_now=not (app.compacted_on_exit or app.unsaved))
+    if app.unsaved:
+        raise unsaved_error(app)
     return 0
+
+
+def unsaved_error(app: Any) -> WayframeError:
+    """The one line for edits the journal could not take by the time the UI quit."""
+    from wayframe.annotate.session import reason_of
+
+    journal = app.session.journal
+    reason = f" ({reason_of(journal.error)})" if journal.error is not None else ""
+    return WayframeError(
+        f"{printable(str(journal.path))}: {app.unsaved} edit(s) not saved{reason}: the journal could not be written"
+    )
 
 
 def run_repair(args: argparse.Namespace) -> int:
@@ -153,6 +166,8 @@ def run_practice(args: argparse.Namespace) -> int:
         app.run()
     finally:
         ws.close(compact_now=False)
+    if app.unsaved:
+        raise unsaved_error(app)
     print(ws.report().summary())
     return 0
 
