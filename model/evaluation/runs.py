@@ -162,7 +162,7 @@ BACKENDS = ("joblib", "dask")
 @dataclass(frozen=True)
 class FoldData:
     """What every job reads: the examples and the maps. Sent to each worker once (Dask: scattered
-    to every worker; joblib: one file the worker processes read once), never with each job."""
+    to every worker; joblib: a dataset folder each worker process reads once), never with each job."""
 
     examples: tuple[Example, ...]
     maps: Mapping[str, nx.Graph]
@@ -389,7 +389,9 @@ def evaluate(
     settings = {s: config.system_settings(s) for s in config.systems}
     tasks = plan_tasks(planned, settings)
     data = FoldData(tuple(examples), maps)
-    for job, job_rows, seconds in _run_tasks(tasks, data, folds, config.seed, settings, jobs, backend, scheduler):
+    for job, job_rows, seconds in _run_tasks(
+        tasks, data, folds, config.seed, settings, jobs, backend, scheduler, source=dataset
+    ):
         rows.extend(job_rows)
         if job.fraction == 1:
             key = f"{job.partition}/{job.system}"
@@ -433,6 +435,7 @@ def _run_tasks(
     jobs: int,
     backend: str,
     scheduler: str | None,
+    source: Dataset | None = None,
 ) -> Iterator[tuple[Job, list[dict[str, Any]], float]]:
     """Each task's results as it finishes. A task carries its jobs and the fold assignment of its
     partition (a small integer array); the examples and maps reach each worker once."""
@@ -446,34 +449,40 @@ def _run_tasks(
     elif jobs == 1:
         for task, fold_ids, s, given in args:
             yield from run_task(task, data.examples, fold_ids, data.maps, seed=s, settings=given)
+    elif source is None:
+        for task, fold_ids, s, given in args:
+            yield from run_task(task, data.examples, fold_ids, data.maps, seed=s, settings=given)
     else:
-        yield from _run_on_joblib(args, data, jobs)
+        yield from _run_on_joblib(args, source, jobs)
 
 
-def _run_on_joblib(args: list[tuple[Any, ...]], data: FoldData, jobs: int) -> Iterator[Any]:
-    import pickle
+def _run_on_joblib(args: list[tuple[Any, ...]], source: Dataset, jobs: int) -> Iterator[Any]:
+    """Local worker processes read the run's dataset once each, from a folder in the project's own
+    format written for this run (no pickles), instead of receiving it with every job."""
     import tempfile
 
     from joblib import Parallel, delayed
 
+    from wayframe.corpus.datasets.dataset import save_dataset
+
     with tempfile.TemporaryDirectory(prefix="wayframe-eval-") as tmp:
-        path = Path(tmp) / "data.pickle"  # process-to-process transport of this run only, removed after
-        path.write_bytes(pickle.dumps(data, protocol=pickle.HIGHEST_PROTOCOL))
+        folder = save_dataset(source, Path(tmp) / "data", verify=False)
         runner = Parallel(n_jobs=jobs, return_as="generator_unordered")
-        for results in runner(delayed(_task_from_file)(str(path), *a) for a in args):
+        for results in runner(delayed(_task_from_folder)(str(folder), *a) for a in args):
             yield from results
 
 
 _LOADED: dict[str, FoldData] = {}
 
 
-def _task_from_file(path: str, task: tuple[Job, ...], fold_ids: np.ndarray, seed: int, given: Any) -> TaskResult:
-    """A joblib worker reads the run's data once (by path), then runs tasks on it."""
-    import pickle
+def _task_from_folder(path: str, task: tuple[Job, ...], fold_ids: np.ndarray, seed: int, given: Any) -> TaskResult:
+    """A joblib worker reads the run's dataset once (by path), then runs tasks on it."""
+    from wayframe.corpus.datasets.dataset import load_dataset
 
     if path not in _LOADED:
         _LOADED.clear()
-        _LOADED[path] = pickle.loads(Path(path).read_bytes())
+        ds = load_dataset(path, verify=False)
+        _LOADED[path] = FoldData(tuple(ds.examples()), dict(ds.maps))
     data = _LOADED[path]
     return run_task(task, data.examples, fold_ids, data.maps, seed=seed, settings=given)
 
