@@ -17,8 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import pyarrow as pa
 
-from wayframe.model.evaluation.metrics import follow_through
-from wayframe.model.evaluation.runs import EvalConfig, EvalResult, Job, RunInfo, _table
+from wayframe.model.evaluation.runs import EvalConfig, EvalResult, Job, RunInfo, _table, decode_rows
 from wayframe.schema.errors import WayframeError
 
 if TYPE_CHECKING:
@@ -31,10 +30,6 @@ HELD_OUT = "held-out"
 """The partition value of held-out rows in a results table."""
 
 
-def _segments_value(segments: Sequence[Any]) -> list[dict[str, Any]]:
-    return [{"start": s.start, "end": s.end, "frame": str(s.frame)} for s in segments]
-
-
 def test_rows(
     segmenter: Segmenter,
     test: Sequence[Example],
@@ -44,50 +39,21 @@ def test_rows(
     train_seconds: float = 0.0,
 ) -> list[dict[str, Any]]:
     """Decode every test example (best analysis) on its own map and follow it: one results row each."""
-    from wayframe.corpus.world.simulator import Simulator
-
-    sims: dict[str, Simulator] = {}
-    rows = []
     for ex in test:
         inst = ex.instruction
         if inst.map_id not in maps:
             raise WayframeError(f"test instruction {inst.id}: map {inst.map_id!r} is not in the test dataset")
-        sim = sims.get(inst.map_id) or sims.setdefault(inst.map_id, Simulator(maps[inst.map_id]))
-        t0 = time.perf_counter()
-        analyses = segmenter.predict(inst.words, inst.start, sim, k=1)
-        decode = time.perf_counter() - t0
-        pred = tuple(sorted(analyses[0].segments)) if analyses else ()
-        gold = tuple(sorted(ex.segments))
-        outcome = follow_through(sim, inst.start, [s.frame for s in pred], inst.goal)
-        rows.append(
-            {
-                "partition": HELD_OUT,
-                "fold": 0,
-                "system": segmenter.system,
-                "fraction": 1.0,
-                "n_train": n_train,
-                "instruction_id": inst.id,
-                "giver": inst.giver,
-                "route": inst.route,
-                "area": inst.area,
-                "map_id": inst.map_id,
-                "start": str(inst.start),
-                "goal": inst.goal,
-                "text": inst.text,
-                "tokens": list(inst.words),
-                "gold_segments": _segments_value(gold),
-                "pred_segments": _segments_value(pred),
-                "gold_frames": [str(s.frame) for s in gold],
-                "pred_frames": [str(s.frame) for s in pred],
-                "pred_score": float(analyses[0].score) if analyses else None,
-                "pred_destination": outcome.destination,
-                "failed_at": outcome.failed_at,
-                "success": outcome.success,
-                "decode_seconds": decode,
-                "train_seconds": train_seconds,
-            }
-        )
-    return rows
+    return decode_rows(
+        segmenter,
+        test,
+        maps,
+        partition=HELD_OUT,
+        fold=0,
+        system=segmenter.system,
+        fraction=1.0,
+        n_train=n_train,
+        train_seconds=train_seconds,
+    )
 
 
 def _train_and_test(

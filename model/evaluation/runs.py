@@ -232,13 +232,39 @@ def _decode_rows(
     folds: np.ndarray,
     maps: Mapping[str, nx.Graph],
 ) -> list[dict[str, Any]]:
+    test = [examples[int(i)] for i in np.flatnonzero(folds == job.fold)]
+    return decode_rows(
+        model,
+        test,
+        maps,
+        partition=job.partition,
+        fold=job.fold,
+        fraction=job.fraction,
+        system=job.system,
+        n_train=n_train,
+        train_seconds=train_seconds,
+    )
+
+
+def decode_rows(
+    model: Any,
+    test: Sequence[Example],
+    maps: Mapping[str, nx.Graph],
+    *,
+    partition: str,
+    fold: int,
+    system: str,
+    fraction: float,
+    n_train: int,
+    train_seconds: float,
+) -> list[dict[str, Any]]:
+    """Decode every test example (best analysis) on its own map and follow it: one results row each
+    (the layout of RESULTS), for cross-validation folds and held-out runs alike."""
     from wayframe.corpus.world.simulator import Simulator
 
-    test_idx = np.flatnonzero(folds == job.fold)
     sims: dict[str, Simulator] = {}
     rows = []
-    for i in test_idx:
-        ex = examples[int(i)]
+    for ex in test:
         inst = ex.instruction
         sim = sims.get(inst.map_id) or sims.setdefault(inst.map_id, Simulator(maps[inst.map_id]))
         t0 = time.perf_counter()
@@ -249,10 +275,10 @@ def _decode_rows(
         outcome = follow_through(sim, inst.start, [s.frame for s in pred], inst.goal)
         rows.append(
             {
-                "partition": job.partition,
-                "fold": job.fold,
-                "system": job.system,
-                "fraction": job.fraction,
+                "partition": partition,
+                "fold": fold,
+                "system": system,
+                "fraction": fraction,
                 "n_train": n_train,
                 "instruction_id": inst.id,
                 "giver": inst.giver,
