@@ -10,11 +10,12 @@ the length, or on counts inside the segment:
 | `period-inside` | `period-inside` | a sentence end among tokens q..r-2 | the paper's 389 segments spanning a sentence boundary |
 | `has:` | `has:ord:2` | the class occurs in q..r-1 | which keyword classes the segment contains |
 | `lacks:` | `lacks:dir` | no direction word (side, straight, ahead) occurs in q..r-1 | a stretch with no side ("and head down the hall" after a turn) is rarely an action of its own |
+| `bare-after-exit` | | a bare turn (no ordinal, entity or end word in q..r-1) whose first token has `after_exit` | "exit the room, turn left": the turn out of the start room is outside every segment (guidelines) |
 | `first:`, `last:` | `first:lw=take`, `last:kw=ent:door` | token q, token r-1 | how actions are opened and closed |
 | `before:`, `after:` | `before:lw=then`, `after:<end>` | token q-1, token r | the words just outside: joiners, punctuation |
 
-Boundary features of a token are its `lw=` (lower-cased word) and `kw=` (keyword class) token
-features (`model.features`), so everything here is read off the token feature ids: no second
+Boundary features of a token are its `lw=` (lower-cased word), `kw=` (keyword class), `cue<=` /
+`cue>=` (nearest cue before / after) and `after_exit` token features (`model.features`), so everything here is read off the token feature ids: no second
 vocabulary, and unknown words are dropped the same way. `SegmentLayout` fixes the rows of the
 segment weight matrix for a token vocabulary; `segment_scores` gives every segment's score in every
 label column in one pass (prefix counts), `segment_feature_ids` the rows active for one segment.
@@ -29,7 +30,7 @@ import numpy as np
 from wayframe.model.features.tokens import KEYWORDS, SENTENCE_END, Vocabulary
 from wayframe.model.jit import njit
 
-SEGMENT_FEATURE_VERSION = 3
+SEGMENT_FEATURE_VERSION = 4
 """Bump when the families below change: model files record it and refuse a mismatch."""
 
 LENGTH_BUCKETS: tuple[tuple[int, int], ...] = (
@@ -50,14 +51,17 @@ KEYWORD_CLASSES: tuple[str, ...] = tuple(
 )
 LACK_GROUPS: tuple[str, ...] = ("dir",)
 """Keyword class groups whose absence from a segment is a feature (`lacks:`). Only `dir`: on the
-hand-made test data, absences of entities, ordinals or verbs made the averaged perceptron absorb
-leading O text ("please go straight ,") into segments."""
+hand-made test data, absences of entities, ordinals or verbs (or of all three: a bare turn) made the
+averaged perceptron absorb leading O text ("please go straight ,") into segments. A bare turn
+counts only right after an exit word (`bare-after-exit`)."""
+_SPEC = ("ord", "ent", "end")
 FIXED: tuple[str, ...] = (
     ("seg-bias", "period-inside")
     + tuple(f"len:{a}" if a == b else f"len:{a}+" if b >= 10**9 else f"len:{a}-{b}" for a, b in LENGTH_BUCKETS)
     + tuple(f"has:{c}" for c in KEYWORD_CLASSES)
     + ("before:<start>", "after:<end>")
     + tuple(f"lacks:{g}" for g in LACK_GROUPS)
+    + ("bare-after-exit",)
 )
 
 PERIOD_ROW = 1
@@ -66,12 +70,16 @@ HAS_ROW = LEN_ROW + len(LENGTH_BUCKETS)
 BEFORE_START_ROW = HAS_ROW + len(KEYWORD_CLASSES)
 AFTER_END_ROW = BEFORE_START_ROW + 1
 LACK_ROW = AFTER_END_ROW + 1
-N_FIXED = LACK_ROW + len(LACK_GROUPS)
+BARE_EXIT_ROW = LACK_ROW + len(LACK_GROUPS)
+N_FIXED = BARE_EXIT_ROW + 1
 _GROUP_OF = np.array(
     [LACK_GROUPS.index(c.split(":")[0]) if c.split(":")[0] in LACK_GROUPS else -1 for c in KEYWORD_CLASSES],
     dtype=np.int64,
 )
 """Keyword class index -> its `LACK_GROUPS` index, or -1."""
+_SPECIFYING = np.array([c.split(":")[0] in _SPEC for c in KEYWORD_CLASSES], dtype=np.bool_)
+"""Keyword class index -> whether it specifies an action beyond a side (ordinal, entity, end)."""
+_BOUNDARY_PREFIXES = ("lw=", "kw=", "cue<=", "cue>=")
 ROLES: tuple[str, ...] = ("first", "last", "before", "after")
 
 
@@ -93,7 +101,7 @@ class SegmentLayout:
 
     boundary: np.ndarray  # (F,) token feature id -> boundary index, or -1
     keyword: np.ndarray  # (F,) token feature id -> keyword class index, or -1
-    period: np.ndarray  # (F,) token feature id -> 1 if it is `lw=` of a sentence end
+    period: np.ndarray  # (F,) token feature id -> 1 if it is `lw=` of a sentence end, 2 if `after_exit`
     n_boundary: int
 
     @classmethod
@@ -104,13 +112,15 @@ class SegmentLayout:
         nb = 0
         kw_index = {c: i for i, c in enumerate(KEYWORD_CLASSES)}
         for i, name in enumerate(vocab.names):
-            if name.startswith("lw=") or name.startswith("kw="):
+            if name.startswith(_BOUNDARY_PREFIXES) or name == "after_exit":
                 boundary[i] = nb
                 nb += 1
             if name.startswith("kw="):
                 keyword[i] = kw_index.get(name[3:], -1)
             if name.startswith("lw=") and name[3:] in SENTENCE_END:
                 period[i] = 1
+            if name == "after_exit":
+                period[i] = 2
         return cls(boundary, keyword, period, nb)
 
     @property
@@ -123,7 +133,7 @@ class SegmentLayout:
 
     def names(self, vocab: Vocabulary) -> list[str]:
         """Human-readable name of each row (for inspection and tests)."""
-        boundary_names = [n for n in vocab.names if n.startswith("lw=") or n.startswith("kw=")]
+        boundary_names = [n for n in vocab.names if n.startswith(_BOUNDARY_PREFIXES) or n == "after_exit"]
         return list(FIXED) + [f"{role}:{n}" for role in ROLES for n in boundary_names]
 
 
@@ -135,12 +145,13 @@ def _inputs(
     keyword: np.ndarray,
     period: np.ndarray,
     n_classes: int,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     n = indptr.shape[0] - 1
     bptr = np.zeros(n + 1, np.int64)
     bidx = np.empty(indices.shape[0], np.int64)
     has = np.zeros((n_classes, n + 1), np.int64)
     per = np.zeros(n + 1, np.int64)
+    exits = np.zeros(n, np.int64)
     m = 0
     for t in range(n):
         is_period = 0
@@ -151,13 +162,15 @@ def _inputs(
                 m += 1
             if keyword[f] >= 0:
                 has[keyword[f], t + 1] = 1
-            if period[f]:
+            if period[f] == 1:
                 is_period = 1
+            elif period[f] == 2:
+                exits[t] = 1
         bptr[t + 1] = m
         per[t + 1] = per[t] + is_period
         for c in range(n_classes):
             has[c, t + 1] += has[c, t]
-    return bptr, bidx[:m].copy(), has, per
+    return bptr, bidx[:m].copy(), has, per, exits
 
 
 @dataclass(frozen=True)
@@ -169,16 +182,17 @@ class SegmentInputs:
     bidx: np.ndarray
     has_prefix: np.ndarray  # (C, n+1)
     period_prefix: np.ndarray  # (n+1,)
+    after_exit: np.ndarray  # (n,) 1 where the token has `after_exit`
     n_boundary: int
 
 
 def segment_inputs(tokens: tuple[np.ndarray, np.ndarray], layout: SegmentLayout) -> SegmentInputs:
     """From an instruction's token feature CSR (`Vocabulary.encode`)."""
     indptr, indices = tokens
-    bptr, bidx, has, per = _inputs(
+    bptr, bidx, has, per, exits = _inputs(
         indptr, indices, layout.boundary, layout.keyword, layout.period, len(KEYWORD_CLASSES)
     )
-    return SegmentInputs(indptr.shape[0] - 1, bptr, bidx, has, per, layout.n_boundary)
+    return SegmentInputs(indptr.shape[0] - 1, bptr, bidx, has, per, exits, layout.n_boundary)
 
 
 @njit(cache=True)
@@ -187,6 +201,7 @@ def segment_scores_kernel(
     bidx: np.ndarray,
     has_prefix: np.ndarray,
     period_prefix: np.ndarray,
+    exits: np.ndarray,
     weights: np.ndarray,
     nb: int,
     dmax: int,
@@ -195,7 +210,7 @@ def segment_scores_kernel(
     n = bptr.shape[0] - 1
     ncol = weights.shape[1]
     nfix = N_FIXED
-    ngroups = N_FIXED - LACK_ROW
+    ngroups = BARE_EXIT_ROW - LACK_ROW
     found = np.zeros(ngroups, np.int64)
     first = np.zeros((n, ncol))
     last = np.zeros((n, ncol))
@@ -236,9 +251,12 @@ def segment_scores_kernel(
                     v += weights[PERIOD_ROW, col]
                 out[q, d - 1, col] = v
             found[:] = 0
+            specified = False
             for i in range(npresent):
                 c = present[i]
                 if has_prefix[c, r] - has_prefix[c, q] > 0:
+                    if _SPECIFYING[c]:
+                        specified = True
                     if _GROUP_OF[c] >= 0:
                         found[_GROUP_OF[c]] = 1
                     for col in range(ncol):
@@ -247,6 +265,9 @@ def segment_scores_kernel(
                 if found[g] == 0:
                     for col in range(ncol):
                         out[q, d - 1, col] += weights[LACK_ROW + g, col]
+            if not specified and exits[q]:
+                for col in range(ncol):
+                    out[q, d - 1, col] += weights[BARE_EXIT_ROW, col]
     return out
 
 
@@ -258,6 +279,7 @@ def segment_scores(inputs: SegmentInputs, weights: np.ndarray, dmax: int) -> np.
         inputs.bidx,
         inputs.has_prefix,
         inputs.period_prefix,
+        inputs.after_exit,
         np.ascontiguousarray(weights),
         inputs.n_boundary,
         dmax,
@@ -270,6 +292,7 @@ def write_segment_rows(
     bidx: np.ndarray,
     has_prefix: np.ndarray,
     period_prefix: np.ndarray,
+    exits: np.ndarray,
     nb: int,
     q: int,
     r: int,
@@ -280,7 +303,7 @@ def write_segment_rows(
     end. At most `max_segment_rows` entries."""
     n = bptr.shape[0] - 1
     nfix = N_FIXED
-    ngroups = N_FIXED - LACK_ROW
+    ngroups = BARE_EXIT_ROW - LACK_ROW
     found = np.zeros(ngroups, np.int64)
     out[pos] = 0
     out[pos + 1] = LEN_ROW + _BUCKET[min(r - q, _BUCKET.shape[0]) - 1]
@@ -305,16 +328,22 @@ def write_segment_rows(
     else:
         out[pos] = AFTER_END_ROW
         pos += 1
+    specified = False
     for c in range(has_prefix.shape[0]):
         if has_prefix[c, r] - has_prefix[c, q] > 0:
             out[pos] = HAS_ROW + c
             pos += 1
+            if _SPECIFYING[c]:
+                specified = True
             if _GROUP_OF[c] >= 0:
                 found[_GROUP_OF[c]] = 1
     for g in range(ngroups):
         if found[g] == 0:
             out[pos] = LACK_ROW + g
             pos += 1
+    if not specified and exits[q]:
+        out[pos] = BARE_EXIT_ROW
+        pos += 1
     if period_prefix[r - 1] - period_prefix[q] > 0:
         out[pos] = PERIOD_ROW
         pos += 1
@@ -327,7 +356,7 @@ def max_segment_rows(bptr: np.ndarray, n_classes: int) -> int:
     widest = 1
     for t in range(bptr.shape[0] - 1):
         widest = max(widest, bptr[t + 1] - bptr[t])
-    return 4 + 4 * widest + n_classes + (N_FIXED - LACK_ROW)
+    return 4 + 4 * widest + n_classes + (N_FIXED - LACK_ROW) + 1
 
 
 def segment_feature_ids(inputs: SegmentInputs, q: int, r: int) -> np.ndarray:
@@ -336,7 +365,16 @@ def segment_feature_ids(inputs: SegmentInputs, q: int, r: int) -> np.ndarray:
         raise ValueError(f"segment [{q}, {r}) is not inside the {inputs.n} tokens")
     out = np.empty(max_segment_rows(inputs.bptr, inputs.has_prefix.shape[0]), np.int64)
     m = write_segment_rows(
-        inputs.bptr, inputs.bidx, inputs.has_prefix, inputs.period_prefix, inputs.n_boundary, q, r, out, 0
+        inputs.bptr,
+        inputs.bidx,
+        inputs.has_prefix,
+        inputs.period_prefix,
+        inputs.after_exit,
+        inputs.n_boundary,
+        q,
+        r,
+        out,
+        0,
     )
     return out[:m]
 

@@ -10,9 +10,13 @@ Each token gets a list of feature strings, grouped in families (prefix before `=
 | `pre`, `suf` | `pre2=le`, `suf3=eft` | affixes 1..3 of the lower-cased word: `second`/`2nd`, `hallway`/`hall` |
 | `lw[-2..+2]` | `lw[-1]=the` | neighbouring words (window of 2), `<s>`/`</s>` past the ends |
 | `bi` | `bi[-1]=the|left` | the bigram with the previous word |
-| `kw` | `kw=ord:2` (for `second`, `2nd`, `two`, `2`, `secnod`), `kw=dir:right` (for `rt`, `RHS`, `rihgt`), `kw[+1]=ord:2` | keyword classes of the cue word the token stands for (`cue_word`: spellings, typos, numerals, abbreviations): direction, ordinal, entity (door/hall), end, action verb, clause joiner, negation, relative counting, correction, stop, exit |
+| `kw` | `kw=ord:2` (for `second`, `2nd`, `two`, `2`, `secnod`), `kw=dir:right` (for `rt`, `RHS`, `rihgt`), `kw[+1]=ord:2` | keyword classes of the cue word the token stands for (`cue_word`: spellings, typos, numerals, abbreviations): direction, ordinal, entity (door/hall), end, action verb, clause joiner, negation, relative counting, correction, stop, exit, landmark (`with`, `keeping`, `towards`) |
 | `kwin` | `kwin=neg:not` | keyword classes of the other tokens within 3 either side (a bag of classes): "not the first", "after the next" |
 | `sent` | `BOS`, `EOS`, `after_period`, `before_period` | instruction and sentence boundaries |
+| `cue<`, `cue>` | `cue<=exit:exit`, `cue>=ord:2` | the classes of the nearest side, ordinal, entity, exit or stop cue before / after the token, at any distance (`<s>`, `</s>` when there is none): the discourse state past the window ("... the room, [turn left]", "... walk down the hall until ... the second") |
+| `ent>` | `ent>=door` | the entity (door or hall) of the nearest entity word after the token, at any distance: "take a right and wait in that doorway" (the door said only in the stop clause, outside the segment) |
+| `scope` | `scope=neg` | a negation, landmark or relative-counting word earlier in the token's clause (up to a joiner: comma, period, "and", "then"): "ignoring the hallway on the [left]", "with the windows to your [right]" |
+| `after_exit` | `after_exit` | the last side, ordinal or exit cue before the token is an exit word ("exit the room, turn left": the bare turn out of the start room, outside every segment) |
 
 Keyword classes are the same lists the heuristic uses (`KEYWORDS`), looked up for the token's cue
 word: its lower-cased form, or else the one cue word (ordinal, side, door or hall word of length >= 4)
@@ -33,7 +37,7 @@ from itertools import chain, repeat
 
 import numpy as np
 
-FEATURE_VERSION = 2
+FEATURE_VERSION = 3
 """Bump when `token_features` changes: model files record it and refuse a mismatch."""
 
 KEYWORDS: dict[str, dict[str, str]] = {
@@ -97,6 +101,12 @@ KEYWORDS: dict[str, dict[str, str]] = {
         "doorways": "door",
         "classroom": "door",
         "rom": "door",
+        "bedroom": "door",
+        "bedrooms": "door",
+        "bathroom": "door",
+        "bathrooms": "door",
+        "restroom": "door",
+        "closet": "door",
         "hall": "hall",
         "halls": "hall",
         "hallway": "hall",
@@ -131,7 +141,13 @@ KEYWORDS: dict[str, dict[str, str]] = {
         "ignore": "not",
         "avoid": "not",
         "skip": "not",
+        "ignoring": "not",
+        "disregard": "not",
+        "without": "not",
+        "avoiding": "not",
+        "skipping": "not",
     },
+    "land": {"with": "with", "keeping": "with", "toward": "with", "towards": "with"},
     "rel": {
         "past": "past",
         "pass": "past",
@@ -153,7 +169,7 @@ KEYWORDS: dict[str, dict[str, str]] = {
         "instead": "sorry",
     },
     "stop": {"stop": "stop", "wait": "stop", "stand": "stop", "destination": "stop", "done": "stop"},
-    "exit": {"exit": "exit", "leave": "exit", "out": "exit", "outside": "exit"},
+    "exit": {"exit": "exit", "leave": "exit", "out": "exit", "outside": "exit", "around": "around"},
 }
 FUZZY_CLASSES = ("dir", "ord", "ent")
 """Cue words a typo can hide: sides, ordinals, door and hall words (the issue 10 list)."""
@@ -167,6 +183,15 @@ NOT_TYPOS = frozenset(
 )
 """Real words one edit from a cue word: read as themselves, never as a misspelt cue."""
 SENTENCE_END = frozenset({".", "!", "?", ";"})
+CONTEXT_CLASSES = ("dir", "ord", "ent", "exit", "stop")
+"""Keyword classes that `cue<`/`cue>` look for: the words that say what an action is, or that none is."""
+_AFTER_EXIT_RESET = ("dir", "ord")
+"""A side or ordinal cue ends the stretch after an exit word (`after_exit`)."""
+SCOPES = ("neg", "land", "rel")
+"""Classes whose words open a scope to the end of their clause (`scope=`): "ignoring the hallway
+on the left", "with the windows to your right", "past the first door on the left"."""
+_FLAG = {"exit": 1, "join": 4, **{name: 8 << k for k, name in enumerate(SCOPES)}}
+_RESET = 2
 WINDOW = 2
 KEYWORD_WINDOW = 3
 
@@ -240,10 +265,20 @@ def word_shape(word: str) -> str:
 @lru_cache(maxsize=1 << 16)
 def _word(
     token: str,
-) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...], tuple[tuple[str, ...], ...], tuple[str, ...]]:
+) -> tuple[
+    tuple[str, ...],
+    tuple[str, ...],
+    tuple[str, ...],
+    tuple[tuple[str, ...], ...],
+    tuple[str, ...],
+    tuple[str, ...],
+    int,
+]:
     """What a token contributes, computed once per distinct token string: its own word features,
     its `kw=` classes, its lower-cased form as seen from each window offset, its keyword classes as
-    seen from -1/+1, and its `kwin=` strings."""
+    seen from -1/+1, its `kwin=` strings, its context classes (`CONTEXT_CLASSES`, for `cue<`/`cue>`)
+    and its `flags` (bit mask, `_FLAG`: exit word, side or ordinal, clause joiner, negation,
+    landmark, relative counting) for `after_exit` and the clause scopes."""
     lw = token.lower()
     own = ["bias", f"w={token}", f"lw={lw}", f"shape={word_shape(token)}"]
     for k in (1, 2, 3):
@@ -254,7 +289,12 @@ def _word(
     kw = tuple(f"kw={c}" for c in classes)
     seen_from = tuple(f"lw[{d:+d}]={lw}" for d in _OFFSETS)  # as the neighbour at offset d
     kw_near = tuple(tuple(f"kw[{d:+d}]={c}" for c in classes) for d in (-1, 1))
-    return tuple(own), kw, seen_from, kw_near, tuple(f"kwin={c}" for c in classes)
+    context = tuple(c for c in classes if c.split(":")[0] in CONTEXT_CLASSES)
+    groups = {c.split(":")[0] for c in classes}
+    flags = sum(bit for name, bit in _FLAG.items() if name in groups)
+    if groups & set(_AFTER_EXIT_RESET):
+        flags |= _RESET
+    return tuple(own), kw, seen_from, kw_near, tuple(f"kwin={c}" for c in classes), context, flags
 
 
 _OFFSETS = tuple(d for d in range(-WINDOW, WINDOW + 1) if d)
@@ -265,6 +305,8 @@ def token_features(tokens: Sequence[str]) -> list[list[str]]:
     n = len(tokens)
     info = [_word(t) for t in tokens]
     lower = [t.lower() for t in tokens]
+    before, after, exiting, scopes = context_cues([x[5] for x in info], [x[6] for x in info])
+    entity_after = entities_after([x[5] for x in info])
     feats: list[list[str]] = []
     for i in range(n):
         own, kw = info[i][0], info[i][1]
@@ -291,8 +333,67 @@ def token_features(tokens: Sequence[str]) -> list[list[str]]:
             f.append("after_period")
         if i + 1 < n and lower[i + 1] in SENTENCE_END:
             f.append("before_period")
+        f.extend(f"cue<={c}" for c in before[i])
+        f.extend(f"cue>={c}" for c in after[i])
+        f.append(f"ent>={entity_after[i]}")
+        if exiting[i]:
+            f.append("after_exit")
+        f.extend(_SCOPE_NAMES[scopes[i]])
         feats.append(f)
     return feats
+
+
+def entities_after(contexts: Sequence[tuple[str, ...]]) -> list[str]:
+    """Per token: the entity class (`door`, `hall`) of the nearest entity word after it, at any
+    distance, or `</s>`: "take a right and wait in that [doorway]" names the door after the stop."""
+    out = ["</s>"] * len(contexts)
+    last = "</s>"
+    for i in range(len(contexts) - 1, -1, -1):
+        out[i] = last
+        for c in contexts[i]:
+            if c.startswith("ent:"):
+                last = c[4:]
+    return out
+
+
+_SCOPE_NAMES = tuple(
+    tuple(f"scope={name}" for k, name in enumerate(SCOPES) if mask >> k & 1) for mask in range(1 << len(SCOPES))
+)
+"""Scope mask -> its `scope=` feature names."""
+
+
+def context_cues(
+    contexts: Sequence[tuple[str, ...]], flags: Sequence[int]
+) -> tuple[list[tuple[str, ...]], list[tuple[str, ...]], list[bool], list[int]]:
+    """Per token: the context classes of the nearest cue before it and after it (`<s>` / `</s>`
+    when there is none), whether it stands after an exit word with no side or ordinal since, and
+    the mask of the scopes (`SCOPES`) opened earlier in its clause (a joiner closes them)."""
+    n = len(contexts)
+    before: list[tuple[str, ...]] = [("<s>",)] * n
+    after: list[tuple[str, ...]] = [("</s>",)] * n
+    exiting = [False] * n
+    scopes = [0] * n
+    last: tuple[str, ...] = ("<s>",)
+    state = False
+    scope = 0
+    for i in range(n):
+        before[i] = last
+        exiting[i] = state
+        scopes[i] = scope
+        if contexts[i]:
+            last = contexts[i]
+        g = flags[i]
+        if g & _RESET:
+            state = False
+        elif g & 1:
+            state = True
+        scope = 0 if g & 4 else scope | g >> 3
+    last = ("</s>",)
+    for i in range(n - 1, -1, -1):
+        after[i] = last
+        if contexts[i]:
+            last = contexts[i]
+    return before, after, exiting, scopes
 
 
 _EDGE = tuple((f"lw[{d:+d}]=<s>", f"lw[{d:+d}]=</s>") for d in _OFFSETS)
@@ -319,12 +420,14 @@ class _TokenIds:
     kw_next: tuple[int, ...]
     kwin: int
     lower: str
+    context: tuple[str, ...]
+    flags: int
 
 
 def _edge_ids(index: dict[str, int], side: int) -> _TokenIds:
     """The pseudo-token past the start (side 0, `<s>`) or the end (side 1, `</s>`) of an
     instruction, as seen by the window features."""
-    return _TokenIds((), tuple(index.get(e[side], -1) for e in _EDGE), (), (), (), 0, "")
+    return _TokenIds((), tuple(index.get(e[side], -1) for e in _EDGE), (), (), (), 0, "", (), 0)
 
 
 @dataclass(frozen=True)
@@ -337,6 +440,9 @@ class Vocabulary:
     _bigram_ids: dict[tuple[str, str], int] = field(init=False, repr=False, compare=False)
     _kwin_ids: dict[int, tuple[int, ...]] = field(init=False, repr=False, compare=False)
     _fixed_ids: tuple[_TokenIds, _TokenIds, tuple[int, ...]] = field(init=False, repr=False, compare=False)
+    _cue_ids: dict[tuple[str, tuple[str, ...]], tuple[int, ...]] = field(init=False, repr=False, compare=False)
+    _scope_ids: tuple[tuple[int, ...], ...] = field(init=False, repr=False, compare=False)
+    _ent_ids: dict[str, int] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         index = {name: i for i, name in enumerate(self.names)}
@@ -346,7 +452,11 @@ class Vocabulary:
         object.__setattr__(self, "_token_ids", {})
         object.__setattr__(self, "_bigram_ids", {})
         object.__setattr__(self, "_kwin_ids", {})
-        marks = tuple(index.get(m, -1) for m in ("BOS", "EOS", "after_period", "before_period"))
+        object.__setattr__(self, "_cue_ids", {})
+        scope_ids = tuple(tuple(i for i in map(index.get, names) if i is not None) for names in _SCOPE_NAMES)
+        object.__setattr__(self, "_scope_ids", scope_ids)
+        object.__setattr__(self, "_ent_ids", {e: index.get(f"ent>={e}", -1) for e in ("door", "hall", "</s>")})
+        marks = tuple(index.get(m, -1) for m in ("BOS", "EOS", "after_period", "before_period", "after_exit"))
         object.__setattr__(self, "_fixed_ids", (_edge_ids(index, 0), _edge_ids(index, 1), marks))
 
     @classmethod
@@ -380,7 +490,7 @@ class Vocabulary:
         if len(cache) >= _CACHE_SIZE:
             cache.clear()
         get = self.index.get
-        own, kw, seen_from, kw_near, kwin = _word(token)
+        own, kw, seen_from, kw_near, kwin, context, flags = _word(token)
         ids = _TokenIds(
             own=tuple(i for i in map(get, own) if i is not None),
             seen_from=tuple(get(f, -1) for f in seen_from),
@@ -389,6 +499,8 @@ class Vocabulary:
             kw_next=tuple(i for i in map(get, kw_near[1]) if i is not None),
             kwin=sum(_KWIN_BIT[c] for c in set(kwin)),
             lower=token.lower(),
+            context=context,
+            flags=flags,
         )
         cache[token] = ids
         return ids
@@ -405,6 +517,11 @@ class Vocabulary:
         ids = self._kwin_ids[mask] = tuple(i for i in map(self.index.get, names) if i is not None)
         return ids
 
+    def _cue_id(self, side: str, classes: tuple[str, ...]) -> tuple[int, ...]:
+        names = (f"cue{side}={c}" for c in classes)
+        ids = self._cue_ids[side, classes] = tuple(i for i in map(self.index.get, names) if i is not None)
+        return ids
+
     def encode_tokens(self, tokens: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """`encode(token_features(tokens))`, the same ids in the same order, without building the
         feature strings: the ids each distinct token contributes are cached, so prediction only
@@ -412,7 +529,13 @@ class Vocabulary:
         n = len(tokens)
         cache = self._token_ids
         info = [cache.get(t) or self._ids_of(t) for t in tokens]
-        start, end, (bos, eos, after, before) = self._fixed_ids
+        start, end, (bos, eos, after, before, exit_id) = self._fixed_ids
+        contexts = [x.context for x in info]
+        cue_before, cue_after, exiting, scopes = context_cues(contexts, [x.flags for x in info])
+        entity_after = entities_after(contexts)
+        scope_ids = self._scope_ids
+        ent_ids = self._ent_ids
+        cue_ids = self._cue_ids
         pad = (start, start, *info, end, end)  # token m at pad[m + 2]; window offsets -2, -1, +1, +2
         bigrams = self._bigram_ids
         masks = (0, 0, 0, *(x.kwin for x in info), 0, 0, 0)  # token m at masks[m + 3]
@@ -444,6 +567,14 @@ class Vocabulary:
                 app(after)
             if i + 1 < n and pad[i + 3].lower in SENTENCE_END:
                 app(before)
+            for side, classes in (("<", cue_before[i]), (">", cue_after[i])):
+                got = cue_ids.get((side, classes))
+                ext(self._cue_id(side, classes) if got is None else got)
+            app(ent_ids.get(entity_after[i], -1))
+            if exiting[i]:
+                app(exit_id)
+            if scopes[i]:
+                ext(scope_ids[scopes[i]])
             ends[i] = len(flat)
         ids = np.array(flat, dtype=np.int64)
         known = ids >= 0

@@ -114,6 +114,7 @@ class FrameSegmentModel(SegmentModel):
             sx.bidx,
             sx.has_prefix,
             sx.period_prefix,
+            sx.after_exit,
             sx.n_boundary,
             a,
             b,
@@ -123,7 +124,7 @@ class FrameSegmentModel(SegmentModel):
 
 
 @njit(cache=True)
-def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, nb, a, b, c, frame_columns):
+def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, exits, nb, a, b, c, frame_columns):
     """phi(x, y) of the structure `items` (m, 3) as (indices, values); see the weight layout."""
     seg_max = max_segment_rows(bptr, has_prefix.shape[0])
     size = 1
@@ -153,7 +154,7 @@ def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, nb, a, b
                     val[m] = r - q - 1.0
                     m += 1
             m0 = m
-            m = write_segment_rows(bptr, bidx, has_prefix, period_prefix, nb, q, r, idx, m)
+            m = write_segment_rows(bptr, bidx, has_prefix, period_prefix, exits, nb, q, r, idx, m)
             for t in range(m0, m):
                 idx[t] += b
         prev = cls

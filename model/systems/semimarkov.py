@@ -61,12 +61,22 @@ class SemiMarkovModel(SegmentModel):
         arr = np.array(items, dtype=np.int64).reshape(-1, 3)
         sx = x.segments
         return _phi(
-            arr, x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix, sx.n_boundary, a, b
+            arr,
+            x.tokens[0],
+            x.tokens[1],
+            sx.bptr,
+            sx.bidx,
+            sx.has_prefix,
+            sx.period_prefix,
+            sx.after_exit,
+            sx.n_boundary,
+            a,
+            b,
         )
 
 
 @njit(cache=True)
-def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, nb, a, b):
+def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, exits, nb, a, b):
     """phi(x, y) of the structure `items` (m, 3) as (indices, values); see the weight layout."""
     seg_max = max_segment_rows(bptr, has_prefix.shape[0])
     size = 1
@@ -83,7 +93,7 @@ def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, nb, a, b
             idx[m] = indices[t] * N_LABELS + lab
             m += 1
         m0 = m
-        m = write_segment_rows(bptr, bidx, has_prefix, period_prefix, nb, q, r, idx, m)
+        m = write_segment_rows(bptr, bidx, has_prefix, period_prefix, exits, nb, q, r, idx, m)
         for t in range(m0, m):
             idx[t] = a + idx[t] * N_LABELS + lab
         prev = lab

@@ -138,8 +138,11 @@ def test_slot_scores_are_shared_between_frames(trained):
         c, d = "ED" + a[2:], "ED" + b[2:]
         assert score(fs, a) - score(fs, b) == pytest.approx(score(fs, c) - score(fs, d))
     assert score(sm, "GHR2") - score(sm, "GHR1") != pytest.approx(score(sm, "EDR2") - score(sm, "EDR1"))
-    # and an unseen frame is among the alternatives the model offers
-    assert any(Frame.parse("GHR2") in a.frames for a in fs.predict(words, HAND_START, SIM, 5))
+    # two frames absent from training: fs tells them apart by their slots ("second" -> 2), the
+    # atomic labels cannot (neither has any weight of its own)
+    assert Frame.parse("GHR3") not in {s.frame for ex in exs for s in ex.segments}
+    assert score(fs, "GHR2") > score(fs, "GHR3")
+    assert score(sm, "GHR2") == pytest.approx(score(sm, "GHR3"))
 
 
 @pytest.mark.parametrize("cls,backend", SYSTEMS)

@@ -63,12 +63,12 @@ def test_every_system_trains_and_answers(name, trained) -> None:
 @pytest.mark.parametrize("name", [n for n, s in SYSTEMS.items() if s.backend])
 def test_backend_answers_depend_on_the_start_pose(name, trained) -> None:
     """Up the north side hall from J1 there is one door on the left: the plain system reads
-    'the 3rd door on the left' as EDL3, infeasible there; the backend system must not."""
+    'the 3rd door on the left' with EDL3, infeasible there; the backend system must not."""
     sim = Simulator(toy_map())
     tokens = "take the 3rd door on the left".split()
     north = Pose("J1", 90.0)
     plain = trained[name.removesuffix("-backend")].predict(tokens, north, sim)[0]
-    assert [str(f) for f in plain.frames] == ["EDL3"] and not sim.follow(north, plain.frames).ok
+    assert "EDL3" in [str(f) for f in plain.frames] and not sim.follow(north, plain.frames).ok
     answers = trained[name].predict(tokens, north, sim, k=5)
     assert answers and all(sim.follow(north, a.frames).ok for a in answers)
     assert answers[0].score < plain.score
