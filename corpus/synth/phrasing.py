@@ -408,7 +408,19 @@ def hall_target(frame: Frame, omit: Omit, ch: Chooser, seen: Counter[str], lang:
     jn = ch.pick("junction", JUNCTIONS)
     if side == "S":
         seen["end_phrase"] += 1
-        t = ch.pick("g.S", ("go to the end of the hall", "walk all the way down the {h}", "go until the {h} ends"))
+        t = ch.pick(
+            "g.S",
+            (
+                "go to the end of the hall",
+                "walk all the way down the {h}",
+                "go until the {h} ends",
+                "walk to the end of the {h}",
+                "continue straight to the end of the {h}",
+                "follow the {h} straight to its end",
+                "keep going until you reach the end of the {h}",
+                "walk down to the very end of the {h}",
+            ),
+        )
         return Target(_fill(t, h=hn), True)
     s = SIDE[side]
     if omit.side:
@@ -845,6 +857,11 @@ OPENINGS_OTHER = (
     "once out, turn left.",
     "once out, turn right.",
     "turn around.",
+    "turn left out of the room.",
+    "make a right out of the bedroom.",
+    "take a left out of the door,",
+    "walk out of the room and turn right,",
+    "once you are in the hallway, turn left.",
     "step out into the hall.",
     "go out the door and turn left.",
     "walk out the door.",
@@ -908,11 +925,13 @@ STOP_THINGS = (
 )
 
 
-def closing(ch: Chooser) -> str:
-    """A closing stop or wait sentence: "Stop in front of the desk.", "wait there."."""
+def closing(ch: Chooser, hall: bool = False) -> str:
+    """A closing stop or wait sentence: "Stop in front of the desk.", "wait there."; `hall` for a
+    goal in a hallway."""
     if ch.chance(0.5):
-        return ch.pick("closing", CLOSINGS)
-    place = ch.pick("stopplace", STOP_PLACES).format(x=ch.pick("stopthing", STOP_THINGS))
+        return ch.pick("closing.hall", hall_safe(CLOSINGS)) if hall else ch.pick("closing", CLOSINGS)
+    places = hall_safe(STOP_PLACES) if hall else STOP_PLACES
+    place = ch.pick("stopplace", places).format(x=ch.pick("stopthing", STOP_THINGS))
     return f"{ch.pick('stopverb', STOP_VERBS)} {place}."
 
 
@@ -935,10 +954,22 @@ def trailing_landmark(ch: Chooser) -> str:
     return ch.pick("trailing", TRAILING_LANDMARKS).format(x=x)
 
 
-def non_action(where: str, ch: Chooser, room: str) -> str:
-    """Text that describes no action: `where` is "start", "middle" or "end" of the instruction."""
+def non_action(where: str, ch: Chooser, room: str | None) -> str:
+    """Text that describes no action: `where` is "start", "middle" or "end" of the instruction;
+    `room` None for a hall goal (nothing then names or describes a room)."""
     pool = {"start": GREETINGS, "middle": INTERJECTIONS, "end": SIGN_OFFS}[where]
+    if room is None:
+        return ch.pick(f"na.{where}.hall", tuple(p for p in pool if not _ABOUT_A_ROOM.search(p)))
     return ch.pick(f"na.{where}", pool).format(room=room)
+
+
+_ABOUT_A_ROOM = re.compile(r"room|door|office|inside")
+"""Words of text that only fits a room goal (greetings, sign-offs, closings)."""
+
+
+def hall_safe(options: Sequence[str]) -> tuple[str, ...]:
+    """The options that fit a goal in a hallway (no room, door or "inside")."""
+    return tuple(o for o in options if not _ABOUT_A_ROOM.search(o))
 
 
 # ---- a giver's hand ------------------------------------------------------------------------------

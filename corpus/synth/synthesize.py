@@ -113,6 +113,10 @@ class SynthesisConfig:
     """Probability that a hall turn goes on in its clause ("turn left and walk down the hallway", one segment)."""
     side_halls: float = 1.0
     """Multiplier on the naturalness of third side halls (GHL3, GHR3) as gold frames (0 = never)."""
+    hall_goals: float = 0.15
+    """Probability per instruction that the walker is sent to a place in a hallway instead of the
+    route's room: the final door frame is dropped, and the walk ends at the last hall turn or goes on
+    to the end of the hall (GHSZ, "walk to the end of the hallway")."""
 
     def __post_init__(self) -> None:
         ints = {"instructions": 1, "start_poses": 1, "routes_per_start": 1, "givers": 1, "max_frames": 1}
@@ -122,7 +126,7 @@ class SynthesisConfig:
                 raise WayframeError(f"synthesis config: {name} must be an integer >= {low}, not {v!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise WayframeError(f"synthesis config: seed must be an integer >= 0, not {self.seed!r}")
-        for name in ("ambiguity", "period_inside_rate", "paraphrase", *LANGUAGE_KNOBS):
+        for name in ("ambiguity", "period_inside_rate", "paraphrase", "hall_goals", *LANGUAGE_KNOBS):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise WayframeError(f"synthesis config: {name} must be between 0 and 1, not {v!r}")
@@ -415,16 +419,51 @@ def omissions(sim: Simulator, pose: Pose, frame: Frame, rest: Sequence[Frame]) -
     return out
 
 
+GHSZ = Frame("G", "H", "S", "Z")
+TO_HALL_END = 0.3
+"""Share of hall goals that walk on to the end of the hall (GHSZ) when both endings are possible."""
+
+
+def hall_goal_plan(
+    sim: Simulator, start: Pose, plan: tuple[Frame, ...], ch: phrasing.Chooser
+) -> tuple[Frame, ...] | None:
+    """`plan` sent to a place in a hallway: without its final door frame, it ends at its last hall
+    turn or walks on to the end of that hall (GHSZ); None when neither is possible."""
+    kept = plan[:-1] if plan and plan[-1].action == "E" else plan
+    pose = start
+    for frame in kept:
+        step = sim.step(pose, frame)
+        assert step is not None, f"planned frame {frame} infeasible from {pose}"
+        pose = step.pose
+    endings: list[tuple[Frame, ...]] = []
+    if kept and kept[-1].action == "G":
+        endings.append(kept)
+    if sim.step(pose, GHSZ) is not None:
+        endings.append((*kept, GHSZ))
+    if not endings:
+        return None
+    if len(endings) == 2:
+        return endings[1] if ch.chance(TO_HALL_END) else endings[0]
+    return endings[0]
+
+
 def _instruction(
     index: int, route: Route, style: Style, sim: Simulator, config: SynthesisConfig, seen: Counter[str]
-) -> tuple[str, tuple[Segment, ...], tuple[Token, ...]]:
-    """One instruction of `route` by `style`: its text, gold segments and tokens (rng from the index)."""
+) -> tuple[str, tuple[Segment, ...], tuple[Token, ...], str]:
+    """One instruction of `route` by `style`: its text, gold segments, tokens and goal node (rng
+    from the index). The goal is the route's room unless the instruction has a hall goal."""
     rng = np.random.default_rng([config.seed, 0x1D5, index])
     lang = config.language()
     ch = phrasing.Chooser(rng, style, config.paraphrase, lang.superlatives)
     plans = route.plans
     plan = plans[int(rng.choice(len(plans), p=plan_weights(plans, style, config.side_halls)))]
-    room = str(sim.graph.nodes[route.goal].get("label") or route.goal)
+    room: str | None = str(sim.graph.nodes[route.goal].get("label") or route.goal)
+    goal = route.goal
+    if config.hall_goals and ch.chance(config.hall_goals):
+        to_hall = hall_goal_plan(sim, route.start, plan, ch)
+        if to_hall is not None:
+            plan, room = to_hall, None
+            seen["hall_goal"] += 1
     pieces: list[phrasing.Piece] = []
     seps: list[str] = []
     local: Counter[str] = Counter()
@@ -487,16 +526,18 @@ def _instruction(
         step = sim.step(pose, frame)
         assert step is not None, f"planned frame {frame} infeasible from {pose}"
         pose = step.pose
-    if not terse and ch.chance(0.08 * config.verbosity * style.verbosity):
+    goal = pose.node
+    if room is not None and not terse and ch.chance(0.08 * config.verbosity * style.verbosity):
         local["goal_after"] += 1  # the goal's number or description, outside the last segment
         tail = f"room {room}" if ch.chance(0.6) else ch.pick("goaltail", phrasing.GOAL_TAILS)
         add(tail, None, ", ")
     if ch.chance(lang.closings):
         local["closing"] += 1
         if ch.chance(0.5) and pieces[-1].segment is not None:
-            add(ch.pick("closing.joined", phrasing.CLOSINGS_JOINED), None, " ")
+            joined = phrasing.CLOSINGS_JOINED if room is not None else phrasing.hall_safe(phrasing.CLOSINGS_JOINED)
+            add(ch.pick("closing.joined", joined), None, " ")
         else:
-            add(phrasing.closing(ch), None)
+            add(phrasing.closing(ch, hall=room is None), None)
     if ch.chance(min(0.9, 0.7 * chat)):
         local["non_action"] += 1
         add(phrasing.non_action("end", ch, room), None)
@@ -512,7 +553,7 @@ def _instruction(
         Segment(*_token_span(tokens, a, b, text, f"instruction {index}"), frame) for (a, b), frame in zip(spans, plan)
     )
     seen.update(local)
-    return text, segments, tokens
+    return text, segments, tokens, goal
 
 
 def _token_span(tokens: Sequence[Token], a: int, b: int, text: str, where: str) -> tuple[int, int]:
@@ -556,7 +597,7 @@ def synthesize(config: SynthesisConfig = SynthesisConfig(), graph: nx.Graph | No
     n_segments = 0
     for index, slot in enumerate(order):
         route, style = slots[int(slot)]
-        text, segments, tokens = _instruction(index, route, style, sim, config, seen)
+        text, segments, tokens, goal = _instruction(index, route, style, sim, config, seen)
         iid = f"s{index + 1:0{width}d}"
         instructions.append(
             Instruction(
@@ -564,10 +605,10 @@ def synthesize(config: SynthesisConfig = SynthesisConfig(), graph: nx.Graph | No
                 text=text,
                 tokens=tokens,
                 giver=style.id,
-                route=route.id,
+                route=route.id if goal == route.goal else f"{route.id}-{goal}",
                 map_id=map_id,
                 start=route.start,
-                goal=route.goal,
+                goal=goal,
                 area=route.area,
             )
         )
@@ -584,7 +625,16 @@ def phenomenon_rates(synthesis: Synthesis) -> dict[str, float]:
 
 
 PER_INSTRUCTION = frozenset(
-    {"non_action", "missing_final_period", "run_on", "terse_instruction", "opening", "closing", "goal_after"}
+    {
+        "non_action",
+        "missing_final_period",
+        "run_on",
+        "terse_instruction",
+        "opening",
+        "closing",
+        "goal_after",
+        "hall_goal",
+    }
 )
 """Phenomena counted per instruction (the others are counted per segment)."""
 

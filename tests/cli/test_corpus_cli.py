@@ -24,7 +24,9 @@ def test_stats_of_the_bundled_corpus_next_to_the_paper(capsys) -> None:
     ghr1 = next(line for line in lines if line.startswith("GHR1"))
     assert ghr1.split()[-2:] == ["315", "10.4"]  # the paper's column beside ours
     assert any(line.startswith("instructions ") and line.split()[-2:] == ["840", "840"] for line in lines)
-    assert any(line.startswith("routes (start pose, goal)") and line.split()[-2:] == ["45", "45"] for line in lines)
+    ds = load_dataset(None)
+    routes = str(len({(i.start, i.goal) for i in ds.instructions}))  # 45 to rooms, plus the hall goals
+    assert any(line.startswith("routes (start pose, goal)") and line.split()[-2:] == [routes, "45"] for line in lines)
     assert "Shimizu & Haas" in out
 
 

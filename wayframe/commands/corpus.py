@@ -26,6 +26,7 @@ _KNOB_HELP = {
     "closings": "probability per instruction of a closing stop or wait clause ('... and stop', 'wait there')",
     "turn_and_go": "probability that a hall turn goes on in its clause ('turn left and walk down the hallway')",
     "side_halls": "multiplier on third side halls (GHL3, GHR3) as gold frames (0 = never)",
+    "hall_goals": "probability per instruction of a goal in a hallway instead of the room ('... walk to the end of the hall')",
 }
 
 

@@ -79,11 +79,22 @@ def test_draw_reproduces_when_the_source_is_present() -> None:
         assert len({r["draw_rank"] for r in rows}) == len(rows)
 
 
+SHORT = 8
+"""Source sentences under this many words ("Turn right and walk along the hallway.") are also what
+the generator writes from its own templates: only longer ones are looked for in synthetic text."""
+
+
 def test_dev_text_never_feeds_the_synthetic_corpus_or_training(dev_rows: list[dict]) -> None:
-    others = [load_dataset(None)] + [load_dataset(s.folder) for s in SHIPPED if s is not DEV]
-    other_text = "\n".join(i.text for ds in others for i in ds.instructions).lower()
-    for row in real_sets.used_rows(dev_rows):
-        assert row["text"].lower() not in other_text, row["id"]
+    real = [load_dataset(s.folder) for s in SHIPPED if s is not DEV]
+    real_text = "\n".join(i.text for ds in real for i in ds.instructions).lower()
+    synthetic = [load_dataset(None), load_dataset(DEV.folder.parent / "building2")]
+    synthetic_text = "\n".join(i.text for ds in synthetic for i in ds.instructions).lower()
+    rows = real_sets.used_rows(dev_rows)
+    assert sum(len(r["text"].split()) >= SHORT for r in rows) >= len(rows) // 2  # the check has teeth
+    for row in rows:
+        assert row["text"].lower() not in real_text, row["id"]
+        if len(row["text"].split()) >= SHORT:
+            assert row["text"].lower() not in synthetic_text, row["id"]
 
 
 _ROOM_LABELS = {str(default_map().nodes[n]["label"]) for n in room_nodes(default_map())}

@@ -8,7 +8,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER, load_dataset
+from wayframe.corpus.datasets.dataset import DEFAULT_FOLDER, Dataset, load_dataset
 from wayframe.corpus.datasets.stats import corpus_stats
 from wayframe.corpus.datasets.tokenizer import tokenize
 from wayframe.corpus.synth.synthesize import (
@@ -57,20 +57,30 @@ def test_regenerated_into_a_folder_has_the_bundled_hash(default: Synthesis, tmp_
     assert load_dataset(tmp_path / "regen").content_hash() == load_dataset(DEFAULT_FOLDER).content_hash()
 
 
+def room_goals(syn: Synthesis) -> Dataset:
+    """The instructions to a room (the paper's kind of route), without the hall goals."""
+    ds = syn.dataset
+    keep = tuple(i for i in ds.instructions if hall_goal(i) is None)
+    ids = {i.id for i in keep}
+    return Dataset(keep, tuple(a for a in ds.annotations if a.instruction_id in ids), ds.maps)
+
+
 def test_shape_like_the_paper(default: Synthesis) -> None:
     st = corpus_stats(default.dataset)
     assert st.instructions == 840 and st.annotated == 840
-    assert st.routes == 45 and st.start_poses == 15
-    assert st.destinations_per_start == pytest.approx(3.0)
-    assert 18.0 <= st.instructions_per_route <= 19.0
+    rooms = corpus_stats(room_goals(default))  # routes to rooms: the paper's 45 and their shape
+    assert rooms.routes == 45 and rooms.start_poses == 15
+    assert rooms.destinations_per_start == pytest.approx(3.0)
+    assert 15.0 <= rooms.instructions_per_route <= 17.0  # 18.6 before hall_goals took 15%
     assert st.givers == 40
     assert 1.85 <= st.actions_per_instruction <= 2.05
     assert 0.18 <= st.period_inside_share <= 0.30
     assert 0.30 <= st.memorize <= 0.40
     counts = {r["frame"]: r["count"] for r in st.frames.to_pylist()}
     assert all(counts.get(str(f), 0) > 0 for f in PAPER_FRAMES), counts
-    # the paper's 15, plus the third side halls (knob side_halls), rare as Table 1's rarest; GHSZ never gold
-    assert set(counts) == {str(f) for f in PAPER_FRAMES} | {"GHL3", "GHR3"}
+    # the paper's 15, plus the third side halls (knob side_halls), rare as Table 1's rarest, and GHSZ
+    # (walking on to the end of the hall: hall goals only)
+    assert set(counts) == {str(f) for f in PAPER_FRAMES} | {"GHL3", "GHR3", "GHSZ"}
     ranked = sorted(counts, key=counts.get, reverse=True)
     assert set(ranked[:2]) == {"GHR1", "GHL1"}
     common = {"EDL1", "EDL2", "EDR1", "EDSZ", "GHRZ", "EDR2"}
@@ -104,7 +114,29 @@ def test_every_gold_annotation_is_followable_to_its_goal(default: Synthesis) -> 
         assert gold is not None and gold.gold
         result = sim.follow(inst.start, gold.frames)
         assert result.reaches(inst.goal), (inst.id, result.reason)
-        assert default_map().nodes[inst.goal]["kind"] == "room"
+        kind = default_map().nodes[inst.goal]["kind"]
+        assert kind == "room" if hall_goal(inst) is None else kind in ("junction", "end", "door"), inst.id
+
+
+def hall_goal(inst) -> str | None:
+    """The route a hall-goal instruction was cut from (its id is `<route>-<goal node>`), else None."""
+    route, _, node = inst.route.partition("-")
+    return route if node else None
+
+
+def test_hall_goals_end_in_a_hallway_at_their_rate(default: Synthesis) -> None:
+    ds = default.dataset
+    hall = [i for i in ds.instructions if hall_goal(i) is not None]
+    assert 0.10 <= len(hall) / len(ds.instructions) <= 0.20  # hall_goals 0.15
+    assert default.phenomena["hall_goal"] == len(hall)
+    last = Counter(ds.gold(i.id).frames[-1].action for i in hall)
+    assert set(last) == {"G"}
+    ghsz = sum(ds.gold(i.id).frames[-1] == Frame("G", "H", "S", "Z") for i in hall)
+    assert 0 < ghsz < len(hall)  # both endings: the last turn, and on to the end of the hall
+    for i in hall:  # nothing names a room: no goal tail, no room number
+        assert not re.search(r"\broom \d|that'?s (the one|it|your room)", i.text.lower()), i.text
+    off = synthesize(SynthesisConfig(instructions=200, seed=2, hall_goals=0.0))
+    assert not any(hall_goal(i) for i in off.dataset.instructions) and "hall_goal" not in off.phenomena
 
 
 def test_gold_frames_are_among_the_planned_sequences(default: Synthesis) -> None:
@@ -112,7 +144,13 @@ def test_gold_frames_are_among_the_planned_sequences(default: Synthesis) -> None
     plans = {(r.start, r.goal): set(sim.plan(r.start, r.goal, 3)) for r in default.routes}
     ds = default.dataset
     for inst in ds.instructions:
-        assert ds.gold(inst.id).frames in plans[(inst.start, inst.goal)]
+        frames = ds.gold(inst.id).frames
+        if hall_goal(inst) is None:
+            assert frames in plans[(inst.start, inst.goal)]
+        else:  # a route's plan without its final door frame, maybe walking on to the end of the hall
+            route = next(r for r in default.routes if r.id == hall_goal(inst))
+            kept = frames[:-1] if frames[-1] == Frame("G", "H", "S", "Z") else frames
+            assert any(plan[:-1] == kept for plan in route.plans), (inst.id, frames)
 
 
 def test_segments_are_token_aligned_and_start_and_end_on_words(default: Synthesis) -> None:
@@ -143,7 +181,8 @@ def test_instruction_records_are_complete(default: Synthesis) -> None:
     routes = {}
     for inst in default.dataset.instructions:  # a route id means one start pose and one goal
         routes.setdefault(inst.route, set()).add((inst.start, inst.goal))
-    assert all(len(v) == 1 for v in routes.values()) and len(routes) == 45
+    assert all(len(v) == 1 for v in routes.values())
+    assert len([r for r in routes if "-" not in r]) == 45  # room routes; `R07-J3`: a hall goal cut from R07
 
 
 def test_givers_write_several_routes_and_never_one_route_twice(default: Synthesis) -> None:
@@ -200,7 +239,7 @@ def test_config_rejects_bad_values_with_the_field_name() -> None:
 def test_instruction_count_is_exact_for_other_sizes() -> None:
     syn = synthesize(SynthesisConfig(instructions=97, seed=3))
     assert len(syn.dataset.instructions) == 97
-    counts = Counter(i.route for i in syn.dataset.instructions)
+    counts = Counter(hall_goal(i) or i.route for i in syn.dataset.instructions)  # hall goals: their route
     assert max(counts.values()) - min(counts.values()) <= 1
 
 
@@ -225,7 +264,7 @@ def test_phenomena_are_reported_per_segment_and_instruction(default: Synthesis) 
 
 
 def test_side_halls_zero_keeps_to_the_papers_fifteen_frames() -> None:
-    syn = synthesize(SynthesisConfig(instructions=200, side_halls=0.0))
+    syn = synthesize(SynthesisConfig(instructions=200, side_halls=0.0, hall_goals=0.0))
     paper = {str(f) for f in PAPER_FRAMES}
     assert all(str(f) in paper for route in syn.routes for plan in route.plans for f in plan)
     assert all(str(f) in paper for a in syn.dataset.annotations for f in a.frames)
