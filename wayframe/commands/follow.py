@@ -22,7 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="segment an instruction into action frames and follow it on the map",
         description="Print the segments the model finds with their frames, the route on the map and "
         "the destination room, or at which frame following fails and why (exit status 1). "
-        "Without --model the default model is used: fs-backend trained on the bundled corpus "
+        "Without --model the default model is used: fs-backend trained on the bundled corpus and real-train "
         "(shipped with wayframe; other systems are trained once and cached under "
         "$WAYFRAME_CACHE or ~/.cache/wayframe).",
     )
@@ -41,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--system",
         metavar="NAME",
         default=None,
-        help="use the default model of this system (trained on the bundled corpus, cached)",
+        help="use the default model of this system (trained on the bundled corpus and real-train, cached)",
     )
     p.add_argument("-k", type=int, default=1, metavar="N", help="also list the N best analyses (1..5)")
     p.add_argument("--width", type=int, default=100, help="map width in characters (default 100)")

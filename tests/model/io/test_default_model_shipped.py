@@ -13,7 +13,8 @@ from wayframe.model.io.modelfile import TrainingInfo, read_model, save_model
 
 @pytest.fixture(scope="module")
 def corpus_hash() -> str:
-    return load_dataset(None, verify=False).content_hash()
+    """The content hash of the default training data: the bundled corpus and real-train, as one union."""
+    return dm.load_training_data().content_hash()
 
 
 @pytest.fixture()
@@ -26,11 +27,14 @@ def _no_training(*args, **kwargs):
     raise AssertionError("must not train: the shipped model fits the bundled corpus")
 
 
-def test_shipped_file_was_trained_on_the_bundled_corpus(corpus_hash) -> None:
+def test_shipped_file_was_trained_on_the_default_training_data(corpus_hash) -> None:
     """A regenerated corpus must come with a regenerated model (python -m model.default_model --write)."""
     meta = read_model(dm.shipped_path()).meta
     assert meta["training"]["dataset_hash"] == corpus_hash
-    assert meta["training"]["size"] == len(load_dataset(None, verify=False).examples())
+    parts = [load_dataset(f, verify=False) for f in dm.training_folders()]
+    assert [f.name for f in dm.training_folders()] == ["default", "real-train"]
+    assert meta["training"]["size"] == sum(len(p.examples()) for p in parts) > 1200
+    assert meta["training"]["dataset"] == "corpus/data/default + corpus/data/real-train"
     assert dm.shipped_problem(meta, dm.DEFAULT_SYSTEM, corpus_hash) == ""
     assert dm.main(["--check"]) == 0
 
@@ -66,7 +70,7 @@ def test_a_stale_shipped_file_falls_back_to_training(empty_cache, tmp_path, monk
 def test_shipped_problem_names_each_mismatch(corpus_hash) -> None:
     meta = dict(read_model(dm.shipped_path()).meta)
     assert "not fs-backend" in dm.shipped_problem({**meta, "system": "crf"}, "fs-backend", corpus_hash)
-    assert "bundled corpus hashes" in dm.shipped_problem(meta, "fs-backend", "f" * 64)
+    assert "default training data" in dm.shipped_problem(meta, "fs-backend", "f" * 64)
     assert "wayframe 0.0.1" in dm.shipped_problem({**meta, "wayframe_version": "0.0.1"}, "fs-backend", corpus_hash)
     assert "format 99" in dm.shipped_problem({**meta, "format_version": 99}, "fs-backend", corpus_hash)
 

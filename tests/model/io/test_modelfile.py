@@ -107,8 +107,16 @@ def test_refuses_missing_truncated_and_non_model_files(tmp_path, perceptron_file
 
 
 def test_refuses_a_flipped_byte(tmp_path, perceptron_file) -> None:
+    """A byte flipped inside an array's stored data (not in a zip header's unused extra field,
+    which changes nothing that is read)."""
     data = bytearray(perceptron_file.read_bytes())
-    data[len(data) // 3] ^= 0xFF
+    with zipfile.ZipFile(perceptron_file) as z:
+        info = max(z.infolist(), key=lambda i: i.compress_size)
+    name_len, extra_len = (
+        int.from_bytes(data[info.header_offset + 26 : info.header_offset + 28], "little"),
+        int.from_bytes(data[info.header_offset + 28 : info.header_offset + 30], "little"),
+    )
+    data[info.header_offset + 30 + name_len + extra_len + info.compress_size // 2] ^= 0xFF
     (tmp_path / "flip.npz").write_bytes(bytes(data))
     _expect_refused(tmp_path / "flip.npz")
 

@@ -6,8 +6,7 @@ import pytest
 
 import wayframe.model.systems.registry as registry
 from wayframe.cli import main
-from wayframe.corpus.datasets.dataset import load_dataset
-from wayframe.model.io.default_model import cache_dir, cache_path, default_model
+from wayframe.model.io.default_model import cache_dir, cache_path, default_model, load_training_data
 from wayframe.model.io.modelfile import read_model, wayframe_version
 
 
@@ -26,13 +25,14 @@ def test_cache_location_follows_the_environment(cache, monkeypatch) -> None:
 def test_trains_once_then_loads_from_the_cache(cache, monkeypatch) -> None:
     messages: list[str] = []
     first = default_model("heuristic", on_train=messages.append)
-    digest = load_dataset(verify=False).content_hash()
+    data = load_training_data()  # the bundled corpus and real-train
+    digest = data.content_hash()
     path = cache_path("heuristic", digest)
     assert path.exists() and path.parent == cache / "models"
     assert path.name == f"heuristic-{digest[:16]}-{wayframe_version()}.npz"
     assert len(messages) == 1 and "training the default heuristic model" in messages[0]
     meta = read_model(path).meta
-    assert meta["training"]["dataset_hash"] == digest and meta["training"]["size"] == 840
+    assert meta["training"]["dataset_hash"] == digest and meta["training"]["size"] == len(data.examples()) > 840
 
     def no_training(*a, **k):
         raise AssertionError("must not train: the cache holds the model")
@@ -44,7 +44,7 @@ def test_trains_once_then_loads_from_the_cache(cache, monkeypatch) -> None:
 
 def test_a_damaged_cache_file_is_retrained_and_replaced(cache) -> None:
     default_model("heuristic")
-    path = cache_path("heuristic", load_dataset(verify=False).content_hash())
+    path = cache_path("heuristic", load_training_data().content_hash())
     path.write_bytes(b"garbage")
     messages: list[str] = []
     assert default_model("heuristic", on_train=messages.append).system == "heuristic"
