@@ -23,3 +23,13 @@ class Analysis:
     def tags(self, n_tokens: int) -> list[str]:
         """IOB2 tags over `n_tokens` tokens."""
         return segments_to_bio(self.segments, n_tokens)
+
+
+def with_actions(found: list[Analysis], k: int) -> list[Analysis]:
+    """The first `k` of `found` (best first) without the all-O analysis, unless it is the only one.
+
+    A route instruction says at least one action, and an empty frame sequence never reaches a goal
+    (start poses are on hallway nodes, goals elsewhere), so the decoders answer the best analysis
+    with a segment: they ask for one more than `k` and drop the empty one (there is at most one)."""
+    kept = [a for a in found if a.segments]
+    return (kept or found)[:k]

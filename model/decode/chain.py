@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from wayframe.model.decode.analysis import Analysis
+from wayframe.model.decode.analysis import Analysis, with_actions
 from wayframe.model.features.tokens import Vocabulary
 from wayframe.model.jit import njit
 from wayframe.schema.frames import VALID_FRAMES
@@ -546,8 +546,10 @@ class ChainScorer:
         succ = sim.pose_graph(start).succ if backend and sim is not None else None
         if backend and sim is None:
             raise ValueError("a backend system needs a simulator (the map) to decode")
+        if not 1 <= k <= MAX_K:
+            raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
         out = []
-        for score, path in self.best(self.encode(list(tokens)), succ, k):
+        for score, path in self.best(self.encode(list(tokens)), succ, min(k + 1, MAX_K)):
             segments = tuple(bio_to_segments(ids_to_tags(path)))
             out.append(Analysis(segments, score))
-        return out
+        return with_actions(out, k)

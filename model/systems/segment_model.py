@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from wayframe.model.decode.analysis import Analysis
+from wayframe.model.decode.analysis import Analysis, with_actions
 from wayframe.model.decode.segments import Items, decode
 from wayframe.model.features.segments import SEGMENT_FEATURE_VERSION, SegmentInputs, SegmentLayout, segment_inputs
 from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary, token_features
@@ -180,8 +180,8 @@ class SegmentModel:
         """`predict` from `encode_features` output (features extracted once, e.g. in a benchmark)."""
         if not 1 <= k <= MAX_K:
             raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
-        found = self.decode_items(self.averaged(), x, self._succ(start, sim), k)
-        return [Analysis(items_to_segments(items), score) for score, items in found]
+        found = self.decode_items(self.averaged(), x, self._succ(start, sim), min(k + 1, MAX_K))
+        return with_actions([Analysis(items_to_segments(items), score) for score, items in found], k)
 
     def learn(self, tokens: Sequence[str], start: Pose, sim: Simulator, gold: Sequence[Segment]) -> bool:
         """One online perceptron step on an accepted annotation; True if the weights changed."""

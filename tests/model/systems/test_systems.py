@@ -89,3 +89,32 @@ def test_train_system_errors() -> None:
         train_system("crf", [], MAPS)
     with pytest.raises(WayframeError, match="map\\(s\\) toy"):
         train_system("crf-backend", toy_examples(5), {})
+
+
+@pytest.mark.parametrize("name", [n for n in SYSTEMS if n != "heuristic"])
+def test_an_answer_always_has_an_action(name, trained) -> None:
+    """Text with no cue a model knows: the all-O analysis would be its best, but an instruction says
+    at least one action, so the answer has a segment; with k = 5 the empty one is never among them."""
+    sim = Simulator(toy_map())
+    tokens = "well hello there my good friend".split()
+    model = trained[name]
+    raw = model.scorer.best(model.scorer.encode(tokens), None, 2) if name == "crf" else None
+    if raw is not None:  # the plain CRF's own best path is indeed all O here
+        assert all(t == 0 for t in raw[0][1])
+    best = model.predict(tokens, START, sim)[0]
+    assert best.segments
+    answers = model.predict(tokens, START, sim, k=5)
+    assert answers and all(a.segments for a in answers) and len(answers) <= 5
+    assert [a.score for a in answers] == sorted((a.score for a in answers), reverse=True)
+
+
+def test_with_actions_drops_only_the_empty_analysis() -> None:
+    from wayframe.model.decode.analysis import Analysis, with_actions
+    from wayframe.schema.frames import Frame
+    from wayframe.schema.segments import Segment
+
+    empty, one, two = Analysis((), 3.0), Analysis((Segment(0, 2, Frame.parse("GHL1")),), 2.0), Analysis((), 1.0)
+    assert with_actions([empty, one], 1) == [one]
+    assert with_actions([one, empty], 2) == [one]
+    assert with_actions([empty], 1) == [empty]  # nothing else to answer
+    assert with_actions([one, two, empty], 1) == [one]
