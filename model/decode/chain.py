@@ -356,8 +356,9 @@ def _score(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, path: np.ndar
 
 
 def _check_k(k: int) -> int:
-    if not 1 <= k <= MAX_K:
-        raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
+    """Answers hold at most MAX_K analyses; the decoders find one more (`with_actions` drops the empty one)."""
+    if not 1 <= k <= MAX_K + 1:
+        raise ValueError(f"k must be between 1 and {MAX_K + 1}, not {k}")
     return int(k)
 
 
@@ -549,7 +550,7 @@ class ChainScorer:
         if not 1 <= k <= MAX_K:
             raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
         out = []
-        for score, path in self.best(self.encode(list(tokens)), succ, min(k + 1, MAX_K)):
+        for score, path in self.best(self.encode(list(tokens)), succ, k + 1):
             segments = tuple(bio_to_segments(ids_to_tags(path)))
             out.append(Analysis(segments, score))
         return with_actions(out, k)

@@ -30,7 +30,7 @@ import numpy as np
 from wayframe.model.features.tokens import KEYWORDS, SENTENCE_END, Vocabulary
 from wayframe.model.jit import njit
 
-SEGMENT_FEATURE_VERSION = 4
+SEGMENT_FEATURE_VERSION = 5
 """Bump when the families below change: model files record it and refuse a mismatch."""
 
 LENGTH_BUCKETS: tuple[tuple[int, int], ...] = (

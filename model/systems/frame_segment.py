@@ -6,23 +6,28 @@ the sum of its parts:
 
 - `state<P>_t`: token t's features x slot filler P, for the four fillers of its segment's frame;
 - `trans<P -> P>`: one weight per filler, for each adjacent token pair inside a segment;
-- `seg_state<I, q, r>`: segment features (`model.segment_features`) of an action segment [q, r);
+- `seg_state<I, q, r>` and `seg_state<P, q, r>`: segment features (`model.segment_features`) of an
+  action segment [q, r), once for any frame and once with each of its four slot fillers ("the
+  segment contains a door word" x `E`, "it follows an exit word" x `G`): the paper's segment
+  features, factorized like the token states so that they too are shared between frames;
 - `seg_trans<c' -> c>` between neighbouring items, c in {O, I}, with START and END.
 
 Non-action text: each `O` token is a one-token item of class `O` with its own state features
 (token features x `O`) and the segment transitions O->I, I->O, O->O, I->I; action segments
 right next to each other are joined by I->I.
 
-So a segment's score for frame f is `seg_state(q, r) + sum over f's slots of V_P(q, r)` with
-`V_P(q, r) = sum_{t in [q, r)} state<P>_t + (r - q - 1) trans<P -> P>` (the paper's single-label
-chains), read off prefix sums. The paper's slot-wise maxima could combine fillers into an invalid
+So a segment's score for frame f is `seg_state<I>(q, r) + sum over f's slots P of (V_P(q, r) +
+seg_state<P>(q, r))` with `V_P(q, r) = sum_{t in [q, r)} state<P>_t + (r - q - 1) trans<P -> P>`
+(the paper's single-label chains), read off prefix sums. (With the segment features shared by all
+frames only, fs-backend scored 82.0% on dev-real and 74.6% in mixed CV; with them per filler too,
+85.0% and 78.5%.) The paper's slot-wise maxima could combine fillers into an invalid
 frame (G with D, S with 1); here each segment maximises over the 18 valid frames only, which is
 the slot-wise maximum restricted to valid combinations, so an invalid frame is never produced.
 `fs-backend` runs the same scores through the map-aware decoder (pose in the state, exact).
 
 Weight layout (F token features, S segment features):
-`state[F, 12] | trans_fill[11] | seg_state[S] | seg_trans[3, 3]` (columns G E H D L R S 1 2 3 Z O;
-seg_trans rows O, I, START and columns O, I, END).
+`state[F, 12] | trans_fill[11] | seg_state[S, 12] | seg_trans[3, 3]` (columns G E H D L R S 1 2 3 Z O;
+seg_state's last column is the any-frame one; seg_trans rows O, I, START and columns O, I, END).
 """
 
 from __future__ import annotations
@@ -55,7 +60,7 @@ def frame_segment_scores(
 ) -> np.ndarray:
     """(n, D, 19) item scores from token state scores (n, 12), filler transitions (11,) and segment
     scores (n, D): prefix sums per filler column, then each valid frame's four slot chains."""
-    n, dmax = seg_state.shape
+    n, dmax = seg_state.shape[0], seg_state.shape[1]
     nf = trans_fill.shape[0]
     cum = np.zeros((n + 1, nf))
     for t in range(n):
@@ -69,15 +74,12 @@ def frame_segment_scores(
             r = q + d
             for c in range(nf):
                 chain[c] = cum[r, c] - cum[q, c] + (d - 1) * trans_fill[c]
-            base = seg_state[q, d - 1]
+            base = seg_state[q, d - 1, nf]
             for f in range(frame_columns.shape[0]):
-                out[q, d - 1, 1 + f] = (
-                    base
-                    + chain[frame_columns[f, 0]]
-                    + chain[frame_columns[f, 1]]
-                    + chain[frame_columns[f, 2]]
-                    + chain[frame_columns[f, 3]]
-                )
+                out[q, d - 1, 1 + f] = base
+                for slot in range(4):
+                    col = frame_columns[f, slot]
+                    out[q, d - 1, 1 + f] += chain[col] + seg_state[q, d - 1, col]
     return out
 
 
@@ -88,18 +90,18 @@ class FrameSegmentModel(SegmentModel):
 
     @classmethod
     def layout_dim(cls, n_token_features: int, n_segment_features: int) -> int:
-        return n_token_features * N_COLUMNS + N_FILLERS + n_segment_features + 9
+        return n_token_features * N_COLUMNS + N_FILLERS + n_segment_features * N_COLUMNS + 9
 
     def _offsets(self) -> tuple[int, int, int]:
         a = len(self.token_vocab) * N_COLUMNS
         b = a + N_FILLERS
-        return a, b, b + self.layout.size
+        return a, b, b + self.layout.size * N_COLUMNS
 
     def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b, c = self._offsets()
         state = csr_rows_sum(*x.tokens, w[:a].reshape(-1, N_COLUMNS))
-        seg_state = segment_scores(x.segments, w[b:c].reshape(-1, 1), self.max_len)[:, :, 0]
-        seg = frame_segment_scores(state, w[a:b], np.ascontiguousarray(seg_state), FRAME_COLUMNS)
+        seg_state = segment_scores(x.segments, w[b:c].reshape(-1, N_COLUMNS), self.max_len)
+        seg = frame_segment_scores(state, w[a:b], seg_state, FRAME_COLUMNS)
         return seg, CLASSES, w[c : c + 9].reshape(3, 3)
 
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
@@ -129,7 +131,7 @@ def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, exits, n
     seg_max = max_segment_rows(bptr, has_prefix.shape[0])
     size = 1
     for i in range(items.shape[0]):
-        size += 1 + 4 * (indptr[items[i, 1]] - indptr[items[i, 0]]) + 4 + seg_max
+        size += 1 + 4 * (indptr[items[i, 1]] - indptr[items[i, 0]]) + 4 + 6 * seg_max
     idx = np.empty(size, np.int64)
     val = np.ones(size)
     m = 0
@@ -155,8 +157,14 @@ def _phi(items, indptr, indices, bptr, bidx, has_prefix, period_prefix, exits, n
                     m += 1
             m0 = m
             m = write_segment_rows(bptr, bidx, has_prefix, period_prefix, exits, nb, q, r, idx, m)
-            for t in range(m0, m):
-                idx[t] += b
+            rows = idx[m0:m].copy()
+            m = m0
+            for row in rows:  # each segment feature: its generic column and its four fillers'
+                idx[m] = b + row * N_COLUMNS + O_COLUMN
+                m += 1
+                for slot in range(4):
+                    idx[m] = b + row * N_COLUMNS + frame_columns[lab - 1, slot]
+                    m += 1
         prev = cls
     idx[m] = c + prev * 3 + 2
     m += 1

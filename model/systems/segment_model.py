@@ -180,7 +180,7 @@ class SegmentModel:
         """`predict` from `encode_features` output (features extracted once, e.g. in a benchmark)."""
         if not 1 <= k <= MAX_K:
             raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
-        found = self.decode_items(self.averaged(), x, self._succ(start, sim), min(k + 1, MAX_K))
+        found = self.decode_items(self.averaged(), x, self._succ(start, sim), k + 1)
         return with_actions([Analysis(items_to_segments(items), score) for score, items in found], k)
 
     def learn(self, tokens: Sequence[str], start: Pose, sim: Simulator, gold: Sequence[Segment]) -> bool:

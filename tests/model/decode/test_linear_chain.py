@@ -137,7 +137,9 @@ def test_empty_input_and_bad_k() -> None:
     z = np.zeros((0, N_TAGS))
     assert decode(z, np.zeros((N_TAGS, N_TAGS)), np.zeros(N_TAGS)) == [(0.0, ())]
     with pytest.raises(ValueError):
-        decode(np.zeros((2, N_TAGS)), np.zeros((N_TAGS, N_TAGS)), np.zeros(N_TAGS), k=6)
+        decode(
+            np.zeros((2, N_TAGS)), np.zeros((N_TAGS, N_TAGS)), np.zeros(N_TAGS), k=7
+        )  # one more than MAX_K answers hold is allowed: with_actions drops the empty one
 
 
 def test_emissions_sum_feature_rows() -> None:

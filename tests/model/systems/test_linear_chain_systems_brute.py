@@ -48,7 +48,8 @@ def _brute(scorer: ChainScorer, words: list[str], sim: Simulator, backend: bool)
         score = scorer.start[seq[0]] + sum(emit[i, t] for i, t in enumerate(seq))
         score += sum(scorer.trans[a, b] for a, b in zip(seq, seq[1:]))
         out.append((float(score), segments))
-    return sorted(out, key=lambda x: -x[0])
+    out.sort(key=lambda x: -x[0])
+    return [x for x in out if x[1]] or out  # an answer has an action when any analysis has one
 
 
 def _case(seed: int):

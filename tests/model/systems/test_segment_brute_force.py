@@ -20,9 +20,9 @@ from wayframe.model.systems.semimarkov import SemiMarkovModel
 def check(model, words, sim, succ, k):
     x = model.encode(words)
     w = model.state.w
-    truth = sorted(
-        (model.score(w, x, segs) for segs in enumerate_analyses(len(words), model.max_len, succ)), reverse=True
-    )
+    analyses = list(enumerate_analyses(len(words), model.max_len, succ))
+    analyses = [a for a in analyses if a] or analyses  # an answer has an action when any analysis has one
+    truth = sorted((model.score(w, x, segs) for segs in analyses), reverse=True)
     model._averaged = w  # predict with the raw random weights
     got = model.predict(words, START, sim, k)
     assert len(got) == min(k, len(truth))
