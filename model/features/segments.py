@@ -10,6 +10,7 @@ the length, or on counts inside the segment:
 | `period-inside` | `period-inside` | a sentence end among tokens q..r-2 | the paper's 389 segments spanning a sentence boundary |
 | `has:` | `has:ord:2` | the class occurs in q..r-1 | which keyword classes the segment contains |
 | `lacks:` | `lacks:dir` | no direction word (side, straight, ahead) occurs in q..r-1 | a stretch with no side ("and head down the hall" after a turn) is rarely an action of its own |
+| `lacks:cue` | | no side, ordinal, entity or end word at all in q..r-1 ("Hi", "hello", "past the kitchen area") | the map-aware decoder must not buy a feasible route with a segment that says nothing |
 | `bare-after-exit` | | a bare turn (no ordinal, entity or end word in q..r-1) whose first token has `after_exit` | "exit the room, turn left": the turn out of the start room is outside every segment (guidelines) |
 | `first:`, `last:` | `first:lw=take`, `last:kw=ent:door` | token q, token r-1 | how actions are opened and closed |
 | `before:`, `after:` | `before:lw=then`, `after:<end>` | token q-1, token r | the words just outside: joiners, punctuation |
@@ -30,7 +31,7 @@ import numpy as np
 from wayframe.model.features.tokens import KEYWORDS, SENTENCE_END, Vocabulary
 from wayframe.model.jit import njit
 
-SEGMENT_FEATURE_VERSION = 5
+SEGMENT_FEATURE_VERSION = 6
 """Bump when the families below change: model files record it and refuse a mismatch."""
 
 LENGTH_BUCKETS: tuple[tuple[int, int], ...] = (
@@ -61,7 +62,7 @@ FIXED: tuple[str, ...] = (
     + tuple(f"has:{c}" for c in KEYWORD_CLASSES)
     + ("before:<start>", "after:<end>")
     + tuple(f"lacks:{g}" for g in LACK_GROUPS)
-    + ("bare-after-exit",)
+    + ("lacks:cue", "bare-after-exit")
 )
 
 PERIOD_ROW = 1
@@ -70,13 +71,16 @@ HAS_ROW = LEN_ROW + len(LENGTH_BUCKETS)
 BEFORE_START_ROW = HAS_ROW + len(KEYWORD_CLASSES)
 AFTER_END_ROW = BEFORE_START_ROW + 1
 LACK_ROW = AFTER_END_ROW + 1
-BARE_EXIT_ROW = LACK_ROW + len(LACK_GROUPS)
+NO_CUE_ROW = LACK_ROW + len(LACK_GROUPS)
+BARE_EXIT_ROW = NO_CUE_ROW + 1
 N_FIXED = BARE_EXIT_ROW + 1
 _GROUP_OF = np.array(
     [LACK_GROUPS.index(c.split(":")[0]) if c.split(":")[0] in LACK_GROUPS else -1 for c in KEYWORD_CLASSES],
     dtype=np.int64,
 )
 """Keyword class index -> its `LACK_GROUPS` index, or -1."""
+_CUE = np.array([c.split(":")[0] in ("dir", *_SPEC) for c in KEYWORD_CLASSES], dtype=np.bool_)
+"""Keyword class index -> whether it says anything about an action (side, ordinal, entity, end)."""
 _SPECIFYING = np.array([c.split(":")[0] in _SPEC for c in KEYWORD_CLASSES], dtype=np.bool_)
 """Keyword class index -> whether it specifies an action beyond a side (ordinal, entity, end)."""
 _BOUNDARY_PREFIXES = ("lw=", "kw=", "cue<=", "cue>=")
@@ -210,7 +214,7 @@ def segment_scores_kernel(
     n = bptr.shape[0] - 1
     ncol = weights.shape[1]
     nfix = N_FIXED
-    ngroups = BARE_EXIT_ROW - LACK_ROW
+    ngroups = NO_CUE_ROW - LACK_ROW
     found = np.zeros(ngroups, np.int64)
     first = np.zeros((n, ncol))
     last = np.zeros((n, ncol))
@@ -252,9 +256,12 @@ def segment_scores_kernel(
                 out[q, d - 1, col] = v
             found[:] = 0
             specified = False
+            cued = False
             for i in range(npresent):
                 c = present[i]
                 if has_prefix[c, r] - has_prefix[c, q] > 0:
+                    if _CUE[c]:
+                        cued = True
                     if _SPECIFYING[c]:
                         specified = True
                     if _GROUP_OF[c] >= 0:
@@ -265,6 +272,9 @@ def segment_scores_kernel(
                 if found[g] == 0:
                     for col in range(ncol):
                         out[q, d - 1, col] += weights[LACK_ROW + g, col]
+            if not cued:
+                for col in range(ncol):
+                    out[q, d - 1, col] += weights[NO_CUE_ROW, col]
             if not specified and exits[q]:
                 for col in range(ncol):
                     out[q, d - 1, col] += weights[BARE_EXIT_ROW, col]
@@ -303,7 +313,7 @@ def write_segment_rows(
     end. At most `max_segment_rows` entries."""
     n = bptr.shape[0] - 1
     nfix = N_FIXED
-    ngroups = BARE_EXIT_ROW - LACK_ROW
+    ngroups = NO_CUE_ROW - LACK_ROW
     found = np.zeros(ngroups, np.int64)
     out[pos] = 0
     out[pos + 1] = LEN_ROW + _BUCKET[min(r - q, _BUCKET.shape[0]) - 1]
@@ -329,10 +339,13 @@ def write_segment_rows(
         out[pos] = AFTER_END_ROW
         pos += 1
     specified = False
+    cued = False
     for c in range(has_prefix.shape[0]):
         if has_prefix[c, r] - has_prefix[c, q] > 0:
             out[pos] = HAS_ROW + c
             pos += 1
+            if _CUE[c]:
+                cued = True
             if _SPECIFYING[c]:
                 specified = True
             if _GROUP_OF[c] >= 0:
@@ -341,6 +354,9 @@ def write_segment_rows(
         if found[g] == 0:
             out[pos] = LACK_ROW + g
             pos += 1
+    if not cued:
+        out[pos] = NO_CUE_ROW
+        pos += 1
     if not specified and exits[q]:
         out[pos] = BARE_EXIT_ROW
         pos += 1
@@ -356,7 +372,7 @@ def max_segment_rows(bptr: np.ndarray, n_classes: int) -> int:
     widest = 1
     for t in range(bptr.shape[0] - 1):
         widest = max(widest, bptr[t + 1] - bptr[t])
-    return 4 + 4 * widest + n_classes + (N_FIXED - LACK_ROW) + 1
+    return 4 + 4 * widest + n_classes + (N_FIXED - LACK_ROW) + 2
 
 
 def segment_feature_ids(inputs: SegmentInputs, q: int, r: int) -> np.ndarray:
