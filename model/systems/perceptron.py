@@ -15,6 +15,8 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from wayframe.model.jit import njit
+
 E = TypeVar("E")
 SparseVector = tuple[np.ndarray, np.ndarray]
 """(indices int64, values float64); indices may repeat and are summed."""
@@ -44,21 +46,17 @@ class PerceptronState:
 
     def update(self, phi_gold: SparseVector, phi_pred: SparseVector) -> bool:
         """One example: w += phi(gold) - phi(pred); counts the step. True if any weight changed."""
-        idx = np.concatenate([np.asarray(phi_gold[0], np.int64), np.asarray(phi_pred[0], np.int64)])
-        vals = np.concatenate([np.asarray(phi_gold[1], np.float64), -np.asarray(phi_pred[1], np.float64)])
-        changed = False
-        if idx.size:
-            uniq, inverse = np.unique(idx, return_inverse=True)
-            net = np.bincount(inverse, weights=vals, minlength=uniq.size)
-            keep = net != 0.0
-            if keep.any():
-                where, delta = uniq[keep], net[keep]
-                self.w[where] += delta
-                # The change is in force from example c+1 on; u remembers when it arrived.
-                self.u[where] += self.c * delta
-                changed = True
+        changed = _apply_update(
+            self.w,
+            self.u,
+            self.c,
+            np.asarray(phi_gold[0], np.int64),
+            np.asarray(phi_gold[1], np.float64),
+            np.asarray(phi_pred[0], np.int64),
+            np.asarray(phi_pred[1], np.float64),
+        )
         self.c += 1
-        return changed
+        return bool(changed)
 
     def to_arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
         return {f"{prefix}w": self.w, f"{prefix}u": self.u, f"{prefix}c": np.array([self.c], np.int64)}
@@ -71,6 +69,48 @@ class PerceptronState:
         if w.shape != u.shape or w.ndim != 1 or c < 0:
             raise ValueError(f"perceptron state: w {w.shape}, u {u.shape}, c {c} do not fit together")
         return cls(w, u, c)
+
+
+@njit(cache=True)
+def _apply_update(
+    w: np.ndarray,
+    u: np.ndarray,
+    c: int,
+    gold_idx: np.ndarray,
+    gold_val: np.ndarray,
+    pred_idx: np.ndarray,
+    pred_val: np.ndarray,
+) -> bool:
+    """w += phi(gold) - phi(pred), u += c * the same change; True if any weight changed.
+
+    Each index's net change is summed in the order its entries come (gold first, then pred), from
+    0.0, as `np.bincount` sums them, and only a non-zero net is applied: the same float64
+    arithmetic as the `np.unique` + `np.bincount` form this replaces, without its per-call cost."""
+    n_gold = gold_idx.shape[0]
+    m = n_gold + pred_idx.shape[0]
+    idx = np.empty(m, np.int64)
+    val = np.empty(m, np.float64)
+    for j in range(n_gold):
+        idx[j] = gold_idx[j]
+        val[j] = gold_val[j]
+    for j in range(pred_idx.shape[0]):
+        idx[n_gold + j] = pred_idx[j]
+        val[n_gold + j] = -pred_val[j]
+    order = np.argsort(idx, kind="mergesort")  # stable: equal indices keep their order
+    changed = False
+    j = 0
+    while j < m:
+        i = idx[order[j]]
+        net = 0.0
+        while j < m and idx[order[j]] == i:
+            net += val[order[j]]
+            j += 1
+        if net != 0.0:
+            w[i] += net
+            # The change is in force from example c+1 on; u remembers when it arrived.
+            u[i] += c * net
+            changed = True
+    return changed
 
 
 def train_perceptron(

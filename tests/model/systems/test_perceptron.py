@@ -48,6 +48,46 @@ def test_update_sums_repeated_indices_and_reports_no_change() -> None:
     assert state.c == 2
 
 
+def _reference_update(state: PerceptronState, gold, pred) -> bool:
+    """The update written with np.unique + np.bincount (the form the kernel replaced)."""
+    idx = np.concatenate([np.asarray(gold[0], np.int64), np.asarray(pred[0], np.int64)])
+    vals = np.concatenate([np.asarray(gold[1], np.float64), -np.asarray(pred[1], np.float64)])
+    changed = False
+    if idx.size:
+        uniq, inverse = np.unique(idx, return_inverse=True)
+        net = np.bincount(inverse, weights=vals, minlength=uniq.size)
+        keep = net != 0.0
+        if keep.any():
+            state.w[uniq[keep]] += net[keep]
+            state.u[uniq[keep]] += state.c * net[keep]
+            changed = True
+    state.c += 1
+    return changed
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.lists(st.tuples(st.integers(0, 7), st.floats(-3, 3, allow_subnormal=False)), max_size=9),
+            st.lists(st.tuples(st.integers(0, 7), st.floats(-3, 3, allow_subnormal=False)), max_size=9),
+        ),
+        min_size=1,
+        max_size=8,
+    )
+)
+def test_update_is_bit_identical_to_the_unique_bincount_form(steps) -> None:
+    """Real-valued features with repeated indices: the same float64 weights, bit for bit, and the
+    same changed flags (the summation order of repeated indices is kept)."""
+    kernel, reference = PerceptronState.zeros(8), PerceptronState.zeros(8)
+    for gold_pairs, pred_pairs in steps:
+        gold = (np.array([i for i, _ in gold_pairs], np.int64), np.array([v for _, v in gold_pairs]))
+        pred = (np.array([i for i, _ in pred_pairs], np.int64), np.array([v for _, v in pred_pairs]))
+        assert kernel.update(gold, pred) == _reference_update(reference, gold, pred)
+        assert kernel.w.tobytes() == reference.w.tobytes() and kernel.u.tobytes() == reference.u.tobytes()
+    assert kernel.c == reference.c
+
+
 def _toy_problem(seed: int):
     """Multiclass: 3 classes, 4 features, class = argmax of a hidden weight matrix."""
     rng = np.random.default_rng(seed)
