@@ -16,9 +16,10 @@ import numpy as np
 
 from wayframe.model.decode.analysis import Analysis
 from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, tags_to_ids
-from wayframe.model.features.tokens import Vocabulary, token_features
+from wayframe.model.features.tokens import Vocabulary
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
 from wayframe.model.systems.settings import DEFAULT_EPOCHS
+from wayframe.model.systems.shared_features import shared_token_features
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment, segments_to_bio
 
@@ -114,7 +115,7 @@ class ChainPerceptron:
         from wayframe.model.systems.pose_tables import example_pose_tables
 
         epochs = int(epochs)
-        feats = [token_features([t.text for t in ex.instruction.tokens]) for ex in examples]
+        feats = [shared_token_features([t.text for t in ex.instruction.tokens]) for ex in examples]
         vocabulary = Vocabulary.fit(feats)
         items = []
         for ex, f, succ in zip(examples, feats, example_pose_tables(examples, maps, backend)):

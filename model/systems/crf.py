@@ -19,8 +19,9 @@ import numpy as np
 
 from wayframe.model.decode.analysis import Analysis
 from wayframe.model.decode.chain import N_TAGS, TAG_ID, ChainScorer
-from wayframe.model.features.tokens import Vocabulary, token_features
+from wayframe.model.features.tokens import Vocabulary
 from wayframe.model.systems.settings import DEFAULT_C1, DEFAULT_C2, DEFAULT_MAX_ITERATIONS
+from wayframe.model.systems.shared_features import shared_token_features
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import segments_to_bio
 
@@ -82,7 +83,7 @@ def crf_sequences(examples: Sequence[Example]) -> list[tuple[list[list[str]], li
     """(token features, gold IOB2 tags) per example: the same features every model uses."""
     out = []
     for ex in examples:
-        feats = token_features([t.text for t in ex.instruction.tokens])
+        feats = shared_token_features([t.text for t in ex.instruction.tokens])
         out.append((feats, segments_to_bio(ex.segments, len(feats))))
     return out
 

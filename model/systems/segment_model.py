@@ -22,9 +22,10 @@ import numpy as np
 from wayframe.model.decode.analysis import Analysis
 from wayframe.model.decode.segments import Items, decode
 from wayframe.model.features.segments import SEGMENT_FEATURE_VERSION, SegmentInputs, SegmentLayout, segment_inputs
-from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary, token_features
+from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
 from wayframe.model.systems.settings import DEFAULT_EPOCHS
+from wayframe.model.systems.shared_features import shared_token_features
 from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
@@ -213,7 +214,7 @@ class SegmentModel:
 
         epochs = int(epochs)
         words = [[t.text for t in ex.instruction.tokens] for ex in examples]
-        feats = [token_features(w) for w in words]
+        feats = [shared_token_features(w) for w in words]
         token_vocab = Vocabulary.fit(feats)
         longest = max((len(s) for ex in examples for s in ex.segments), default=1)
         model = cls._empty(token_vocab, default_max_len(longest), backend, epochs)
