@@ -155,6 +155,31 @@ def plan_tasks(jobs: Sequence[Job], settings: Mapping[str, Mapping[str, Any]]) -
     return [tuple(group) for group in groups.values()]
 
 
+TRAINING_COST: Mapping[str, float] = {
+    "crf": 7.0,
+    "perceptron-backend": 5.5,
+    "semimarkov": 3.5,
+    "fs-backend": 3.0,
+    "fs": 2.5,
+    "perceptron": 1.5,
+    "heuristic": 0.05,
+}
+"""Seconds one fold's training took on the bundled corpus, by `training_key` (a system not named
+counts as 1): only the order tasks are handed to the workers in, never what they compute."""
+
+
+def longest_first(tasks: Sequence[tuple[Job, ...]]) -> list[tuple[Job, ...]]:
+    """`tasks` with the expected longest first (cost x training share; ties keep their order), so that
+    the workers finish together instead of one running the last long task alone. The rows are sorted
+    before they are written, so the order changes no figure."""
+    from wayframe.model.systems.registry import training_key
+
+    def cost(task: tuple[Job, ...]) -> float:
+        return TRAINING_COST.get(training_key(task[0].system), 1.0) * task[0].fraction
+
+    return sorted(tasks, key=cost, reverse=True)
+
+
 BACKENDS = ("joblib", "dask")
 """Where the fold jobs run: joblib processes on this machine, or a Dask cluster (`distributed`)."""
 
@@ -208,12 +233,14 @@ def run_task(
     each job's system. (job, rows, train + decode seconds) per job; each job's rows are what
     `run_job` gives it alone (the shared training time on each)."""
     from wayframe.model.systems.registry import retarget, train_system
+    from wayframe.model.systems.shared_features import sharing
 
     first = task[0]
     train_idx = training_subset(np.flatnonzero(folds != first.fold), first.fraction, seed, first.fold)
     train = [examples[i] for i in train_idx]
     t0 = time.perf_counter()
-    model = train_system(first.system, train, maps, seed=seed, **dict(settings or {}))
+    with sharing():  # the token features of an instruction are computed once per process, not per system
+        model = train_system(first.system, train, maps, seed=seed, **dict(settings or {}))
     train_seconds = time.perf_counter() - t0
     out = []
     for job in task:
@@ -413,17 +440,22 @@ def evaluate(
     rows: list[dict[str, Any]] = []
     timings: dict[str, float] = {}
     settings = {s: config.system_settings(s) for s in config.systems}
-    tasks = plan_tasks(planned, settings)
+    tasks = longest_first(plan_tasks(planned, settings))
     data = FoldData(tuple(examples), maps)
-    for job, job_rows, seconds in _run_tasks(
-        tasks, data, folds, config.seed, settings, jobs, backend, scheduler, source=dataset
-    ):
-        rows.extend(job_rows)
-        if job.fraction == 1:
-            key = f"{job.partition}/{job.system}"
-            timings[key] = timings.get(key, 0.0) + seconds
-        if progress is not None:
-            progress(job)
+    try:
+        for job, job_rows, seconds in _run_tasks(
+            tasks, data, folds, config.seed, settings, jobs, backend, scheduler, source=dataset
+        ):
+            rows.extend(job_rows)
+            if job.fraction == 1:
+                key = f"{job.partition}/{job.system}"
+                timings[key] = timings.get(key, 0.0) + seconds
+            if progress is not None:
+                progress(job)
+    finally:
+        from wayframe.model.systems import shared_features
+
+        shared_features.clear()  # what this process memoised for the run (jobs 1)
     info = RunInfo(
         dataset=dataset_spec or "bundled",
         dataset_version=_dataset_version(dataset_spec),
@@ -506,7 +538,10 @@ def _task_from_folder(path: str, task: tuple[Job, ...], fold_ids: np.ndarray, se
     from wayframe.corpus.datasets.dataset import load_dataset
 
     if path not in _LOADED:
+        from wayframe.model.systems import shared_features
+
         _LOADED.clear()
+        shared_features.clear()
         ds = load_dataset(path, verify=False)
         _LOADED[path] = FoldData(tuple(ds.examples()), dict(ds.maps))
     data = _LOADED[path]
