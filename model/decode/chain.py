@@ -286,6 +286,134 @@ def _viterbi_backend(
 
 
 @njit(cache=True)
+def _viterbi_backend1(
+    emit: np.ndarray,
+    trans: np.ndarray,
+    start: np.ndarray,
+    tag_kind: np.ndarray,
+    tag_frame: np.ndarray,
+    succ: np.ndarray,
+    future: np.ndarray,
+    floor: float,
+):
+    """`_viterbi_backend` for k = 1, with plain floats where that keeps k-long lists: the same states
+    visited in the same order, the same comparisons (ties keep the earlier candidate) and the same
+    sums, so the same best score bit for bit and the same path. Frames whose tags `emit` forbids at
+    a token are dropped once per token instead of once per pose. Training (k = 1 throughout) spends
+    most of a backend system's time here.
+    """
+    n, n_tags = emit.shape
+    n_poses, n_frames = succ.shape
+    prev = np.full((n_poses, n_tags), -np.inf)
+    cur = np.full((n_poses, n_tags), -np.inf)
+    prev_on = np.zeros(n_poses, dtype=np.bool_)
+    cur_on = np.zeros(n_poses, dtype=np.bool_)
+    bp = np.empty((n, n_poses, n_tags), dtype=np.int64)
+    for t in range(n_tags):
+        s = start[t] + emit[0, t]
+        if s == -np.inf:
+            continue
+        q = 0
+        if tag_kind[t] == 1:
+            q = succ[0, tag_frame[t]]
+        elif tag_kind[t] == 2:
+            continue
+        if q >= 0 and not s + future[0, t] < floor:
+            prev[q, t] = s
+            prev_on[q] = True
+    live = np.empty(n_tags, dtype=np.int64)
+    xs = np.empty(n_frames + 1, dtype=np.int64)
+    for i in range(1, n):
+        for p in range(n_poses):
+            if cur_on[p]:
+                cur[p, :] = -np.inf
+                cur_on[p] = False
+        n_xs = 0
+        for x in range(-1, n_frames):
+            if emit[i, 0 if x < 0 else 1 + 2 * x] > -np.inf:
+                xs[n_xs] = x
+                n_xs += 1
+        bpi = bp[i]
+        for p in range(n_poses):
+            if not prev_on[p]:
+                continue
+            n_live = 0
+            for tp in range(n_tags):
+                if prev[p, tp] > -np.inf:
+                    live[n_live] = tp
+                    n_live += 1
+            for jx in range(n_xs):
+                x = xs[jx]
+                if x < 0:
+                    t, q = 0, p
+                else:
+                    q = succ[p, x]
+                    if q < 0:
+                        continue
+                    t = 1 + 2 * x
+                e = emit[i, t]
+                bound = floor - e - future[i, t]
+                top = -np.inf
+                top_b = -1
+                for j in range(n_live):
+                    tp = live[j]
+                    tr = trans[tp, t]
+                    if tr == -np.inf:
+                        continue
+                    s = prev[p, tp]
+                    if s + tr < bound:
+                        continue
+                    if s + tr > top:
+                        top = s + tr
+                        top_b = p * n_tags + tp
+                if top == -np.inf:
+                    continue
+                s = top + e
+                if s > cur[q, t]:
+                    cur[q, t] = s
+                    bpi[q, t] = top_b
+                cur_on[q] = True
+            for j in range(n_live):
+                tp = live[j]
+                if tag_kind[tp] == 0:
+                    continue
+                t = 2 + 2 * tag_frame[tp]
+                tr = trans[tp, t]
+                e = emit[i, t]
+                if tr == -np.inf or e == -np.inf:
+                    continue
+                s = prev[p, tp] + tr + e
+                if s < floor - future[i, t] or s == -np.inf:
+                    continue
+                if s > cur[p, t]:
+                    cur[p, t] = s
+                    bpi[p, t] = p * n_tags + tp
+                cur_on[p] = True
+        prev, cur = cur, prev
+        prev_on, cur_on = cur_on, prev_on
+    best = np.full(1, -np.inf)
+    back = np.full(1, -1, dtype=np.int64)
+    for p in range(n_poses):
+        if not prev_on[p]:
+            continue
+        for t in range(n_tags):
+            v = prev[p, t]
+            if v > best[0]:
+                best[0] = v
+                back[0] = p * n_tags + t
+    paths = np.full((1, n), -1, dtype=np.int64)
+    if back[0] >= 0:
+        b = back[0]
+        for i in range(n - 1, -1, -1):
+            t = b % n_tags
+            p = b // n_tags
+            paths[0, i] = t
+            if i > 0:
+                b = bp[i, p, t]
+    return best, paths
+
+
+@njit(cache=True)
 def _future_bound(emit: np.ndarray, trans: np.ndarray) -> np.ndarray:
     """future[i, L]: the best score tags i+1..n-1 can add after tag L at i, ignoring the map."""
     n, n_tags = emit.shape
@@ -445,7 +573,11 @@ def decode_backend(
     feasible = sorted((v for v in known.values() if v > -np.inf), reverse=True)
     floor = feasible[k - 1] if len(feasible) >= k else -np.inf
     floor -= 1e-9 * (1.0 + abs(floor)) if np.isfinite(floor) else 0.0  # rounding must not prune a tie
-    best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k, _future_bound(emit, trans), floor)
+    future = _future_bound(emit, trans)
+    if k == 1:
+        best, paths = _viterbi_backend1(emit, trans, start, TAG_KIND, TAG_FRAME, succ, future, floor)
+    else:
+        best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k, future, floor)
     return _results(best, paths)
 
 

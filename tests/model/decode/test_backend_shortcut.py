@@ -74,3 +74,36 @@ def test_perceptron_backend_trains_to_the_same_weights_without_shortcut_or_hints
         assert fast.predict(ex.instruction.words, START, sim, k=3) == full.predict(
             ex.instruction.words, START, sim, k=3
         )
+
+
+@pytest.mark.parametrize("integer", [True, False])
+def test_the_one_best_search_is_the_k_best_search_at_k_1_bit_for_bit(integer: bool) -> None:
+    """`_viterbi_backend1` (the k = 1 kernel training uses) against `_viterbi_backend` with k = 1: the
+    same score bytes and path, with ties (integer weights), forbidden tags and pruning floors."""
+    rng = np.random.default_rng(11 if integer else 12)
+    tables = _tables()
+    pruned = 0
+    for trial in range(300):
+        n = int(rng.integers(1, 16))
+        if integer:
+            emit = rng.integers(-2, 3, (n, N_TAGS)).astype(float)
+            trans = rng.integers(-1, 2, (N_TAGS, N_TAGS)).astype(float)
+            start = rng.integers(-1, 2, N_TAGS).astype(float)
+        else:
+            emit = rng.normal(0, 2, (n, N_TAGS))
+            trans = rng.normal(0, 1, (N_TAGS, N_TAGS))
+            start = rng.normal(0, 1, N_TAGS)
+        emit[:, rng.random(N_TAGS) < 0.3] = -np.inf
+        emit[rng.random((n, N_TAGS)) < 0.05] = -np.inf  # a tag forbidden at one token only
+        emit[:, 0] = np.maximum(emit[:, 0], -1.0)  # O stays possible: all-O gives a finite floor
+        trans = trans + chain.BIO_TRANS_MASK
+        start = start + chain.BIO_START_MASK
+        succ = tables[trial % len(tables)]
+        future = chain._future_bound(emit, trans)
+        all_o = chain._score(emit, trans, start, np.zeros(n, np.int64))
+        for floor in (-np.inf, all_o - 1e-9, all_o + float(rng.normal(0, 2))):
+            one = chain._viterbi_backend1(emit, trans, start, chain.TAG_KIND, chain.TAG_FRAME, succ, future, floor)
+            k1 = chain._viterbi_backend(emit, trans, start, chain.TAG_KIND, chain.TAG_FRAME, succ, 1, future, floor)
+            assert one[0].tobytes() == k1[0].tobytes() and np.array_equal(one[1], k1[1]), (trial, floor)
+            pruned += bool(np.isfinite(floor))
+    assert pruned == 600
