@@ -71,6 +71,10 @@ class PerceptronState:
         return cls(w, u, c)
 
 
+EXACT = 2.0**53
+"""Integers below this in magnitude are exact in float64, and so are their sums that stay below it."""
+
+
 @njit(cache=True)
 def _apply_update(
     w: np.ndarray,
@@ -83,9 +87,13 @@ def _apply_update(
 ) -> bool:
     """w += phi(gold) - phi(pred), u += c * the same change; True if any weight changed.
 
-    Each index's net change is summed in the order its entries come (gold first, then pred), from
-    0.0, as `np.bincount` sums them, and only a non-zero net is applied: the same float64
-    arithmetic as the `np.unique` + `np.bincount` form this replaces, without its per-call cost."""
+    The reference arithmetic (the `np.unique` + `np.bincount` form this replaces): each index's net
+    change is summed from 0.0 in the order its entries come (gold first, then pred), and only a
+    non-zero net is added to w (and c times it to u). When every value, every touched weight and
+    accumulator and every partial sum is an integer below 2**53 (the perceptron's count features:
+    always, so far), float64 addition is exact and so independent of order: each entry is added
+    where it points, in O(entries), with the same result bit for bit. Otherwise (real-valued
+    features) the entries are stably sorted by index and summed in the reference order."""
     n_gold = gold_idx.shape[0]
     m = n_gold + pred_idx.shape[0]
     idx = np.empty(m, np.int64)
@@ -96,6 +104,17 @@ def _apply_update(
     for j in range(pred_idx.shape[0]):
         idx[n_gold + j] = pred_idx[j]
         val[n_gold + j] = -pred_val[j]
+    if _integral(w, u, c, idx, val):
+        old = np.empty(m, np.float64)
+        for j in range(m):
+            old[j] = w[idx[j]]
+        for j in range(m):
+            w[idx[j]] += val[j]
+            u[idx[j]] += c * val[j]
+        for j in range(m):
+            if w[idx[j]] != old[j]:
+                return True
+        return False
     order = np.argsort(idx, kind="mergesort")  # stable: equal indices keep their order
     changed = False
     j = 0
@@ -111,6 +130,30 @@ def _apply_update(
             u[i] += c * net
             changed = True
     return changed
+
+
+@njit(cache=True)
+def _integral(w: np.ndarray, u: np.ndarray, c: int, idx: np.ndarray, val: np.ndarray) -> bool:
+    """Whether adding the entries one by one is exact: integer values, integer touched w and u
+    (no -0.0, which the reference would leave alone where the net is 0), and |w| + sum |val| and
+    |u| + c * sum |val| below 2**53, which bounds every partial sum of both orders."""
+    total = 0.0
+    for j in range(val.shape[0]):
+        v = val[j]
+        if not (abs(v) < EXACT and v == np.floor(v)):
+            return False
+        total += abs(v)
+    if total >= EXACT or c * total >= EXACT:
+        return False
+    for j in range(idx.shape[0]):
+        a, b = w[idx[j]], u[idx[j]]
+        if not (a == np.floor(a) and b == np.floor(b)):
+            return False
+        if abs(a) + total >= EXACT or abs(b) + c * total >= EXACT:
+            return False
+        if (a == 0.0 and np.signbit(a)) or (b == 0.0 and np.signbit(b)):
+            return False
+    return True
 
 
 def train_perceptron(

@@ -65,20 +65,30 @@ def _reference_update(state: PerceptronState, gold, pred) -> bool:
     return changed
 
 
-@settings(max_examples=80, deadline=None)
+_VALUES = st.one_of(
+    st.floats(-3, 3, allow_subnormal=False),  # real-valued features: the stably sorted path
+    st.integers(-3, 3).map(float),  # counts: the entry-by-entry path
+    st.sampled_from([2.0**52, -(2.0**52), 0.5]),  # integers too large to add exactly, a fraction
+)
+
+
+@settings(max_examples=120, deadline=None)
 @given(
     st.lists(
         st.tuples(
-            st.lists(st.tuples(st.integers(0, 7), st.floats(-3, 3, allow_subnormal=False)), max_size=9),
-            st.lists(st.tuples(st.integers(0, 7), st.floats(-3, 3, allow_subnormal=False)), max_size=9),
+            st.lists(st.tuples(st.integers(0, 7), _VALUES), max_size=9),
+            st.lists(st.tuples(st.integers(0, 7), _VALUES), max_size=9),
         ),
         min_size=1,
         max_size=8,
-    )
+    ),
+    st.booleans(),
 )
-def test_update_is_bit_identical_to_the_unique_bincount_form(steps) -> None:
-    """Real-valued features with repeated indices: the same float64 weights, bit for bit, and the
-    same changed flags (the summation order of repeated indices is kept)."""
+def test_update_is_bit_identical_to_the_unique_bincount_form(steps, counts_only) -> None:
+    """Counts, real values and huge integers with repeated indices: the same float64 weights and
+    accumulators, bit for bit, and the same changed flags as the np.unique + np.bincount form."""
+    if counts_only:
+        steps = [([(i, float(round(v)) % 4) for i, v in g], [(i, float(round(v)) % 4) for i, v in p]) for g, p in steps]
     kernel, reference = PerceptronState.zeros(8), PerceptronState.zeros(8)
     for gold_pairs, pred_pairs in steps:
         gold = (np.array([i for i, _ in gold_pairs], np.int64), np.array([v for _, v in gold_pairs]))
