@@ -47,14 +47,8 @@ class SemiMarkovModel(SegmentModel):
     def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b = self._offsets()
         state = csr_rows_sum(*x.tokens, w[:a].reshape(-1, N_LABELS))
-        cum = np.vstack([np.zeros((1, N_LABELS)), np.cumsum(state, axis=0)])
         seg = segment_scores(x.segments, w[a:b].reshape(-1, N_LABELS), self.max_len)
-        n, dmax = x.n, self.max_len
-        q = np.arange(n)[:, None]
-        r = np.minimum(q + np.arange(1, dmax + 1)[None, :], n)
-        seg = seg + (cum[r] - cum[q])  # -inf past the end stays -inf
-        seg[:, 1:, 0] = NEG
-        return seg, CLASSES, w[b : b + N_TRANS * N_TRANS].reshape(N_TRANS, N_TRANS)
+        return with_inside(seg, state, NEG), CLASSES, w[b : b + N_TRANS * N_TRANS].reshape(N_TRANS, N_TRANS)
 
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         a, b = self._offsets()
@@ -63,6 +57,28 @@ class SemiMarkovModel(SegmentModel):
         return _phi(
             arr, x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix, sx.n_boundary, a, b
         )
+
+
+@njit(cache=True)
+def with_inside(seg: np.ndarray, state: np.ndarray, neg: float) -> np.ndarray:
+    """`seg` plus each item's inside score (the sum of its tokens' `state` rows, from prefix sums);
+    O items longer than one token get `neg`. The arithmetic of the numpy form it replaced, term by
+    term: prefix sums as `np.cumsum` accumulates them (the first row copied, then added in order),
+    `seg + (cum[r] - cum[q])` with r capped at n (-inf past the end stays -inf)."""
+    n, dmax, n_labels = seg.shape
+    cum = np.zeros((n + 1, n_labels))
+    for t in range(n):
+        for lab in range(n_labels):
+            cum[t + 1, lab] = state[t, lab] if t == 0 else cum[t, lab] + state[t, lab]
+    out = np.empty((n, dmax, n_labels))
+    for q in range(n):
+        for d in range(dmax):
+            r = min(q + d + 1, n)
+            for lab in range(n_labels):
+                out[q, d, lab] = seg[q, d, lab] + (cum[r, lab] - cum[q, lab])
+            if d >= 1:
+                out[q, d, 0] = neg
+    return out
 
 
 @njit(cache=True)
