@@ -233,20 +233,21 @@ def run_task(
     each job's system. (job, rows, train + decode seconds) per job; each job's rows are what
     `run_job` gives it alone (the shared training time on each)."""
     from wayframe.model.systems.registry import retarget, train_system
-    from wayframe.model.systems.shared_features import sharing
+    from wayframe.model.systems.sharing import sharing
 
     first = task[0]
     train_idx = training_subset(np.flatnonzero(folds != first.fold), first.fraction, seed, first.fold)
     train = [examples[i] for i in train_idx]
     t0 = time.perf_counter()
-    with sharing():  # the token features of an instruction are computed once per process, not per system
+    # token features, pose tables and walks are worked out once per process, not per system and fold
+    with sharing():
         model = train_system(first.system, train, maps, seed=seed, **dict(settings or {}))
-    train_seconds = time.perf_counter() - t0
-    out = []
-    for job in task:
-        t0 = time.perf_counter()
-        rows = _decode_rows(job, retarget(model, job.system), len(train), train_seconds, examples, folds, maps)
-        out.append((job, rows, train_seconds + time.perf_counter() - t0))
+        train_seconds = time.perf_counter() - t0
+        out = []
+        for job in task:
+            t0 = time.perf_counter()
+            rows = _decode_rows(job, retarget(model, job.system), len(train), train_seconds, examples, folds, maps)
+            out.append((job, rows, train_seconds + time.perf_counter() - t0))
     return out
 
 
@@ -288,18 +289,21 @@ def decode_rows(
     """Decode every test example (best analysis) on its own map and follow it: one results row each
     (the layout of RESULTS), for cross-validation folds and held-out runs alike."""
     from wayframe.corpus.world.simulator import Simulator
+    from wayframe.model.systems.sharing import shared_simulator
 
     sims: dict[str, Simulator] = {}
     rows = []
     for ex in test:
         inst = ex.instruction
+        # the decode is timed with a simulator of this run's own (a backend system builds its pose
+        # table in the time it is measured for); following, untimed, may use one shared process-wide
         sim = sims.get(inst.map_id) or sims.setdefault(inst.map_id, Simulator(maps[inst.map_id]))
         t0 = time.perf_counter()
         analyses = model.predict(inst.words, inst.start, sim, k=1)
         decode = time.perf_counter() - t0
         pred = tuple(sorted(analyses[0].segments)) if analyses else ()
         gold = tuple(sorted(ex.segments))
-        outcome = follow_through(sim, inst.start, [s.frame for s in pred], inst.goal)
+        outcome = follow_through(shared_simulator(maps[inst.map_id]), inst.start, [s.frame for s in pred], inst.goal)
         rows.append(
             {
                 "partition": partition,
@@ -453,9 +457,9 @@ def evaluate(
             if progress is not None:
                 progress(job)
     finally:
-        from wayframe.model.systems import shared_features
+        from wayframe.model.systems import sharing as shared
 
-        shared_features.clear()  # what this process memoised for the run (jobs 1)
+        shared.clear()  # what this process memoised for the run (jobs 1)
     info = RunInfo(
         dataset=dataset_spec or "bundled",
         dataset_version=_dataset_version(dataset_spec),
@@ -538,10 +542,10 @@ def _task_from_folder(path: str, task: tuple[Job, ...], fold_ids: np.ndarray, se
     from wayframe.corpus.datasets.dataset import load_dataset
 
     if path not in _LOADED:
-        from wayframe.model.systems import shared_features
+        from wayframe.model.systems import sharing as shared
 
         _LOADED.clear()
-        shared_features.clear()
+        shared.clear()
         ds = load_dataset(path, verify=False)
         _LOADED[path] = FoldData(tuple(ds.examples()), dict(ds.maps))
     data = _LOADED[path]

@@ -19,7 +19,7 @@ from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, tag
 from wayframe.model.features.tokens import Vocabulary
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
 from wayframe.model.systems.settings import DEFAULT_EPOCHS
-from wayframe.model.systems.shared_features import shared_token_features
+from wayframe.model.systems.sharing import shared_token_features
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment, segments_to_bio
 

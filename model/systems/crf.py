@@ -21,7 +21,7 @@ from wayframe.model.decode.analysis import Analysis
 from wayframe.model.decode.chain import N_TAGS, TAG_ID, ChainScorer
 from wayframe.model.features.tokens import Vocabulary
 from wayframe.model.systems.settings import DEFAULT_C1, DEFAULT_C2, DEFAULT_MAX_ITERATIONS
-from wayframe.model.systems.shared_features import shared_token_features
+from wayframe.model.systems.sharing import shared_token_features
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import segments_to_bio
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from wayframe.corpus.datasets.dataset import Example
 from wayframe.corpus.world.simulator import Simulator
+from wayframe.model.systems.sharing import shared_simulator
 
 
 def example_pose_tables(
@@ -22,6 +23,6 @@ def example_pose_tables(
     for ex in examples:
         mid = ex.instruction.map_id
         if mid not in sims:
-            sims[mid] = Simulator(maps[mid])
+            sims[mid] = shared_simulator(maps[mid])  # one per process in an evaluation (`sharing`)
         tables.append(sims[mid].pose_graph(ex.instruction.start).succ)
     return tables

@@ -25,7 +25,7 @@ from wayframe.model.features.segments import SEGMENT_FEATURE_VERSION, SegmentInp
 from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
 from wayframe.model.systems.settings import DEFAULT_EPOCHS
-from wayframe.model.systems.shared_features import shared_token_features
+from wayframe.model.systems.sharing import shared_token_features
 from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
