@@ -13,8 +13,8 @@ continues `B-X`/`I-X` at the same pose and `O` keeps the pose. For `O` and `B-X`
 previous tags is taken once per pose, then pushed along the pose graph, so the cost per token is
 O(active poses x 19 x 37 x k). States that provably cannot reach the k best are not stored: a
 backward pass bounds what the rest of the sentence can add (the map ignored), and the plain
-decoder's k + 2 best paths, with their infeasible segments relabelled, give a floor. Both decoders are exact: they
-return the k highest scoring (feasible) tag sequences, best first; distinct tag sequences are
+decoder's k + 1 best paths, with their infeasible segments relabelled, give a floor. Both decoders
+are exact: they return the k highest scoring (feasible) tag sequences, best first; distinct tag sequences are
 distinct analyses.
 
 `k` in 1..5. Tag ids index `schema.segments.TAGS`: 0 is `O`, `1 + 2f` is `B-` and `2 + 2f` is `I-`
@@ -537,7 +537,7 @@ def decode_backend(
     summed in the order that search sums them. `shortcut=False` always searches (tests compare).
 
     `hints`: more tag sequences of this length (e.g. the gold one and the last prediction, in
-    training), repaired and scored like the plain k + 2 best: feasible sequences that may raise the
+    training), repaired and scored like the plain k + 1 best: feasible sequences that may raise the
     pruning floor. Any hints give the same result; good ones only make the search faster."""
     k = _check_k(k)
     n = emit.shape[0]
@@ -550,8 +550,9 @@ def decode_backend(
     trans = np.ascontiguousarray(trans + BIO_TRANS_MASK, np.float64)
     start = np.ascontiguousarray(start + BIO_START_MASK, np.float64)
     # A floor for exact pruning: the k-th best of some distinct feasible sequences, namely the
-    # plain k + 2 best repaired (infeasible segments relabelled with a feasible frame, or O).
-    plain_best, plain_paths = _viterbi(emit, trans, start, k + 2)
+    # plain k + 1 best repaired (infeasible segments relabelled with a feasible frame, or O).
+    # k + 1 is the fewest the shortcut needs; a (k + 2)-th path cost more time than it pruned.
+    plain_best, plain_paths = _viterbi(emit, trans, start, k + 1)
     known: dict[tuple[int, ...], float] = {}
     feasible_first = 0  # how many of the plain best, from the first on, are feasible as they are
     for a, (s, path) in enumerate(zip(plain_best, plain_paths)):
