@@ -367,6 +367,11 @@ class RunInfo:
     test_dataset_hash: str = ""
     test_dataset_size: int = 0
     model_file: str = ""
+    # where the folds ran: "joblib" (`jobs` local processes) or "dask"; for dask the scheduler's
+    # address ("" = a LocalCluster started for the run) and the cluster's workers when it started
+    backend: str = "joblib"
+    scheduler: str = ""
+    workers: int = 0
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -446,9 +451,10 @@ def evaluate(
     settings = {s: config.system_settings(s) for s in config.systems}
     tasks = longest_first(plan_tasks(planned, settings))
     data = FoldData(tuple(examples), maps)
+    cluster: dict[str, int] = {}
     try:
         for job, job_rows, seconds in _run_tasks(
-            tasks, data, folds, config.seed, settings, jobs, backend, scheduler, source=dataset
+            tasks, data, folds, config.seed, settings, jobs, backend, scheduler, source=dataset, cluster=cluster
         ):
             rows.extend(job_rows)
             if job.fraction == 1:
@@ -479,6 +485,9 @@ def evaluate(
         seconds=time.perf_counter() - t0,
         timings=dict(sorted(timings.items())),
         settings=settings,
+        backend=backend,
+        scheduler=scheduler or "",
+        workers=cluster.get("workers", 0),
     )
     main = [r for r in rows if r["fraction"] == 1]
     curve = [r for r in rows if r["fraction"] < 1]
@@ -498,16 +507,18 @@ def _run_tasks(
     backend: str,
     scheduler: str | None,
     source: Dataset | None = None,
+    cluster: dict[str, int] | None = None,
 ) -> Iterator[tuple[Job, list[dict[str, Any]], float]]:
     """Each task's results as it finishes. A task carries its jobs and the fold assignment of its
-    partition (a small integer array); the examples and maps reach each worker once."""
+    partition (a small integer array); the examples and maps reach each worker once. On dask,
+    `cluster["workers"]` is set to the number of workers the cluster has when the run starts."""
     if backend not in BACKENDS:
         raise WayframeError(f"backend {backend!r}: choose one of {', '.join(BACKENDS)}")
     if scheduler is not None and backend != "dask":
         raise WayframeError(f"scheduler {scheduler}: a scheduler address needs the dask backend")
     args = [(task, folds[task[0].partition], seed, settings[task[0].system]) for task in tasks]
     if backend == "dask":
-        yield from _run_on_dask(args, data, jobs, scheduler)
+        yield from _run_on_dask(args, data, jobs, scheduler, cluster if cluster is not None else {})
     elif jobs == 1:
         for task, fold_ids, s, given in args:
             yield from run_task(task, data.examples, fold_ids, data.maps, seed=s, settings=given)
@@ -556,7 +567,9 @@ def _task_on_data(data: FoldData, task: tuple[Job, ...], fold_ids: np.ndarray, s
     return run_task(task, data.examples, fold_ids, data.maps, seed=seed, settings=given)
 
 
-def _run_on_dask(args: list[tuple[Any, ...]], data: FoldData, jobs: int, scheduler: str | None) -> Iterator[Any]:
+def _run_on_dask(
+    args: list[tuple[Any, ...]], data: FoldData, jobs: int, scheduler: str | None, seen: dict[str, int]
+) -> Iterator[Any]:
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -580,6 +593,7 @@ def _run_on_dask(args: list[tuple[Any, ...]], data: FoldData, jobs: int, schedul
             cluster.close()
         raise WayframeError(f"dask scheduler {scheduler or '(local)'}: cannot connect ({err})") from None
     try:
+        seen["workers"] = len(client.scheduler_info().get("workers", {}))
         shared = client.scatter(data, broadcast=True)  # every worker holds it once; jobs name it
         futures = [client.submit(_task_on_data, shared, *a, pure=False) for a in args]
         for future in as_completed(futures):

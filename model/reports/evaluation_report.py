@@ -619,11 +619,19 @@ def build_sections(
                 )
     sections.append(
         Section("Timings").add(
-            f"Whole run: {info.seconds:.0f} s with {info.jobs} job(s). Times are wall-clock on a shared machine.",
+            f"Whole run: {info.seconds:.0f} s {_where(info)}. Times are wall-clock on a shared machine.",
             table(("partition", "system", "train + test, all folds (s)", "decode per instruction (ms)"), timing_rows),
         )
     )
     return sections
+
+
+def _where(info: RunInfo) -> str:
+    """Where the folds ran: the joblib jobs, or the Dask cluster and its workers."""
+    if info.backend != "dask":
+        return f"with {info.jobs} job(s)"
+    cluster = f"the Dask cluster at {info.scheduler}" if info.scheduler else "a local Dask cluster"
+    return f"on {cluster} of {info.workers} worker(s)"
 
 
 def write_evaluation_report(

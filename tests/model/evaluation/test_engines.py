@@ -144,6 +144,14 @@ def test_cli_evaluate_on_dask_writes_the_results_and_report_of_jobs_1(tmp_path) 
     reports = [_comparable_report((tmp_path / run / "report.md").read_text()) for run in ("local", "dask")]
     assert reports[0] == reports[1] and "fs-backend" in reports[0]
     assert "--backend dask" in (tmp_path / "dask" / "report.md").read_text()
+    # the timings say where the folds ran: the cluster's workers, not a job count
+    assert "on a local Dask cluster of 2 worker(s)" in (tmp_path / "dask" / "report.md").read_text()
+    assert "with 1 job(s)" in (tmp_path / "local" / "report.md").read_text()
+    from wayframe.model.evaluation.runs import read_results
+
+    info = read_results(tmp_path / "dask").info
+    assert (info.backend, info.scheduler, info.workers) == ("dask", "", 2)
+    assert read_results(tmp_path / "local").info.backend == "joblib"
 
 
 def test_cli_refuses_a_scheduler_without_the_dask_backend(tmp_path, capsys) -> None:
