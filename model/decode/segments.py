@@ -341,8 +341,8 @@ def _unpack(
     out: list[tuple[float, Items]] = []
     for a in range(scores.shape[0]):
         m = int(lengths[a])
-        qs = [int(x) for x in starts[a, :m]] + [n]
-        out.append((float(scores[a]), tuple((qs[i], qs[i + 1], int(labels[a, i])) for i in range(m))))
+        qs = starts[a, :m].tolist()  # Python ints, as int() of each would give
+        out.append((float(scores[a]), tuple(zip(qs, [*qs[1:], n], labels[a, :m].tolist()))))
     return out
 
 

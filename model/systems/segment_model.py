@@ -60,10 +60,12 @@ class Encoded:
 
 @dataclass(frozen=True)
 class _Item:
-    """A training instruction: encoded once, gold structure, pose table (backend only)."""
+    """A training instruction: encoded once, gold structure as items (`segments_to_items` of its
+    sorted segments), pose table (backend only). Training compares and featurizes item tuples,
+    which determine the segments and back (the decoders' `O` items are single tokens)."""
 
     x: Encoded
-    y: tuple[Segment, ...]
+    y: Items
     succ: np.ndarray | None
 
 
@@ -220,7 +222,8 @@ class SegmentModel:
         model = cls._empty(token_vocab, default_max_len(longest), backend, epochs)
         items = []
         for ex, f, succ in zip(examples, feats, example_pose_tables(examples, maps, backend)):
-            items.append(_Item(model.encode_features(f), tuple(sorted(ex.segments)), succ))
+            x = model.encode_features(f)
+            items.append(_Item(x, segments_to_items(tuple(sorted(ex.segments)), x.n), succ))
         train_perceptron(
             items,
             model.dim,
@@ -243,11 +246,11 @@ class SegmentModel:
     def layout_dim(cls, n_token_features: int, n_segment_rows: int) -> int:
         raise NotImplementedError
 
-    def _decode_item(self, w: np.ndarray, item: _Item) -> tuple[Segment, ...]:
-        return items_to_segments(self.decode_items(w, item.x, item.succ, 1)[0][1])
+    def _decode_item(self, w: np.ndarray, item: _Item) -> Items:
+        return self.decode_items(w, item.x, item.succ, 1)[0][1]
 
-    def _phi_item(self, item: _Item, y: tuple[Segment, ...]) -> SparseVector:
-        return self.phi(item.x, y)
+    def _phi_item(self, item: _Item, y: Items) -> SparseVector:
+        return self._phi_items(item.x, y)
 
     # ---- model files -----------------------------------------------------------------------------
 
