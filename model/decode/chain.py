@@ -490,7 +490,7 @@ def _check_k(k: int) -> int:
 
 
 def _results(best: np.ndarray, paths: np.ndarray) -> list[tuple[float, tuple[int, ...]]]:
-    return [(float(s), tuple(int(t) for t in p)) for s, p in zip(best, paths) if s > -np.inf]
+    return [(float(s), tuple(p.tolist())) for s, p in zip(best, paths) if s > -np.inf]
 
 
 def decode(
@@ -552,25 +552,29 @@ def decode_backend(
     # A floor for exact pruning: the k-th best of some distinct feasible sequences, namely the
     # plain k + 1 best repaired (infeasible segments relabelled with a feasible frame, or O).
     # k + 1 is the fewest the shortcut needs; a (k + 2)-th path cost more time than it pruned.
-    plain_best, plain_paths = _viterbi(emit, trans, start, k + 1)
+    # At k = 1 the plain best comes first alone: the runner-up only matters to the shortcut, so it
+    # is found only when the best is feasible as it is (the best of a 2-best run is the 1-best).
+    plain_best, plain_paths = _viterbi(emit, trans, start, 1 if k == 1 else k + 1)
+    if k == 1 and plain_best[0] > -np.inf:
+        if np.array_equal(_repaired(plain_paths[0], emit, trans, TAG_KIND, TAG_FRAME, succ), plain_paths[0]):
+            plain_best, plain_paths = _viterbi(emit, trans, start, 2)
     known: dict[tuple[int, ...], float] = {}
     feasible_first = 0  # how many of the plain best, from the first on, are feasible as they are
     for a, (s, path) in enumerate(zip(plain_best, plain_paths)):
         if s > -np.inf:
             fixed = _repaired(path, emit, trans, TAG_KIND, TAG_FRAME, succ)
-            known[tuple(fixed)] = _score(emit, trans, start, fixed)
+            known[tuple(fixed.tolist())] = _score(emit, trans, start, fixed)
             if feasible_first == a and np.array_equal(fixed, path):
                 feasible_first += 1
     if shortcut and feasible_first >= k and _separated(plain_best, k):
         return [
-            (_search_order_score(emit, trans, start, plain_paths[a]), tuple(int(t) for t in plain_paths[a]))
-            for a in range(k)
+            (_search_order_score(emit, trans, start, plain_paths[a]), tuple(plain_paths[a].tolist())) for a in range(k)
         ]
     for hint in hints:
         path = np.asarray(hint, np.int64)
         if path.shape == (n,) and _score(emit, trans, start, path) > -np.inf:
             fixed = _repaired(path, emit, trans, TAG_KIND, TAG_FRAME, succ)
-            known[tuple(fixed)] = _score(emit, trans, start, fixed)
+            known[tuple(fixed.tolist())] = _score(emit, trans, start, fixed)
     feasible = sorted((v for v in known.values() if v > -np.inf), reverse=True)
     floor = feasible[k - 1] if len(feasible) >= k else -np.inf
     floor -= 1e-9 * (1.0 + abs(floor)) if np.isfinite(floor) else 0.0  # rounding must not prune a tie
