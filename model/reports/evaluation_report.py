@@ -155,13 +155,14 @@ def segments(row: Mapping[str, Any], column: str) -> tuple[Any, ...]:
 
 
 def score(partition: str, system: str, rows: Sequence[Mapping[str, Any]]) -> Score:
-    exact = total(exact_counts(segments(r, "gold_segments"), segments(r, "pred_segments")) for r in rows)
-    overlap = total(overlap_counts(segments(r, "gold_segments"), segments(r, "pred_segments")) for r in rows)
+    pairs = [(segments(r, "gold_segments"), segments(r, "pred_segments")) for r in rows]  # parsed once
+    exact = total(exact_counts(gold, pred) for gold, pred in pairs)
+    overlap = total(overlap_counts(gold, pred) for gold, pred in pairs)
     success = np.array([bool(r["success"]) for r in rows], dtype=bool)
     folds = sorted({r["fold"] for r in rows})
     fold_rates = tuple(float(np.mean([r["success"] for r in rows if r["fold"] == f])) for f in folds)
     decode = float(np.mean([r["decode_seconds"] for r in rows])) * 1000 if rows else 0.0
-    frames = sum(frame_sequence_correct(segments(r, "gold_segments"), segments(r, "pred_segments")) for r in rows)
+    frames = sum(frame_sequence_correct(gold, pred) for gold, pred in pairs)
     return Score(partition, system, exact, overlap, len(rows), int(success.sum()), success, fold_rates, decode, frames)
 
 
