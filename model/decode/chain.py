@@ -13,8 +13,8 @@ continues `B-X`/`I-X` at the same pose and `O` keeps the pose. For `O` and `B-X`
 previous tags is taken once per pose, then pushed along the pose graph, so the cost per token is
 O(active poses x 19 x 37 x k). States that provably cannot reach the k best are not stored: a
 backward pass bounds what the rest of the sentence can add (the map ignored), and the plain
-decoder's k + 2 best paths, with their infeasible segments relabelled, give a floor. Both decoders are exact: they
-return the k highest scoring (feasible) tag sequences, best first; distinct tag sequences are
+decoder's k + 1 best paths, with their infeasible segments relabelled, give a floor. Both decoders
+are exact: they return the k highest scoring (feasible) tag sequences, best first; distinct tag sequences are
 distinct analyses.
 
 `k` in 1..5. Tag ids index `schema.segments.TAGS`: 0 is `O`, `1 + 2f` is `B-` and `2 + 2f` is `I-`
@@ -286,6 +286,134 @@ def _viterbi_backend(
 
 
 @njit(cache=True)
+def _viterbi_backend1(
+    emit: np.ndarray,
+    trans: np.ndarray,
+    start: np.ndarray,
+    tag_kind: np.ndarray,
+    tag_frame: np.ndarray,
+    succ: np.ndarray,
+    future: np.ndarray,
+    floor: float,
+):
+    """`_viterbi_backend` for k = 1, with plain floats where that keeps k-long lists: the same states
+    visited in the same order, the same comparisons (ties keep the earlier candidate) and the same
+    sums, so the same best score bit for bit and the same path. Frames whose tags `emit` forbids at
+    a token are dropped once per token instead of once per pose. Training (k = 1 throughout) spends
+    most of a backend system's time here.
+    """
+    n, n_tags = emit.shape
+    n_poses, n_frames = succ.shape
+    prev = np.full((n_poses, n_tags), -np.inf)
+    cur = np.full((n_poses, n_tags), -np.inf)
+    prev_on = np.zeros(n_poses, dtype=np.bool_)
+    cur_on = np.zeros(n_poses, dtype=np.bool_)
+    bp = np.empty((n, n_poses, n_tags), dtype=np.int64)
+    for t in range(n_tags):
+        s = start[t] + emit[0, t]
+        if s == -np.inf:
+            continue
+        q = 0
+        if tag_kind[t] == 1:
+            q = succ[0, tag_frame[t]]
+        elif tag_kind[t] == 2:
+            continue
+        if q >= 0 and not s + future[0, t] < floor:
+            prev[q, t] = s
+            prev_on[q] = True
+    live = np.empty(n_tags, dtype=np.int64)
+    xs = np.empty(n_frames + 1, dtype=np.int64)
+    for i in range(1, n):
+        for p in range(n_poses):
+            if cur_on[p]:
+                cur[p, :] = -np.inf
+                cur_on[p] = False
+        n_xs = 0
+        for x in range(-1, n_frames):
+            if emit[i, 0 if x < 0 else 1 + 2 * x] > -np.inf:
+                xs[n_xs] = x
+                n_xs += 1
+        bpi = bp[i]
+        for p in range(n_poses):
+            if not prev_on[p]:
+                continue
+            n_live = 0
+            for tp in range(n_tags):
+                if prev[p, tp] > -np.inf:
+                    live[n_live] = tp
+                    n_live += 1
+            for jx in range(n_xs):
+                x = xs[jx]
+                if x < 0:
+                    t, q = 0, p
+                else:
+                    q = succ[p, x]
+                    if q < 0:
+                        continue
+                    t = 1 + 2 * x
+                e = emit[i, t]
+                bound = floor - e - future[i, t]
+                top = -np.inf
+                top_b = -1
+                for j in range(n_live):
+                    tp = live[j]
+                    tr = trans[tp, t]
+                    if tr == -np.inf:
+                        continue
+                    s = prev[p, tp]
+                    if s + tr < bound:
+                        continue
+                    if s + tr > top:
+                        top = s + tr
+                        top_b = p * n_tags + tp
+                if top == -np.inf:
+                    continue
+                s = top + e
+                if s > cur[q, t]:
+                    cur[q, t] = s
+                    bpi[q, t] = top_b
+                cur_on[q] = True
+            for j in range(n_live):
+                tp = live[j]
+                if tag_kind[tp] == 0:
+                    continue
+                t = 2 + 2 * tag_frame[tp]
+                tr = trans[tp, t]
+                e = emit[i, t]
+                if tr == -np.inf or e == -np.inf:
+                    continue
+                s = prev[p, tp] + tr + e
+                if s < floor - future[i, t] or s == -np.inf:
+                    continue
+                if s > cur[p, t]:
+                    cur[p, t] = s
+                    bpi[p, t] = p * n_tags + tp
+                cur_on[p] = True
+        prev, cur = cur, prev
+        prev_on, cur_on = cur_on, prev_on
+    best = np.full(1, -np.inf)
+    back = np.full(1, -1, dtype=np.int64)
+    for p in range(n_poses):
+        if not prev_on[p]:
+            continue
+        for t in range(n_tags):
+            v = prev[p, t]
+            if v > best[0]:
+                best[0] = v
+                back[0] = p * n_tags + t
+    paths = np.full((1, n), -1, dtype=np.int64)
+    if back[0] >= 0:
+        b = back[0]
+        for i in range(n - 1, -1, -1):
+            t = b % n_tags
+            p = b // n_tags
+            paths[0, i] = t
+            if i > 0:
+                b = bp[i, p, t]
+    return best, paths
+
+
+@njit(cache=True)
 def _future_bound(emit: np.ndarray, trans: np.ndarray) -> np.ndarray:
     """future[i, L]: the best score tags i+1..n-1 can add after tag L at i, ignoring the map."""
     n, n_tags = emit.shape
@@ -363,7 +491,7 @@ def _check_k(k: int) -> int:
 
 
 def _results(best: np.ndarray, paths: np.ndarray) -> list[tuple[float, tuple[int, ...]]]:
-    return [(float(s), tuple(int(t) for t in p)) for s, p in zip(best, paths) if s > -np.inf]
+    return [(float(s), tuple(p.tolist())) for s, p in zip(best, paths) if s > -np.inf]
 
 
 def decode(
@@ -410,7 +538,7 @@ def decode_backend(
     summed in the order that search sums them. `shortcut=False` always searches (tests compare).
 
     `hints`: more tag sequences of this length (e.g. the gold one and the last prediction, in
-    training), repaired and scored like the plain k + 2 best: feasible sequences that may raise the
+    training), repaired and scored like the plain k + 1 best: feasible sequences that may raise the
     pruning floor. Any hints give the same result; good ones only make the search faster."""
     k = _check_k(k)
     n = emit.shape[0]
@@ -423,30 +551,39 @@ def decode_backend(
     trans = np.ascontiguousarray(trans + BIO_TRANS_MASK, np.float64)
     start = np.ascontiguousarray(start + BIO_START_MASK, np.float64)
     # A floor for exact pruning: the k-th best of some distinct feasible sequences, namely the
-    # plain k + 2 best repaired (infeasible segments relabelled with a feasible frame, or O).
-    plain_best, plain_paths = _viterbi(emit, trans, start, k + 2)
+    # plain k + 1 best repaired (infeasible segments relabelled with a feasible frame, or O).
+    # k + 1 is the fewest the shortcut needs; a (k + 2)-th path cost more time than it pruned.
+    # At k = 1 the plain best comes first alone: the runner-up only matters to the shortcut, so it
+    # is found only when the best is feasible as it is (the best of a 2-best run is the 1-best).
+    plain_best, plain_paths = _viterbi(emit, trans, start, 1 if k == 1 else k + 1)
+    if k == 1 and plain_best[0] > -np.inf:
+        if np.array_equal(_repaired(plain_paths[0], emit, trans, TAG_KIND, TAG_FRAME, succ), plain_paths[0]):
+            plain_best, plain_paths = _viterbi(emit, trans, start, 2)
     known: dict[tuple[int, ...], float] = {}
     feasible_first = 0  # how many of the plain best, from the first on, are feasible as they are
     for a, (s, path) in enumerate(zip(plain_best, plain_paths)):
         if s > -np.inf:
             fixed = _repaired(path, emit, trans, TAG_KIND, TAG_FRAME, succ)
-            known[tuple(fixed)] = _score(emit, trans, start, fixed)
+            known[tuple(fixed.tolist())] = _score(emit, trans, start, fixed)
             if feasible_first == a and np.array_equal(fixed, path):
                 feasible_first += 1
     if shortcut and feasible_first >= k and _separated(plain_best, k):
         return [
-            (_search_order_score(emit, trans, start, plain_paths[a]), tuple(int(t) for t in plain_paths[a]))
-            for a in range(k)
+            (_search_order_score(emit, trans, start, plain_paths[a]), tuple(plain_paths[a].tolist())) for a in range(k)
         ]
     for hint in hints:
         path = np.asarray(hint, np.int64)
         if path.shape == (n,) and _score(emit, trans, start, path) > -np.inf:
             fixed = _repaired(path, emit, trans, TAG_KIND, TAG_FRAME, succ)
-            known[tuple(fixed)] = _score(emit, trans, start, fixed)
+            known[tuple(fixed.tolist())] = _score(emit, trans, start, fixed)
     feasible = sorted((v for v in known.values() if v > -np.inf), reverse=True)
     floor = feasible[k - 1] if len(feasible) >= k else -np.inf
     floor -= 1e-9 * (1.0 + abs(floor)) if np.isfinite(floor) else 0.0  # rounding must not prune a tie
-    best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k, _future_bound(emit, trans), floor)
+    future = _future_bound(emit, trans)
+    if k == 1:
+        best, paths = _viterbi_backend1(emit, trans, start, TAG_KIND, TAG_FRAME, succ, future, floor)
+    else:
+        best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k, future, floor)
     return _results(best, paths)
 
 

@@ -155,6 +155,31 @@ def plan_tasks(jobs: Sequence[Job], settings: Mapping[str, Mapping[str, Any]]) -
     return [tuple(group) for group in groups.values()]
 
 
+TRAINING_COST: Mapping[str, float] = {
+    "crf": 7.0,
+    "perceptron-backend": 5.5,
+    "semimarkov": 3.5,
+    "fs-backend": 3.0,
+    "fs": 2.5,
+    "perceptron": 1.5,
+    "heuristic": 0.05,
+}
+"""Seconds one fold's training took on the bundled corpus, by `training_key` (a system not named
+counts as 1): only the order tasks are handed to the workers in, never what they compute."""
+
+
+def longest_first(tasks: Sequence[tuple[Job, ...]]) -> list[tuple[Job, ...]]:
+    """`tasks` with the expected longest first (cost x training share; ties keep their order), so that
+    the workers finish together instead of one running the last long task alone. The rows are sorted
+    before they are written, so the order changes no figure."""
+    from wayframe.model.systems.registry import training_key
+
+    def cost(task: tuple[Job, ...]) -> float:
+        return TRAINING_COST.get(training_key(task[0].system), 1.0) * task[0].fraction
+
+    return sorted(tasks, key=cost, reverse=True)
+
+
 BACKENDS = ("joblib", "dask")
 """Where the fold jobs run: joblib processes on this machine, or a Dask cluster (`distributed`)."""
 
@@ -208,18 +233,21 @@ def run_task(
     each job's system. (job, rows, train + decode seconds) per job; each job's rows are what
     `run_job` gives it alone (the shared training time on each)."""
     from wayframe.model.systems.registry import retarget, train_system
+    from wayframe.model.systems.sharing import sharing
 
     first = task[0]
     train_idx = training_subset(np.flatnonzero(folds != first.fold), first.fraction, seed, first.fold)
     train = [examples[i] for i in train_idx]
     t0 = time.perf_counter()
-    model = train_system(first.system, train, maps, seed=seed, **dict(settings or {}))
-    train_seconds = time.perf_counter() - t0
-    out = []
-    for job in task:
-        t0 = time.perf_counter()
-        rows = _decode_rows(job, retarget(model, job.system), len(train), train_seconds, examples, folds, maps)
-        out.append((job, rows, train_seconds + time.perf_counter() - t0))
+    # token features, pose tables and walks are worked out once per process, not per system and fold
+    with sharing():
+        model = train_system(first.system, train, maps, seed=seed, **dict(settings or {}))
+        train_seconds = time.perf_counter() - t0
+        out = []
+        for job in task:
+            t0 = time.perf_counter()
+            rows = _decode_rows(job, retarget(model, job.system), len(train), train_seconds, examples, folds, maps)
+            out.append((job, rows, train_seconds + time.perf_counter() - t0))
     return out
 
 
@@ -261,18 +289,21 @@ def decode_rows(
     """Decode every test example (best analysis) on its own map and follow it: one results row each
     (the layout of RESULTS), for cross-validation folds and held-out runs alike."""
     from wayframe.corpus.world.simulator import Simulator
+    from wayframe.model.systems.sharing import shared_simulator
 
     sims: dict[str, Simulator] = {}
     rows = []
     for ex in test:
         inst = ex.instruction
+        # the decode is timed with a simulator of this run's own (a backend system builds its pose
+        # table in the time it is measured for); following, untimed, may use one shared process-wide
         sim = sims.get(inst.map_id) or sims.setdefault(inst.map_id, Simulator(maps[inst.map_id]))
         t0 = time.perf_counter()
         analyses = model.predict(inst.words, inst.start, sim, k=1)
         decode = time.perf_counter() - t0
         pred = tuple(sorted(analyses[0].segments)) if analyses else ()
         gold = tuple(sorted(ex.segments))
-        outcome = follow_through(sim, inst.start, [s.frame for s in pred], inst.goal)
+        outcome = follow_through(shared_simulator(maps[inst.map_id]), inst.start, [s.frame for s in pred], inst.goal)
         rows.append(
             {
                 "partition": partition,
@@ -336,6 +367,11 @@ class RunInfo:
     test_dataset_hash: str = ""
     test_dataset_size: int = 0
     model_file: str = ""
+    # where the folds ran: "joblib" (`jobs` local processes) or "dask"; for dask the scheduler's
+    # address ("" = a LocalCluster started for the run) and the cluster's workers when it started
+    backend: str = "joblib"
+    scheduler: str = ""
+    workers: int = 0
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -413,17 +449,23 @@ def evaluate(
     rows: list[dict[str, Any]] = []
     timings: dict[str, float] = {}
     settings = {s: config.system_settings(s) for s in config.systems}
-    tasks = plan_tasks(planned, settings)
+    tasks = longest_first(plan_tasks(planned, settings))
     data = FoldData(tuple(examples), maps)
-    for job, job_rows, seconds in _run_tasks(
-        tasks, data, folds, config.seed, settings, jobs, backend, scheduler, source=dataset
-    ):
-        rows.extend(job_rows)
-        if job.fraction == 1:
-            key = f"{job.partition}/{job.system}"
-            timings[key] = timings.get(key, 0.0) + seconds
-        if progress is not None:
-            progress(job)
+    cluster: dict[str, int] = {}
+    try:
+        for job, job_rows, seconds in _run_tasks(
+            tasks, data, folds, config.seed, settings, jobs, backend, scheduler, source=dataset, cluster=cluster
+        ):
+            rows.extend(job_rows)
+            if job.fraction == 1:
+                key = f"{job.partition}/{job.system}"
+                timings[key] = timings.get(key, 0.0) + seconds
+            if progress is not None:
+                progress(job)
+    finally:
+        from wayframe.model.systems import sharing as shared
+
+        shared.clear()  # what this process memoised for the run (jobs 1)
     info = RunInfo(
         dataset=dataset_spec or "bundled",
         dataset_version=_dataset_version(dataset_spec),
@@ -443,6 +485,9 @@ def evaluate(
         seconds=time.perf_counter() - t0,
         timings=dict(sorted(timings.items())),
         settings=settings,
+        backend=backend,
+        scheduler=scheduler or "",
+        workers=cluster.get("workers", 0),
     )
     main = [r for r in rows if r["fraction"] == 1]
     curve = [r for r in rows if r["fraction"] < 1]
@@ -462,16 +507,18 @@ def _run_tasks(
     backend: str,
     scheduler: str | None,
     source: Dataset | None = None,
+    cluster: dict[str, int] | None = None,
 ) -> Iterator[tuple[Job, list[dict[str, Any]], float]]:
     """Each task's results as it finishes. A task carries its jobs and the fold assignment of its
-    partition (a small integer array); the examples and maps reach each worker once."""
+    partition (a small integer array); the examples and maps reach each worker once. On dask,
+    `cluster["workers"]` is set to the number of workers the cluster has when the run starts."""
     if backend not in BACKENDS:
         raise WayframeError(f"backend {backend!r}: choose one of {', '.join(BACKENDS)}")
     if scheduler is not None and backend != "dask":
         raise WayframeError(f"scheduler {scheduler}: a scheduler address needs the dask backend")
     args = [(task, folds[task[0].partition], seed, settings[task[0].system]) for task in tasks]
     if backend == "dask":
-        yield from _run_on_dask(args, data, jobs, scheduler)
+        yield from _run_on_dask(args, data, jobs, scheduler, cluster if cluster is not None else {})
     elif jobs == 1:
         for task, fold_ids, s, given in args:
             yield from run_task(task, data.examples, fold_ids, data.maps, seed=s, settings=given)
@@ -506,7 +553,10 @@ def _task_from_folder(path: str, task: tuple[Job, ...], fold_ids: np.ndarray, se
     from wayframe.corpus.datasets.dataset import load_dataset
 
     if path not in _LOADED:
+        from wayframe.model.systems import sharing as shared
+
         _LOADED.clear()
+        shared.clear()
         ds = load_dataset(path, verify=False)
         _LOADED[path] = FoldData(tuple(ds.examples()), dict(ds.maps))
     data = _LOADED[path]
@@ -517,7 +567,9 @@ def _task_on_data(data: FoldData, task: tuple[Job, ...], fold_ids: np.ndarray, s
     return run_task(task, data.examples, fold_ids, data.maps, seed=seed, settings=given)
 
 
-def _run_on_dask(args: list[tuple[Any, ...]], data: FoldData, jobs: int, scheduler: str | None) -> Iterator[Any]:
+def _run_on_dask(
+    args: list[tuple[Any, ...]], data: FoldData, jobs: int, scheduler: str | None, seen: dict[str, int]
+) -> Iterator[Any]:
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -541,6 +593,7 @@ def _run_on_dask(args: list[tuple[Any, ...]], data: FoldData, jobs: int, schedul
             cluster.close()
         raise WayframeError(f"dask scheduler {scheduler or '(local)'}: cannot connect ({err})") from None
     try:
+        seen["workers"] = len(client.scheduler_info().get("workers", {}))
         shared = client.scatter(data, broadcast=True)  # every worker holds it once; jobs name it
         futures = [client.submit(_task_on_data, shared, *a, pure=False) for a in args]
         for future in as_completed(futures):

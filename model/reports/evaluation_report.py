@@ -155,13 +155,14 @@ def segments(row: Mapping[str, Any], column: str) -> tuple[Any, ...]:
 
 
 def score(partition: str, system: str, rows: Sequence[Mapping[str, Any]]) -> Score:
-    exact = total(exact_counts(segments(r, "gold_segments"), segments(r, "pred_segments")) for r in rows)
-    overlap = total(overlap_counts(segments(r, "gold_segments"), segments(r, "pred_segments")) for r in rows)
+    pairs = [(segments(r, "gold_segments"), segments(r, "pred_segments")) for r in rows]  # parsed once
+    exact = total(exact_counts(gold, pred) for gold, pred in pairs)
+    overlap = total(overlap_counts(gold, pred) for gold, pred in pairs)
     success = np.array([bool(r["success"]) for r in rows], dtype=bool)
     folds = sorted({r["fold"] for r in rows})
     fold_rates = tuple(float(np.mean([r["success"] for r in rows if r["fold"] == f])) for f in folds)
     decode = float(np.mean([r["decode_seconds"] for r in rows])) * 1000 if rows else 0.0
-    frames = sum(frame_sequence_correct(segments(r, "gold_segments"), segments(r, "pred_segments")) for r in rows)
+    frames = sum(frame_sequence_correct(gold, pred) for gold, pred in pairs)
     return Score(partition, system, exact, overlap, len(rows), int(success.sum()), success, fold_rates, decode, frames)
 
 
@@ -619,11 +620,19 @@ def build_sections(
                 )
     sections.append(
         Section("Timings").add(
-            f"Whole run: {info.seconds:.0f} s with {info.jobs} job(s). Times are wall-clock on a shared machine.",
+            f"Whole run: {info.seconds:.0f} s {_where(info)}. Times are wall-clock on a shared machine.",
             table(("partition", "system", "train + test, all folds (s)", "decode per instruction (ms)"), timing_rows),
         )
     )
     return sections
+
+
+def _where(info: RunInfo) -> str:
+    """Where the folds ran: the joblib jobs, or the Dask cluster and its workers."""
+    if info.backend != "dask":
+        return f"with {info.jobs} job(s)"
+    cluster = f"the Dask cluster at {info.scheduler}" if info.scheduler else "a local Dask cluster"
+    return f"on {cluster} of {info.workers} worker(s)"
 
 
 def write_evaluation_report(

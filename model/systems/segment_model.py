@@ -22,9 +22,10 @@ import numpy as np
 from wayframe.model.decode.analysis import Analysis, with_actions
 from wayframe.model.decode.segments import Items, decode
 from wayframe.model.features.segments import SEGMENT_FEATURE_VERSION, SegmentInputs, SegmentLayout, segment_inputs
-from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary, token_features
+from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
 from wayframe.model.systems.settings import DEFAULT_EPOCHS
+from wayframe.model.systems.sharing import shared_token_features
 from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment
@@ -59,10 +60,12 @@ class Encoded:
 
 @dataclass(frozen=True)
 class _Item:
-    """A training instruction: encoded once, gold structure, pose table (backend only)."""
+    """A training instruction: encoded once, gold structure as items (`segments_to_items` of its
+    sorted segments), pose table (backend only). Training compares and featurizes item tuples,
+    which determine the segments and back (the decoders' `O` items are single tokens)."""
 
     x: Encoded
-    y: tuple[Segment, ...]
+    y: Items
     succ: np.ndarray | None
 
 
@@ -213,13 +216,14 @@ class SegmentModel:
 
         epochs = int(epochs)
         words = [[t.text for t in ex.instruction.tokens] for ex in examples]
-        feats = [token_features(w) for w in words]
+        feats = [shared_token_features(w) for w in words]
         token_vocab = Vocabulary.fit(feats)
         longest = max((len(s) for ex in examples for s in ex.segments), default=1)
         model = cls._empty(token_vocab, default_max_len(longest), backend, epochs)
         items = []
         for ex, f, succ in zip(examples, feats, example_pose_tables(examples, maps, backend)):
-            items.append(_Item(model.encode_features(f), tuple(sorted(ex.segments)), succ))
+            x = model.encode_features(f)
+            items.append(_Item(x, segments_to_items(tuple(sorted(ex.segments)), x.n), succ))
         train_perceptron(
             items,
             model.dim,
@@ -242,11 +246,11 @@ class SegmentModel:
     def layout_dim(cls, n_token_features: int, n_segment_rows: int) -> int:
         raise NotImplementedError
 
-    def _decode_item(self, w: np.ndarray, item: _Item) -> tuple[Segment, ...]:
-        return items_to_segments(self.decode_items(w, item.x, item.succ, 1)[0][1])
+    def _decode_item(self, w: np.ndarray, item: _Item) -> Items:
+        return self.decode_items(w, item.x, item.succ, 1)[0][1]
 
-    def _phi_item(self, item: _Item, y: tuple[Segment, ...]) -> SparseVector:
-        return self.phi(item.x, y)
+    def _phi_item(self, item: _Item, y: Items) -> SparseVector:
+        return self._phi_items(item.x, y)
 
     # ---- model files -----------------------------------------------------------------------------
 
