@@ -849,6 +849,11 @@ EXIT_TAILS = (
     " and turn right",
     ", turn left",
     ", turn right",
+    " and veer left",
+    " and make a right",
+    " and take a left",
+    ". turn right",
+    ". turn left",
     " through the door",
     " and turn around",
     " into the hall",
@@ -877,6 +882,15 @@ CLOSINGS_JOINED = (
     "and wait inside",
     "and stop in the doorway",
 )
+DOOR_CLOSINGS = (
+    "and wait in the doorway",
+    "and stop in the doorway",
+    "and stop at the door",
+    "and wait by the door",
+    "and stand in the doorway",
+    "and wait at the entrance",
+)
+"""Closing stop clauses that name the door the last segment left unsaid (outside every segment)."""
 CLOSINGS = (
     "stop there.",
     "wait there.",

@@ -420,6 +420,10 @@ def omissions(sim: Simulator, pose: Pose, frame: Frame, rest: Sequence[Frame]) -
 
 
 GHSZ = Frame("G", "H", "S", "Z")
+DOOR_IN_CLOSING = 0.5
+"""Probability that a door frame whose words leave the door out ("take the first right") is closed
+by a stop clause that names it ("and wait in the doorway"): the door is said only outside the
+segment (guidelines: the stop clause stays outside even when it mentions the door)."""
 TO_HALL_END = 0.3
 """Share of hall goals that walk on to the end of the hall (GHSZ) when both endings are possible."""
 
@@ -467,6 +471,7 @@ def _instruction(
     pieces: list[phrasing.Piece] = []
     seps: list[str] = []
     local: Counter[str] = Counter()
+    door_unsaid = False
     terse = bool(style.terse) and ch.chance(min(1.0, lang.terse * style.terse))
     chat = 0.0 if terse else config.non_action_rate * style.chatty
 
@@ -520,6 +525,7 @@ def _instruction(
             local["side_landmark_outside"] += 1
             add(phrasing.side_landmark(ch, "outside") + ",", None)
         add(phrasing.segment_text(frame, ctx, ch, local), i, " " if ctx.after_opening else None)
+        door_unsaid = frame.action == "E" and omit.entity
         if not terse and lang.side_landmarks and ch.chance(lang.side_landmarks / 2):
             local["landmark_after"] += 1
             add(phrasing.trailing_landmark(ch), None, ch.pick("trailsep", (" ", ", ")))
@@ -531,7 +537,17 @@ def _instruction(
         local["goal_after"] += 1  # the goal's number or description, outside the last segment
         tail = f"room {room}" if ch.chance(0.6) else ch.pick("goaltail", phrasing.GOAL_TAILS)
         add(tail, None, ", ")
-    if ch.chance(lang.closings):
+    if (
+        door_unsaid
+        and lang.closings
+        and room is not None
+        and pieces[-1].segment is not None
+        and ch.chance(DOOR_IN_CLOSING)
+    ):
+        local["closing"] += 1  # "[take the first right] and wait in the doorway": the door said only here
+        local["door_in_closing"] += 1
+        add(ch.pick("closing.door", phrasing.DOOR_CLOSINGS), None, " ")
+    elif ch.chance(lang.closings):
         local["closing"] += 1
         if ch.chance(0.5) and pieces[-1].segment is not None:
             joined = phrasing.CLOSINGS_JOINED if room is not None else phrasing.hall_safe(phrasing.CLOSINGS_JOINED)

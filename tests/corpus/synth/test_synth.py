@@ -268,3 +268,26 @@ def test_side_halls_zero_keeps_to_the_papers_fifteen_frames() -> None:
     paper = {str(f) for f in PAPER_FRAMES}
     assert all(str(f) in paper for route in syn.routes for plan in route.plans for f in plan)
     assert all(str(f) in paper for a in syn.dataset.annotations for f in a.frames)
+
+
+def test_a_door_left_unsaid_is_named_in_the_closing_outside_the_segment(default: Synthesis) -> None:
+    """ "[take the first right] and wait in the doorway": the door frame's words leave the door out,
+    the stop clause names it, and it stays outside (guidelines); no closings, no such clause."""
+    from wayframe.corpus.synth.phrasing import DOOR_CLOSINGS
+
+    ds = default.dataset
+    found = 0
+    for inst in ds.instructions:
+        text = inst.text.lower()
+        tail = next((c for c in DOOR_CLOSINGS if c in text), None)
+        if tail is None:
+            continue
+        gold = ds.gold(inst.id)
+        last = gold.segments[-1]
+        words = [w.lower() for w in inst.words]
+        assert gold.frames[-1].action == "E", inst.text
+        assert tail not in " ".join(words[last.start : last.end]), inst.text  # the clause is outside
+        found += 1
+    assert found >= 10 and default.phenomena["door_in_closing"] <= found
+    off = synthesize(SynthesisConfig(instructions=200, seed=2, closings=0.0))
+    assert "door_in_closing" not in off.phenomena
