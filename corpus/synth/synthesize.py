@@ -650,6 +650,7 @@ PER_INSTRUCTION = frozenset(
         "closing",
         "goal_after",
         "hall_goal",
+        "door_in_closing",
     }
 )
 """Phenomena counted per instruction (the others are counted per segment)."""
