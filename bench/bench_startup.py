@@ -5,7 +5,7 @@ reference process that loads CRFsuite's Tagger and tags one instruction (feature
 Each row is one child process, measured with `os.wait4` (its own wall time, CPU time and peak
 RSS). Instructions: a short one and a 58-token one (interpreted kernels: `follow` decodes up to 80
 tokens without numba) and a very long one (over 80 tokens: compiled kernels, cached on the first run).
-The default model is the shipped fs-backend file when it is current for the bundled corpus;
+The default model is the shipped fs-backend file when it is current for the default training data;
 otherwise (a checkout whose corpus or features changed) a model file trained here is passed with
 --model and the output says so.
 
@@ -64,7 +64,7 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="wayframe-bench-startup-"))
     base = dict(os.environ)
     model_args: list[str] = []
-    note = "the shipped default model (current for the bundled corpus)"
+    note = "the shipped default model (current for the default training data)"
     if not _shipped_current():
         path = tmp / "fs-backend.npz"
         subprocess.run(

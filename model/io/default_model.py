@@ -149,7 +149,7 @@ def shipped_problem(meta: Any, system: str, dataset_hash: str) -> str:
 
 
 def shipped_model(system: str, dataset_hash: str) -> Any | None:
-    """The shipped model of `system` when it is current for the bundled corpus, else None."""
+    """The shipped model of `system` when it is current for the default training data (bundled corpus + real-train), else None."""
     path = shipped_path(system)
     if system not in SHIPPED_SYSTEMS or not path.is_file():
         return None
