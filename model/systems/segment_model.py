@@ -58,6 +58,13 @@ class Encoded:
     segments: SegmentInputs
 
 
+def kernel_inputs(x: Encoded) -> tuple[Any, ...]:
+    """The arrays of `x` in the order the numba feature kernels take them (token CSR, then the
+    segment inputs): `_phi(items, *kernel_inputs(x), offsets...)`."""
+    sx = x.segments
+    return (x.tokens[0], x.tokens[1], sx.bptr, sx.bidx, sx.has_prefix, sx.period_prefix, sx.after_exit, sx.n_boundary)
+
+
 @dataclass(frozen=True)
 class _Item:
     """A training instruction: encoded once, gold structure as items (`segments_to_items` of its

@@ -23,7 +23,7 @@ from wayframe.model.decode.segments import NEG, Items
 from wayframe.model.features.segments import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
 from wayframe.model.jit import njit
 from wayframe.model.systems.perceptron import SparseVector
-from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel
+from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel, kernel_inputs
 
 CLASSES = np.arange(N_LABELS, dtype=np.int64)
 """Each label is its own class for the segment transitions."""
@@ -53,20 +53,7 @@ class SemiMarkovModel(SegmentModel):
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         a, b = self._offsets()
         arr = np.array(items, dtype=np.int64).reshape(-1, 3)
-        sx = x.segments
-        return _phi(
-            arr,
-            x.tokens[0],
-            x.tokens[1],
-            sx.bptr,
-            sx.bidx,
-            sx.has_prefix,
-            sx.period_prefix,
-            sx.after_exit,
-            sx.n_boundary,
-            a,
-            b,
-        )
+        return _phi(arr, *kernel_inputs(x), a, b)
 
 
 @njit(cache=True)
