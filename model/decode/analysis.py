@@ -30,6 +30,7 @@ def with_actions(found: list[Analysis], k: int) -> list[Analysis]:
 
     A route instruction says at least one action, and an empty frame sequence never reaches a goal
     (start poses are on hallway nodes, goals elsewhere), so the decoders answer the best analysis
-    with a segment: they ask for one more than `k` and drop the empty one (there is at most one)."""
+    with a segment: when the empty one is among their k best they ask for one more and drop it
+    (there is at most one)."""
     kept = [a for a in found if a.segments]
     return (kept or found)[:k]

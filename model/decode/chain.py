@@ -686,8 +686,15 @@ class ChainScorer:
             raise ValueError("a backend system needs a simulator (the map) to decode")
         if not 1 <= k <= MAX_K:
             raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
-        out = []
-        for score, path in self.best(self.encode(list(tokens)), succ, k + 1):
-            segments = tuple(bio_to_segments(ids_to_tags(path)))
-            out.append(Analysis(segments, score))
+        encoded = self.encode(list(tokens))
+
+        def found(n: int) -> list[Analysis]:
+            return [
+                Analysis(tuple(bio_to_segments(ids_to_tags(path))), score)
+                for score, path in self.best(encoded, succ, n)
+            ]
+
+        out = found(k)
+        if any(not a.segments for a in out):  # the empty analysis is among them: one more to keep k
+            out = found(k + 1)
         return with_actions(out, k)

@@ -422,12 +422,18 @@ class _TokenIds:
     lower: str
     context: tuple[str, ...]
     flags: int
+    cue_lt: tuple[int, ...]
+    """The `cue<=` ids this token gives the tokens after it (its context classes), () if none."""
+    cue_gt: tuple[int, ...]
+    """The `cue>=` ids it gives the tokens before it."""
+    ent_gt: int
+    """The `ent>=` id it gives the tokens before it; -2 when it names no entity."""
 
 
 def _edge_ids(index: dict[str, int], side: int) -> _TokenIds:
     """The pseudo-token past the start (side 0, `<s>`) or the end (side 1, `</s>`) of an
     instruction, as seen by the window features."""
-    return _TokenIds((), tuple(index.get(e[side], -1) for e in _EDGE), (), (), (), 0, "", (), 0)
+    return _TokenIds((), tuple(index.get(e[side], -1) for e in _EDGE), (), (), (), 0, "", (), 0, (), (), -2)
 
 
 @dataclass(frozen=True)
@@ -439,10 +445,11 @@ class Vocabulary:
     _token_ids: dict[str, _TokenIds] = field(init=False, repr=False, compare=False)
     _bigram_ids: dict[tuple[str, str], int] = field(init=False, repr=False, compare=False)
     _kwin_ids: dict[int, tuple[int, ...]] = field(init=False, repr=False, compare=False)
+    _kwin_bit_ids: tuple[int, ...] = field(init=False, repr=False, compare=False)
     _fixed_ids: tuple[_TokenIds, _TokenIds, tuple[int, ...]] = field(init=False, repr=False, compare=False)
-    _cue_ids: dict[tuple[str, tuple[str, ...]], tuple[int, ...]] = field(init=False, repr=False, compare=False)
     _scope_ids: tuple[tuple[int, ...], ...] = field(init=False, repr=False, compare=False)
     _ent_ids: dict[str, int] = field(init=False, repr=False, compare=False)
+    _cue_edges: tuple[tuple[int, ...], tuple[int, ...]] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         index = {name: i for i, name in enumerate(self.names)}
@@ -452,10 +459,15 @@ class Vocabulary:
         object.__setattr__(self, "_token_ids", {})
         object.__setattr__(self, "_bigram_ids", {})
         object.__setattr__(self, "_kwin_ids", {})
-        object.__setattr__(self, "_cue_ids", {})
+        object.__setattr__(self, "_kwin_bit_ids", tuple(index.get(name, -1) for name in _KWIN_STRINGS))
         scope_ids = tuple(tuple(i for i in map(index.get, names) if i is not None) for names in _SCOPE_NAMES)
         object.__setattr__(self, "_scope_ids", scope_ids)
         object.__setattr__(self, "_ent_ids", {e: index.get(f"ent>={e}", -1) for e in ("door", "hall", "</s>")})
+        edges = (
+            tuple(i for i in (index.get("cue<=<s>"),) if i is not None),
+            tuple(i for i in (index.get("cue>=</s>"),) if i is not None),
+        )
+        object.__setattr__(self, "_cue_edges", edges)
         marks = tuple(index.get(m, -1) for m in ("BOS", "EOS", "after_period", "before_period", "after_exit"))
         object.__setattr__(self, "_fixed_ids", (_edge_ids(index, 0), _edge_ids(index, 1), marks))
 
@@ -501,6 +513,9 @@ class Vocabulary:
             lower=token.lower(),
             context=context,
             flags=flags,
+            cue_lt=tuple(i for i in map(get, (f"cue<={c}" for c in context)) if i is not None),
+            cue_gt=tuple(i for i in map(get, (f"cue>={c}" for c in context)) if i is not None),
+            ent_gt=next((get(f"ent>={c[4:]}", -1) for c in reversed(context) if c.startswith("ent:")), -2),
         )
         cache[token] = ids
         return ids
@@ -513,14 +528,15 @@ class Vocabulary:
         return i
 
     def _kwin_id(self, mask: int) -> tuple[int, ...]:
-        names = (name for b, name in enumerate(_KWIN_STRINGS) if mask >> b & 1)
-        ids = self._kwin_ids[mask] = tuple(i for i in map(self.index.get, names) if i is not None)
-        return ids
-
-    def _cue_id(self, side: str, classes: tuple[str, ...]) -> tuple[int, ...]:
-        names = (f"cue{side}={c}" for c in classes)
-        ids = self._cue_ids[side, classes] = tuple(i for i in map(self.index.get, names) if i is not None)
-        return ids
+        bit_ids = self._kwin_bit_ids
+        found: list[int] = []
+        while mask:  # the set bits, lowest first: the order of `_KWIN_STRINGS`
+            low = mask & -mask
+            i = bit_ids[low.bit_length() - 1]
+            if i >= 0:
+                found.append(i)
+            mask ^= low
+        return tuple(found)
 
     def encode_tokens(self, tokens: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """`encode(token_features(tokens))`, the same ids in the same order, without building the
@@ -530,12 +546,35 @@ class Vocabulary:
         cache = self._token_ids
         info = [cache.get(t) or self._ids_of(t) for t in tokens]
         start, end, (bos, eos, after, before, exit_id) = self._fixed_ids
-        contexts = [x.context for x in info]
-        cue_before, cue_after, exiting, scopes = context_cues(contexts, [x.flags for x in info])
-        entity_after = entities_after(contexts)
-        scope_ids = self._scope_ids
-        ent_ids = self._ent_ids
-        cue_ids = self._cue_ids
+        # what `context_cues` and `entities_after` give token_features, as ids in one pass each way
+        cue_lt_start, cue_gt_end = self._cue_edges
+        cue_before: list[tuple[int, ...]] = [cue_lt_start] * n
+        extra: list[list[int]] = [[] for _ in range(n)]  # after `cue<`: cue>, ent>, after_exit, scope ids
+        last, exiting, scope, scope_ids = cue_lt_start, False, 0, self._scope_ids
+        for i, x in enumerate(info):
+            cue_before[i] = last
+            if exiting:
+                extra[i].append(exit_id)
+            if scope:
+                extra[i].extend(scope_ids[scope])
+            if x.context:
+                last = x.cue_lt
+            g = x.flags
+            if g & _RESET:
+                exiting = False
+            elif g & 1:
+                exiting = True
+            scope = 0 if g & 4 else scope | g >> 3
+        after_ids: list[tuple[int, ...]] = [cue_gt_end] * n
+        ent_after = [self._ent_ids["</s>"]] * n
+        last, ent = cue_gt_end, self._ent_ids["</s>"]
+        for i in range(n - 1, -1, -1):
+            after_ids[i], ent_after[i] = last, ent
+            x = info[i]
+            if x.context:
+                last = x.cue_gt
+                if x.ent_gt != -2:
+                    ent = x.ent_gt
         pad = (start, start, *info, end, end)  # token m at pad[m + 2]; window offsets -2, -1, +1, +2
         bigrams = self._bigram_ids
         masks = (0, 0, 0, *(x.kwin for x in info), 0, 0, 0)  # token m at masks[m + 3]
@@ -558,7 +597,9 @@ class Vocabulary:
             near = masks[i] | masks[i + 1] | masks[i + 2] | masks[i + 4] | masks[i + 5] | masks[i + 6]
             if near:
                 window = kwin_ids.get(near)
-                ext(self._kwin_id(near) if window is None else window)
+                if window is None:
+                    window = kwin_ids[near] = self._kwin_id(near)
+                ext(window)
             if i == 0:
                 app(bos)
             if i == n - 1:
@@ -567,14 +608,10 @@ class Vocabulary:
                 app(after)
             if i + 1 < n and pad[i + 3].lower in SENTENCE_END:
                 app(before)
-            for side, classes in (("<", cue_before[i]), (">", cue_after[i])):
-                got = cue_ids.get((side, classes))
-                ext(self._cue_id(side, classes) if got is None else got)
-            app(ent_ids.get(entity_after[i], -1))
-            if exiting[i]:
-                app(exit_id)
-            if scopes[i]:
-                ext(scope_ids[scopes[i]])
+            ext(cue_before[i])
+            ext(after_ids[i])
+            app(ent_after[i])
+            ext(extra[i])
             ends[i] = len(flat)
         ids = np.array(flat, dtype=np.int64)
         known = ids >= 0

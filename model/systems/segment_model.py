@@ -190,8 +190,15 @@ class SegmentModel:
         """`predict` from `encode_features` output (features extracted once, e.g. in a benchmark)."""
         if not 1 <= k <= MAX_K:
             raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
-        found = self.decode_items(self.averaged(), x, self._succ(start, sim), k + 1)
-        return with_actions([Analysis(items_to_segments(items), score) for score, items in found], k)
+        w, succ = self.averaged(), self._succ(start, sim)
+
+        def found(n: int) -> list[Analysis]:
+            return [Analysis(items_to_segments(items), score) for score, items in self.decode_items(w, x, succ, n)]
+
+        out = found(k)
+        if any(not a.segments for a in out):  # the empty analysis is among them: one more to keep k
+            out = found(k + 1)
+        return with_actions(out, k)
 
     def learn(self, tokens: Sequence[str], start: Pose, sim: Simulator, gold: Sequence[Segment]) -> bool:
         """One online perceptron step on an accepted annotation; True if the weights changed."""
