@@ -15,14 +15,12 @@ import shutil
 import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import TextIO
-
-import pyarrow as pa
-import pyarrow.parquet as pq
+from typing import TYPE_CHECKING, TextIO
 
 from wayframe.schema.errors import Problem, ValidationError, WayframeError, WriteError
-from wayframe.schema.tables import TABLES, schema_for, table_name_of
-from wayframe.schema.validate import check_layout, loose_type
+
+if TYPE_CHECKING:  # the table functions import pyarrow when called: atomic writes (maps, JSON) stay light
+    import pyarrow as pa
 
 
 def _fsync_folder(folder: Path) -> None:
@@ -213,6 +211,11 @@ def conform(table: pa.Table, name: str, where: str = "") -> pa.Table:
 
     Columns are matched by name; extra columns are refused rather than dropped, so nothing is
     silently lost on write. `where` (e.g. the destination file) names the place in errors."""
+    import pyarrow as pa
+
+    from wayframe.schema.tables import schema_for
+    from wayframe.schema.validate import check_layout
+
     schema = schema_for(name)
     where = where or f"{name} table"
     problems = check_layout(table.schema.with_metadata(schema.metadata), name, where)
@@ -237,6 +240,9 @@ def conform(table: pa.Table, name: str, where: str = "") -> pa.Table:
 
 def table_to_bytes(table: pa.Table, name: str, where: str = "") -> bytes:
     """The Parquet encoding of `table` conformed to the named schema (zstd, with statistics)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     conformed = conform(table, name, where)
     sink = pa.BufferOutputStream()
     pq.write_table(conformed, sink, compression="zstd")
@@ -253,6 +259,12 @@ def open_table(path: str | os.PathLike[str], name: str | None = None) -> tuple[p
 
     `name` None takes the table name from the file's metadata. Returns the table conformed to its
     schema (None when it cannot be used) and the problems found."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from wayframe.schema.tables import TABLES, schema_for, table_name_of
+    from wayframe.schema.validate import check_layout, loose_type
+
     where = str(path)
     p = Path(path)
     if not p.exists():

@@ -81,10 +81,6 @@ TABLES: dict[str, pa.Schema] = {
 }
 """Table name (the `wayframe.schema` metadata value) -> its Arrow schema."""
 
-NODE_KINDS: tuple[str, ...] = ("junction", "end", "door", "room")
-"""Map node kinds (SPEC §2), in the order messages list them."""
-EDGE_KINDS: tuple[str, ...] = ("hall", "doorway")
-"""Map edge kinds (SPEC §2)."""
 STATUSES: tuple[str, ...] = ("done", "flagged", "skipped", "suggested")
 """Annotation statuses in use; others are allowed (any non-empty word) so the UI can add more."""
 

@@ -16,7 +16,8 @@ import pyarrow.compute as pc
 
 from wayframe.schema.errors import Problem
 from wayframe.schema.frames import VALID_FRAMES
-from wayframe.schema.tables import EDGE_KINDS, KNOWN_VERSIONS, NODE_KINDS, STATUSES, TABLES, table_name_of, version_of
+from wayframe.schema.kinds import EDGE_KINDS, NODE_KINDS
+from wayframe.schema.tables import KNOWN_VERSIONS, STATUSES, TABLES, table_name_of, version_of
 
 _FRAME_STRINGS: frozenset[str] = frozenset(str(f) for f in VALID_FRAMES)
 

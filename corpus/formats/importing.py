@@ -25,7 +25,6 @@ from typing import TYPE_CHECKING, Any, TextIO
 
 from wayframe.corpus.annotation.locks import compact_lock
 from wayframe.corpus.limits import check_input_file
-from wayframe.corpus.store import staging_prefix
 from wayframe.schema.errors import Problem, ValidationError, WayframeError
 
 if TYPE_CHECKING:  # kept light: `wayframe --help` imports this module for the choices of `corpus import`
@@ -62,6 +61,14 @@ class ImportResult:
     rejects: Path | None
     created_workspace: bool
     problems: tuple[Problem, ...]
+
+
+def _staging_prefix(name: str) -> str:
+    """`corpus.store.staging_prefix`, imported when an import runs: the store loads pyarrow, and
+    every command's argument parser imports this module for `FORMATS`."""
+    from wayframe.corpus.store import staging_prefix
+
+    return staging_prefix(name)
 
 
 def detect_format(path: Path) -> str:
@@ -163,7 +170,7 @@ def _import_file(
             ws.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(
             stack.enter_context(
-                tempfile.TemporaryDirectory(dir=ws if exists else ws.parent, prefix=staging_prefix("import"))
+                tempfile.TemporaryDirectory(dir=ws if exists else ws.parent, prefix=_staging_prefix("import"))
             )
         )
         staged = stack.enter_context(_Staged(staging, batch))
@@ -441,7 +448,7 @@ def _concatenate(target: Path, parts: list[Path], name: str, batch: int = BATCH)
 
     schema = schema_for(name)
     try:
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=staging_prefix(target.name), suffix=".tmp")
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=_staging_prefix(target.name), suffix=".tmp")
     except OSError as err:
         from wayframe.corpus.store import write_failure
 

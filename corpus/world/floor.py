@@ -31,7 +31,7 @@ import networkx as nx
 
 from wayframe.corpus.store import atomic_folder, atomic_write_bytes, atomic_write_text
 from wayframe.schema.errors import Problem, ValidationError, WayframeError
-from wayframe.schema.tables import EDGE_KINDS, NODE_KINDS
+from wayframe.schema.kinds import EDGE_KINDS, NODE_KINDS
 
 HALL_KINDS: frozenset[str] = frozenset({"junction", "end", "door"})
 """Node kinds that lie on a hallway (a pose may stand on them)."""

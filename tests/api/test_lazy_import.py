@@ -52,3 +52,11 @@ def test_all_names_resolve_and_are_listed() -> None:
 def test_unknown_name_is_an_attribute_error() -> None:
     with pytest.raises(AttributeError, match="no attribute 'nonesuch'"):
         wayframe.nonesuch  # noqa: B018
+
+
+def test_wayframe_follow_with_the_shipped_model_loads_no_table_library() -> None:
+    """`wayframe follow` (parser, shipped model, map, decode) needs neither pyarrow nor pandas: the
+    store imports pyarrow only for its table functions, the import command's module only for an import."""
+    loaded = _modules_after("from wayframe.cli import main\nmain(['follow', 'take the second door on the left'])")
+    assert not [m for m in ("pyarrow", "pandas", "scipy", "textual") if m in loaded]
+    assert "wayframe.model.systems.frame_segment" in loaded  # it did decode with fs-backend
