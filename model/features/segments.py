@@ -200,6 +200,25 @@ def segment_inputs(tokens: tuple[np.ndarray, np.ndarray], layout: SegmentLayout)
 
 
 @njit(cache=True)
+def _absence_rows(found: np.ndarray, specified: bool, cued: bool, exit_first: int, rows: np.ndarray) -> int:
+    """The fixed rows a segment turns on by what it lacks (`lacks:` groups not found, `lacks:cue`,
+    `bare-after-exit`), written to `rows`; returns how many. One rule for `segment_scores_kernel`
+    and `write_segment_rows`, which must agree."""
+    m = 0
+    for g in range(found.shape[0]):
+        if found[g] == 0:
+            rows[m] = LACK_ROW + g
+            m += 1
+    if not cued:
+        rows[m] = NO_CUE_ROW
+        m += 1
+    if not specified and exit_first:
+        rows[m] = BARE_EXIT_ROW
+        m += 1
+    return m
+
+
+@njit(cache=True)
 def segment_scores_kernel(
     bptr: np.ndarray,
     bidx: np.ndarray,
@@ -216,6 +235,7 @@ def segment_scores_kernel(
     nfix = N_FIXED
     ngroups = NO_CUE_ROW - LACK_ROW
     found = np.zeros(ngroups, np.int64)
+    absent = np.zeros(N_FIXED, np.int64)
     first = np.zeros((n, ncol))
     last = np.zeros((n, ncol))
     before = np.zeros((n, ncol))  # [q]: token q-1
@@ -268,16 +288,9 @@ def segment_scores_kernel(
                         found[_GROUP_OF[c]] = 1
                     for col in range(ncol):
                         out[q, d - 1, col] += weights[HAS_ROW + c, col]
-            for g in range(ngroups):
-                if found[g] == 0:
-                    for col in range(ncol):
-                        out[q, d - 1, col] += weights[LACK_ROW + g, col]
-            if not cued:
+            for j in range(_absence_rows(found, specified, cued, exits[q], absent)):
                 for col in range(ncol):
-                    out[q, d - 1, col] += weights[NO_CUE_ROW, col]
-            if not specified and exits[q]:
-                for col in range(ncol):
-                    out[q, d - 1, col] += weights[BARE_EXIT_ROW, col]
+                    out[q, d - 1, col] += weights[absent[j], col]
     return out
 
 
@@ -350,16 +363,7 @@ def write_segment_rows(
                 specified = True
             if _GROUP_OF[c] >= 0:
                 found[_GROUP_OF[c]] = 1
-    for g in range(ngroups):
-        if found[g] == 0:
-            out[pos] = LACK_ROW + g
-            pos += 1
-    if not cued:
-        out[pos] = NO_CUE_ROW
-        pos += 1
-    if not specified and exits[q]:
-        out[pos] = BARE_EXIT_ROW
-        pos += 1
+    pos += _absence_rows(found, specified, cued, exits[q], out[pos:])
     if period_prefix[r - 1] - period_prefix[q] > 0:
         out[pos] = PERIOD_ROW
         pos += 1

@@ -448,7 +448,7 @@ class Vocabulary:
     _kwin_bit_ids: tuple[int, ...] = field(init=False, repr=False, compare=False)
     _fixed_ids: tuple[_TokenIds, _TokenIds, tuple[int, ...]] = field(init=False, repr=False, compare=False)
     _scope_ids: tuple[tuple[int, ...], ...] = field(init=False, repr=False, compare=False)
-    _ent_ids: dict[str, int] = field(init=False, repr=False, compare=False)
+    _ent_end: int = field(init=False, repr=False, compare=False)
     _cue_edges: tuple[tuple[int, ...], tuple[int, ...]] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -462,7 +462,7 @@ class Vocabulary:
         object.__setattr__(self, "_kwin_bit_ids", tuple(index.get(name, -1) for name in _KWIN_STRINGS))
         scope_ids = tuple(tuple(i for i in map(index.get, names) if i is not None) for names in _SCOPE_NAMES)
         object.__setattr__(self, "_scope_ids", scope_ids)
-        object.__setattr__(self, "_ent_ids", {e: index.get(f"ent>={e}", -1) for e in ("door", "hall", "</s>")})
+        object.__setattr__(self, "_ent_end", index.get("ent>=</s>", -1))
         edges = (
             tuple(i for i in (index.get("cue<=<s>"),) if i is not None),
             tuple(i for i in (index.get("cue>=</s>"),) if i is not None),
@@ -566,8 +566,8 @@ class Vocabulary:
                 exiting = True
             scope = 0 if g & 4 else scope | g >> 3
         after_ids: list[tuple[int, ...]] = [cue_gt_end] * n
-        ent_after = [self._ent_ids["</s>"]] * n
-        last, ent = cue_gt_end, self._ent_ids["</s>"]
+        ent_after = [self._ent_end] * n
+        last, ent = cue_gt_end, self._ent_end
         for i in range(n - 1, -1, -1):
             after_ids[i], ent_after[i] = last, ent
             x = info[i]
