@@ -10,7 +10,7 @@ Each token gets a list of feature strings, grouped in families (prefix before `=
 | `pre`, `suf` | `pre2=le`, `suf3=eft` | affixes 1..3 of the lower-cased word: `second`/`2nd`, `hallway`/`hall` |
 | `lw[-2..+2]` | `lw[-1]=the` | neighbouring words (window of 2), `<s>`/`</s>` past the ends |
 | `bi` | `bi[-1]=the|left` | the bigram with the previous word |
-| `kw` | `kw=ord:2` (for `second`, `2nd`, `two`, `2`, `secnod`), `kw=dir:right` (for `rt`, `RHS`, `rihgt`), `kw[+1]=ord:2` | keyword classes of the cue word the token stands for (`cue_word`: spellings, typos, numerals, abbreviations): direction, ordinal, entity (door/hall), end, action verb, clause joiner, negation, relative counting, correction, stop, exit, landmark (`with`, `keeping`, `towards`) |
+| `kw` | `kw=ord:2` (for `second`, `2nd`, `secnod`), `kw=num:2` (for `two`, `2`), `kw=dir:right` (for `rt`, `RHS`, `rihgt`), `kw[+1]=ord:2` | keyword classes of the cue word the token stands for (`cue_word`: spellings, typos, numerals, abbreviations): direction, ordinal, cardinal number (`num`: "two doorways", "2 chairs" count things, they do not pick one), entity (door/hall), end, action verb, clause joiner, negation, relative counting, correction, stop, exit, landmark (`with`, `keeping`, `towards`) |
 | `kwin` | `kwin=neg:not` | keyword classes of the other tokens within 3 either side (a bag of classes): "not the first", "after the next" |
 | `sent` | `BOS`, `EOS`, `after_period`, `before_period` | instruction and sentence boundaries |
 | `cue<`, `cue>` | `cue<=exit:exit`, `cue>=ord:2` | the classes of the nearest side, ordinal, entity, exit or stop cue before / after the token, at any distance (`<s>`, `</s>` when there is none): the discourse state past the window ("... the room, [turn left]", "... walk down the hall until ... the second") |
@@ -37,7 +37,7 @@ from itertools import chain, repeat
 
 import numpy as np
 
-FEATURE_VERSION = 3
+FEATURE_VERSION = 4
 """Bump when `token_features` changes: model files record it and refuse a mismatch."""
 
 KEYWORDS: dict[str, dict[str, str]] = {
@@ -66,17 +66,11 @@ KEYWORDS: dict[str, dict[str, str]] = {
     "ord": {
         "first": "1",
         "1st": "1",
-        "one": "1",
         "next": "1",
         "second": "2",
         "2nd": "2",
-        "two": "2",
         "third": "3",
         "3rd": "3",
-        "three": "3",
-        "1": "1",
-        "2": "2",
-        "3": "3",
         "nxt": "1",
         "closest": "1",
         "nearest": "1",
@@ -87,6 +81,7 @@ KEYWORDS: dict[str, dict[str, str]] = {
         "farthest": "Z",
         "furthest": "Z",
     },
+    "num": {"one": "1", "two": "2", "three": "3", "1": "1", "2": "2", "3": "3"},
     "ent": {
         "door": "door",
         "doors": "door",

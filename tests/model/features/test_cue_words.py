@@ -24,8 +24,9 @@ from wayframe.model.features.tokens import (
         ("secnod", ["ord:2"]),
         ("Seocnd", ["ord:2"]),
         ("2nd", ["ord:2"]),
-        ("two", ["ord:2"]),
-        ("2", ["ord:2"]),
+        ("two", ["num:2"]),
+        ("2", ["num:2"]),
+        ("three", ["num:3"]),
         ("thrid", ["ord:3"]),
         ("frist", ["ord:1"]),
         ("closest", ["ord:1"]),
@@ -125,3 +126,12 @@ def test_lacks_features_mark_segments_without_a_side() -> None:
     for q, r in [(2, 7), (0, 7), (0, 2)]:
         ids = segment_feature_ids(inputs, q, r)
         assert np.allclose(scores[q, r - q - 1], weights[ids].sum(axis=0))
+
+
+def test_cardinal_numbers_count_things_and_are_not_ordinals() -> None:
+    """Real text uses "two"/"2" for counts ("past the two chairs", "2 brown chairs", "two doorways side by
+    side"), almost never to pick the second one: they get their own class, so an ordinal slot is not
+    filled by them unless the training data says so."""
+    feats = token_features("walk past the two chairs and enter the 2nd door".split())
+    assert "kw=num:2" in feats[3] and "kw=ord:2" not in feats[3]
+    assert "kw=ord:2" in feats[8] and "kw=num:2" not in feats[8]
