@@ -16,6 +16,7 @@ Each token gets a list of feature strings, grouped in families (prefix before `=
 | `cue<`, `cue>` | `cue<=exit:exit`, `cue>=ord:2` | the classes of the nearest side, ordinal, entity, exit or stop cue before / after the token, at any distance (`<s>`, `</s>` when there is none): the discourse state past the window ("... the room, [turn left]", "... walk down the hall until ... the second") |
 | `ent>` | `ent>=door` | the entity (door or hall) of the nearest entity word after the token, at any distance: "take a right and wait in that doorway" (the door said only in the stop clause, outside the segment) |
 | `scope` | `scope=neg` | a negation, landmark or relative-counting word earlier in the token's clause (up to a joiner: comma, period, "and", "then"): "ignoring the hallway on the [left]", "with the windows to your [right]" |
+| `cl` | `cl=ord:3`, `cl=ord:Z` | an ordinal or end word anywhere in the token's clause (up to a joiner): every word of "take the third right" carries the ordinal, which a chain model's per-token tags otherwise lose to the many words that say nothing about it |
 | `after_exit` | `after_exit` | the last side, ordinal or exit cue before the token is an exit word ("exit the room, turn left": the bare turn out of the start room, outside every segment) |
 
 Keyword classes are the same lists the heuristic uses (`KEYWORDS`), looked up for the token's cue
@@ -37,7 +38,7 @@ from itertools import chain, repeat
 
 import numpy as np
 
-FEATURE_VERSION = 4
+FEATURE_VERSION = 5
 """Bump when `token_features` changes: model files record it and refuse a mismatch."""
 
 KEYWORDS: dict[str, dict[str, str]] = {
@@ -178,6 +179,9 @@ NOT_TYPOS = frozenset(
 )
 """Real words one edit from a cue word: read as themselves, never as a misspelt cue."""
 SENTENCE_END = frozenset({".", "!", "?", ";"})
+CLAUSE_CLASSES = ("ord", "end")
+"""Classes that `cl=` spreads over a whole clause: its ordinal and end words ("take the third
+right", "go left at the very end"); side and entity words spread this way cost CV accuracy."""
 CONTEXT_CLASSES = ("dir", "ord", "ent", "exit", "stop")
 """Keyword classes that `cue<`/`cue>` look for: the words that say what an action is, or that none is."""
 _AFTER_EXIT_RESET = ("dir", "ord")
@@ -268,12 +272,13 @@ def _word(
     tuple[str, ...],
     tuple[str, ...],
     int,
+    tuple[str, ...],
 ]:
     """What a token contributes, computed once per distinct token string: its own word features,
     its `kw=` classes, its lower-cased form as seen from each window offset, its keyword classes as
     seen from -1/+1, its `kwin=` strings, its context classes (`CONTEXT_CLASSES`, for `cue<`/`cue>`)
     and its `flags` (bit mask, `_FLAG`: exit word, side or ordinal, clause joiner, negation,
-    landmark, relative counting) for `after_exit` and the clause scopes."""
+    landmark, relative counting) for `after_exit` and the clause scopes, and its `cl=` strings."""
     lw = token.lower()
     own = ["bias", f"w={token}", f"lw={lw}", f"shape={word_shape(token)}"]
     for k in (1, 2, 3):
@@ -289,7 +294,8 @@ def _word(
     flags = sum(bit for name, bit in _FLAG.items() if name in groups)
     if groups & set(_AFTER_EXIT_RESET):
         flags |= _RESET
-    return tuple(own), kw, seen_from, kw_near, tuple(f"kwin={c}" for c in classes), context, flags
+    clause = tuple(f"cl={c}" for c in classes if c.split(":")[0] in CLAUSE_CLASSES)
+    return tuple(own), kw, seen_from, kw_near, tuple(f"kwin={c}" for c in classes), context, flags, clause
 
 
 _OFFSETS = tuple(d for d in range(-WINDOW, WINDOW + 1) if d)
@@ -302,6 +308,7 @@ def token_features(tokens: Sequence[str]) -> list[list[str]]:
     lower = [t.lower() for t in tokens]
     before, after, exiting, scopes = context_cues([x[5] for x in info], [x[6] for x in info])
     entity_after = entities_after([x[5] for x in info])
+    clause = clause_classes([x[7] for x in info], [x[6] for x in info])
     feats: list[list[str]] = []
     for i in range(n):
         own, kw = info[i][0], info[i][1]
@@ -334,8 +341,23 @@ def token_features(tokens: Sequence[str]) -> list[list[str]]:
         if exiting[i]:
             f.append("after_exit")
         f.extend(_SCOPE_NAMES[scopes[i]])
+        f.extend(clause[i])
         feats.append(f)
     return feats
+
+
+def clause_classes(clause: Sequence[Sequence[str]], flags: Sequence[int]) -> list[tuple[str, ...]]:
+    """Per token: the `cl=` strings of every token of its clause, sorted (a clause starts at a
+    joiner: "and", "then", a comma or a period), so every word of "take the third right" knows
+    the ordinal, not only the words within the window of "third"."""
+    out: list[tuple[str, ...]] = []
+    start, n = 0, len(clause)
+    for i in range(n + 1):
+        if i == n or (i > start and flags[i] & 4):
+            found = tuple(sorted({c for m in range(start, i) for c in clause[m]}))
+            out.extend([found] * (i - start))
+            start = i
+    return out
 
 
 def entities_after(contexts: Sequence[tuple[str, ...]]) -> list[str]:
@@ -423,6 +445,8 @@ class _TokenIds:
     """The `cue>=` ids it gives the tokens before it."""
     ent_gt: int
     """The `ent>=` id it gives the tokens before it; -2 when it names no entity."""
+    clause: tuple[str, ...] = ()
+    """The `cl=` strings it gives every token of its clause."""
 
 
 def _edge_ids(index: dict[str, int], side: int) -> _TokenIds:
@@ -497,7 +521,7 @@ class Vocabulary:
         if len(cache) >= _CACHE_SIZE:
             cache.clear()
         get = self.index.get
-        own, kw, seen_from, kw_near, kwin, context, flags = _word(token)
+        own, kw, seen_from, kw_near, kwin, context, flags, clause = _word(token)
         ids = _TokenIds(
             own=tuple(i for i in map(get, own) if i is not None),
             seen_from=tuple(get(f, -1) for f in seen_from),
@@ -511,6 +535,7 @@ class Vocabulary:
             cue_lt=tuple(i for i in map(get, (f"cue<={c}" for c in context)) if i is not None),
             cue_gt=tuple(i for i in map(get, (f"cue>={c}" for c in context)) if i is not None),
             ent_gt=next((get(f"ent>={c[4:]}", -1) for c in reversed(context) if c.startswith("ent:")), -2),
+            clause=clause,
         )
         cache[token] = ids
         return ids
@@ -521,6 +546,19 @@ class Vocabulary:
             cache.clear()
         i = cache[prev, cur] = self.index.get(f"bi[-1]={prev}|{cur}", -1)
         return i
+
+    def _clause_ids(self, info: Sequence[_TokenIds]) -> list[tuple[int, ...]]:
+        """Per token: the ids of its clause's `cl=` strings (`clause_classes`), in string order."""
+        get = self.index.get
+        out: list[tuple[int, ...]] = []
+        start, n = 0, len(info)
+        for i in range(n + 1):
+            if i == n or (i > start and info[i].flags & 4):
+                found = {c for m in range(start, i) for c in info[m].clause}
+                ids = tuple(k for k in map(get, sorted(found)) if k is not None) if found else ()
+                out.extend([ids] * (i - start))
+                start = i
+        return out
 
     def _kwin_id(self, mask: int) -> tuple[int, ...]:
         bit_ids = self._kwin_bit_ids
@@ -570,6 +608,7 @@ class Vocabulary:
                 last = x.cue_gt
                 if x.ent_gt != -2:
                     ent = x.ent_gt
+        clause_ids = self._clause_ids(info)
         pad = (start, start, *info, end, end)  # token m at pad[m + 2]; window offsets -2, -1, +1, +2
         bigrams = self._bigram_ids
         masks = (0, 0, 0, *(x.kwin for x in info), 0, 0, 0)  # token m at masks[m + 3]
@@ -607,6 +646,7 @@ class Vocabulary:
             ext(after_ids[i])
             app(ent_after[i])
             ext(extra[i])
+            ext(clause_ids[i])
             ends[i] = len(flat)
         ids = np.array(flat, dtype=np.int64)
         known = ids >= 0

@@ -74,3 +74,12 @@ def test_bare_turn_after_exit_is_a_segment_feature() -> None:
     assert not active(texts[2], 4, 10)  # "turn left at the first hallway": it says which hall
     names = layout.names(vocab)
     assert "first:after_exit" in names and "first:cue<=exit:exit" in names
+
+
+def test_an_ordinal_reaches_every_word_of_its_clause_and_no_further() -> None:
+    words = "take the third right and wait there".split()
+    f = token_features(words)
+    assert all("cl=ord:3" in f[i] for i in range(4))
+    assert not any(x.startswith("cl=") for i in range(4, 7) for x in f[i])
+    far = token_features("walk down the long hallway past the plants to the very last door".split())
+    assert "cl=ord:Z" in far[0] and "cl=end:end" in far[0]  # eleven tokens before "last"

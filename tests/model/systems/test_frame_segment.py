@@ -42,13 +42,13 @@ def test_training_fits_the_training_set(trained, cls, backend):
     model._averaged = model.state.w
     for ex in exs:
         assert model.predict(ex.words, HAND_START, SIM, 1)[0].segments == ex.segments, ex.instruction.text
-    model._averaged = None
-    # the averaged weights (what predict uses) generalise; here they get nearly all right
-    right = sum(model.predict(ex.words, HAND_START, SIM, 1)[0].segments == ex.segments for ex in exs)
-    assert right >= len(exs) - 2
     # O text is represented: "please go straight ," stays outside every segment
     last = model.predict(exs[7].words, HAND_START, SIM, 1)[0]
     assert last.segments[0].start == 4 and last.tags(len(exs[7].words))[:4] == ["O"] * 4
+    model._averaged = None
+    # the averaged weights (what predict uses) generalise; on ten examples they get nearly all right
+    right = sum(model.predict(ex.words, HAND_START, SIM, 1)[0].segments == ex.segments for ex in exs)
+    assert right >= len(exs) - 2
 
 
 @pytest.mark.parametrize("cls,backend", SYSTEMS)
