@@ -45,7 +45,8 @@ def test_default_model_loads_the_shipped_file_without_training(empty_cache, monk
     first = dm.default_model(on_train=messages.append)
     again = dm.default_model(on_train=messages.append)
     assert first.system == "fs-backend" and again is not first and messages == []
-    assert not empty_cache.exists(), "nothing is trained, so nothing is cached"
+    # (numba may cache compiled kernels under the same root when this process first imports them)
+    assert not (empty_cache / "models").exists(), "nothing is trained, so no model is cached"
 
 
 def test_a_stale_shipped_file_falls_back_to_training(empty_cache, tmp_path, monkeypatch, corpus_hash) -> None:
