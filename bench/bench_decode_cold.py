@@ -50,10 +50,8 @@ def _clear_caches(vocabulary) -> None:
         fn = getattr(tokens, name)
         if callable(fn) and hasattr(fn, "cache_clear"):
             fn.cache_clear()
-    for name in ("_token_ids", "_bigram_ids", "_kwin_ids"):
-        cache = getattr(vocabulary, name, None)
-        if cache is not None:
-            cache.clear()
+    if vocabulary is not None:
+        vocabulary.clear_caches()
 
 
 def main(argv: list[str] | None = None) -> int:

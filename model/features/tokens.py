@@ -34,6 +34,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from itertools import chain, repeat
+from typing import NamedTuple
 
 import numpy as np
 
@@ -408,10 +409,11 @@ _CACHE_SIZE = 1 << 16
 """Bound on a vocabulary's per-token and per-bigram id caches (cleared when full)."""
 
 
-@dataclass(frozen=True, slots=True)
-class _TokenIds:
+class _TokenIds(NamedTuple):
     """A token's contribution as ids (`Vocabulary.encode_tokens`); `kwin` is a bit mask over
-    `_KWIN_STRINGS`, so the window's union is an OR and its string order the bit order."""
+    `_KWIN_STRINGS`, so the window's union is an OR and its string order the bit order. (A named
+    tuple: built once per distinct token, which on unseen text is most of them, so it is cheap to
+    make, unlike a frozen dataclass.)"""
 
     own: tuple[int, ...]
     seen_from: tuple[int, ...]
@@ -430,6 +432,16 @@ class _TokenIds:
     """The `ent>=` id it gives the tokens before it; -2 when it names no entity."""
 
 
+_MISSING = repeat(-1)
+"""The default of every id look-up (`map(index.get, names, _MISSING)`): -1 for an unknown feature."""
+_KNOWN = (-1).__ne__
+"""`filter(_KNOWN, ids)` drops the unknown (-1) ids, in C."""
+_KeywordIds = tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...], int, tuple[int, ...], tuple[int, ...], int]
+_NO_KEYWORD: _KeywordIds = ((), (), (), 0, (), (), -2)
+"""The keyword part of `_TokenIds` (kw .. kwin, then cue_lt, cue_gt, ent_gt) of a token with no
+keyword class (most tokens)."""
+
+
 def _edge_ids(index: dict[str, int], side: int) -> _TokenIds:
     """The pseudo-token past the start (side 0, `<s>`) or the end (side 1, `</s>`) of an
     instruction, as seen by the window features."""
@@ -443,6 +455,7 @@ class Vocabulary:
     names: tuple[str, ...]
     index: dict[str, int] = field(init=False, repr=False, compare=False)
     _token_ids: dict[str, _TokenIds] = field(init=False, repr=False, compare=False)
+    _keyword_ids: dict[tuple[str, ...], _KeywordIds] = field(init=False, repr=False, compare=False)
     _bigram_ids: dict[tuple[str, str], int] = field(init=False, repr=False, compare=False)
     _kwin_ids: dict[int, tuple[int, ...]] = field(init=False, repr=False, compare=False)
     _kwin_bit_ids: tuple[int, ...] = field(init=False, repr=False, compare=False)
@@ -457,6 +470,7 @@ class Vocabulary:
             raise ValueError("vocabulary: duplicate feature names")
         object.__setattr__(self, "index", index)
         object.__setattr__(self, "_token_ids", {})
+        object.__setattr__(self, "_keyword_ids", {})
         object.__setattr__(self, "_bigram_ids", {})
         object.__setattr__(self, "_kwin_ids", {})
         object.__setattr__(self, "_kwin_bit_ids", tuple(index.get(name, -1) for name in _KWIN_STRINGS))
@@ -483,6 +497,12 @@ class Vocabulary:
     def __len__(self) -> int:
         return len(self.names)
 
+    def clear_caches(self) -> None:
+        """Empty the id caches of `encode_tokens` (per token, bigram, keyword classes, kwin
+        window), e.g. to measure decoding of text never seen before."""
+        for cache in (self._token_ids, self._keyword_ids, self._bigram_ids, self._kwin_ids):
+            cache.clear()
+
     def encode(self, feature_lists: Sequence[Sequence[str]]) -> tuple[np.ndarray, np.ndarray]:
         """Token feature lists -> CSR `(indptr, indices)` (int64); unknown features dropped."""
         flat = list(chain.from_iterable(feature_lists))
@@ -503,21 +523,43 @@ class Vocabulary:
             cache.clear()
         get = self.index.get
         own, kw, seen_from, kw_near, kwin, context, flags = _word(token)
-        ids = _TokenIds(
-            own=tuple(i for i in map(get, own) if i is not None),
-            seen_from=tuple(get(f, -1) for f in seen_from),
-            kw=tuple(i for i in map(get, kw) if i is not None),
-            kw_prev=tuple(i for i in map(get, kw_near[0]) if i is not None),
-            kw_next=tuple(i for i in map(get, kw_near[1]) if i is not None),
-            kwin=sum(_KWIN_BIT[c] for c in set(kwin)),
-            lower=token.lower(),
-            context=context,
-            flags=flags,
-            cue_lt=tuple(i for i in map(get, (f"cue<={c}" for c in context)) if i is not None),
-            cue_gt=tuple(i for i in map(get, (f"cue>={c}" for c in context)) if i is not None),
-            ent_gt=next((get(f"ent>={c[4:]}", -1) for c in reversed(context) if c.startswith("ent:")), -2),
+        if kw:
+            keyed = self._keyword_ids.get(kw) or self._keyword_ids_of(kw, kw_near, kwin, context)
+        else:
+            keyed = _NO_KEYWORD
+        ids = cache[token] = _TokenIds(
+            tuple(filter(_KNOWN, map(get, own, _MISSING))),
+            tuple(map(get, seen_from, _MISSING)),
+            *keyed[:4],
+            token.lower(),
+            context,
+            flags,
+            *keyed[4:],
         )
-        cache[token] = ids
+        return ids
+
+    def _keyword_ids_of(
+        self,
+        kw: tuple[str, ...],
+        kw_near: tuple[tuple[str, ...], ...],
+        kwin: tuple[str, ...],
+        context: tuple[str, ...],
+    ) -> _KeywordIds:
+        """The keyword part of `_TokenIds` (kw, kw_prev, kw_next, kwin, then cue_lt, cue_gt,
+        ent_gt), kept per keyword-class tuple `kw`: tokens with the same classes share it."""
+        cache = self._keyword_ids
+        if len(cache) >= _CACHE_SIZE:
+            cache.clear()
+        get = self.index.get
+        ids = cache[kw] = (
+            tuple(i for i in map(get, kw) if i is not None),
+            tuple(i for i in map(get, kw_near[0]) if i is not None),
+            tuple(i for i in map(get, kw_near[1]) if i is not None),
+            sum(_KWIN_BIT[c] for c in set(kwin)),
+            tuple(i for i in map(get, (f"cue<={c}" for c in context)) if i is not None),
+            tuple(i for i in map(get, (f"cue>={c}" for c in context)) if i is not None),
+            next((get(f"ent>={c[4:]}", -1) for c in reversed(context) if c.startswith("ent:")), -2),
+        )
         return ids
 
     def _bigram_id(self, prev: str, cur: str) -> int:
