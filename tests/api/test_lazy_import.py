@@ -60,3 +60,26 @@ def test_wayframe_follow_with_the_shipped_model_loads_no_table_library() -> None
     loaded = _modules_after("from wayframe.cli import main\nmain(['follow', 'take the second door on the left'])")
     assert not [m for m in ("pyarrow", "pandas", "scipy", "textual") if m in loaded]
     assert "wayframe.model.systems.frame_segment" in loaded  # it did decode with fs-backend
+
+
+def _follow_env(set_before: str) -> dict[str, str | None]:
+    """The thread-pool variables as a `follow` in a fresh process leaves them (after `set_before`)."""
+    code = (
+        "import json, os\n"
+        "for name in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'):\n"
+        "    os.environ.pop(name, None)\n"
+        f"{set_before}\n"
+        "from wayframe.cli import main\n"
+        "main(['follow', 'take the second door on the left', '--no-map'])\n"
+        "print(json.dumps({n: os.environ.get(n) for n in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')}))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+def test_follow_runs_numpy_with_one_thread_unless_told_otherwise() -> None:
+    """A single decode gains nothing from BLAS/OpenMP worker threads: `follow` asks for one before
+    numpy loads; a user's own setting stands, and a process that already has numpy is left alone."""
+    assert _follow_env("") == dict.fromkeys(("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"), "1")
+    assert _follow_env("os.environ['OMP_NUM_THREADS'] = '2'")["OMP_NUM_THREADS"] == "2"
+    assert set(_follow_env("import numpy").values()) == {None}

@@ -14,6 +14,10 @@ INTERPRET_MAX_TOKENS = 80
 """Up to this many tokens, one decode runs the kernels as plain Python (`wayframe.model.jit`): less
 CPU than importing numba and loading compiled code (about 0.7 s; bench/bench_startup.py), and
 nothing to compile on a first run. Longer instructions use the compiled kernels (cached)."""
+THREAD_POOL_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""Set to 1 for `follow` (unless the user set them) before numpy loads: one short decode gains
+nothing from BLAS/OpenMP worker threads, and starting them cost about 0.1 s of CPU per run on the
+2-core machine (CPU time above the wall time; bench/bench_startup.py)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -50,9 +54,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+def one_thread_pools() -> bool:
+    """Limit numpy's BLAS/OpenMP thread pools to one thread for this process, if numpy is not
+    loaded yet (the variables are read when it loads; in a process that has it, e.g. the tests'
+    `main([...])`, nothing is changed). True if the limit was set."""
+    import os
+    import sys
+
+    if "numpy" in sys.modules:
+        return False
+    for name in THREAD_POOL_VARIABLES:
+        os.environ.setdefault(name, "1")
+    return True
+
+
 def run(args: argparse.Namespace) -> int:
     import sys
 
+    one_thread_pools()
     from wayframe.api import default_model, load_model, map_graph, start_pose, tokens_of
     from wayframe.model.io.default_model import DEFAULT_SYSTEM
     from wayframe.schema.errors import WayframeError
