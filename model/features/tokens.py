@@ -405,15 +405,18 @@ _KWIN_STRINGS = tuple(sorted({f"kwin={cls}:{value}" for cls, words in KEYWORDS.i
 """Every possible `kwin=` string, in the order `token_features` sorts them."""
 _KWIN_BIT = {name: 1 << b for b, name in enumerate(_KWIN_STRINGS)}
 
+_CUE_WORDS = tuple(sorted({w for words in KEYWORDS.values() for w in words}))
+"""Every word `cue_word` can answer: the keyword parts of `_word` of these are all there are."""
+
 _CACHE_SIZE = 1 << 16
 """Bound on a vocabulary's per-token and per-bigram id caches (cleared when full)."""
 
 
 class _TokenIds(NamedTuple):
-    """A token's contribution as ids (`Vocabulary.encode_tokens`); `kwin` is a bit mask over
-    `_KWIN_STRINGS`, so the window's union is an OR and its string order the bit order. (A named
-    tuple: built once per distinct token, which on unseen text is most of them, so it is cheap to
-    make, unlike a frozen dataclass.)"""
+    """A token's contribution as ids (`Vocabulary.encode_tokens`), -1 for an unknown feature in
+    `own` and `seen_from`; `kwin` is a bit mask over `_KWIN_STRINGS`, so the window's union is an
+    OR and its string order the bit order. (A named tuple: built once per distinct token, which on
+    unseen text is most of them, so it must be cheap to make, unlike a frozen dataclass.)"""
 
     own: tuple[int, ...]
     seen_from: tuple[int, ...]
@@ -434,8 +437,7 @@ class _TokenIds(NamedTuple):
 
 _MISSING = repeat(-1)
 """The default of every id look-up (`map(index.get, names, _MISSING)`): -1 for an unknown feature."""
-_KNOWN = (-1).__ne__
-"""`filter(_KNOWN, ids)` drops the unknown (-1) ids, in C."""
+_new_token_ids = tuple.__new__
 _KeywordIds = tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...], int, tuple[int, ...], tuple[int, ...], int]
 _NO_KEYWORD: _KeywordIds = ((), (), (), 0, (), (), -2)
 """The keyword part of `_TokenIds` (kw .. kwin, then cue_lt, cue_gt, ent_gt) of a token with no
@@ -470,7 +472,14 @@ class Vocabulary:
             raise ValueError("vocabulary: duplicate feature names")
         object.__setattr__(self, "index", index)
         object.__setattr__(self, "_token_ids", {})
-        object.__setattr__(self, "_keyword_ids", {})
+        # the keyword part of every token with keyword classes, fixed with the vocabulary like the
+        # ids below: a keyword token (most of an instruction) then costs a dict look-up, seen or not
+        keyword_ids: dict[tuple[str, ...], _KeywordIds] = {}
+        object.__setattr__(self, "_keyword_ids", keyword_ids)
+        for cue in _CUE_WORDS:
+            _, kw, _, kw_near, kwin, context, _ = _word(cue)
+            if kw and kw not in keyword_ids:
+                keyword_ids[kw] = self._keyword_ids_of(kw_near, kwin, context, kw)
         object.__setattr__(self, "_bigram_ids", {})
         object.__setattr__(self, "_kwin_ids", {})
         object.__setattr__(self, "_kwin_bit_ids", tuple(index.get(name, -1) for name in _KWIN_STRINGS))
@@ -498,9 +507,9 @@ class Vocabulary:
         return len(self.names)
 
     def clear_caches(self) -> None:
-        """Empty the id caches of `encode_tokens` (per token, bigram, keyword classes, kwin
-        window), e.g. to measure decoding of text never seen before."""
-        for cache in (self._token_ids, self._keyword_ids, self._bigram_ids, self._kwin_ids):
+        """Empty the id caches of `encode_tokens` (per token, bigram, kwin window), e.g. to
+        measure decoding of text never seen before."""
+        for cache in (self._token_ids, self._bigram_ids, self._kwin_ids):
             cache.clear()
 
     def encode(self, feature_lists: Sequence[Sequence[str]]) -> tuple[np.ndarray, np.ndarray]:
@@ -524,34 +533,42 @@ class Vocabulary:
         get = self.index.get
         own, kw, seen_from, kw_near, kwin, context, flags = _word(token)
         if kw:
-            keyed = self._keyword_ids.get(kw) or self._keyword_ids_of(kw, kw_near, kwin, context)
+            keyed = self._keyword_ids.get(kw) or self._keyword_ids_of(kw_near, kwin, context, kw)
         else:
             keyed = _NO_KEYWORD
-        ids = cache[token] = _TokenIds(
-            tuple(filter(_KNOWN, map(get, own, _MISSING))),
-            tuple(map(get, seen_from, _MISSING)),
-            *keyed[:4],
-            token.lower(),
-            context,
-            flags,
-            *keyed[4:],
+        # tuple.__new__ skips the named tuple's Python-level __new__; own ids keep -1 for an
+        # unknown feature, dropped with the rest when the CSR is made
+        ids = cache[token] = _new_token_ids(
+            _TokenIds,
+            (
+                tuple(map(get, own, _MISSING)),
+                tuple(map(get, seen_from, _MISSING)),
+                keyed[0],
+                keyed[1],
+                keyed[2],
+                keyed[3],
+                token.lower(),
+                context,
+                flags,
+                keyed[4],
+                keyed[5],
+                keyed[6],
+            ),
         )
         return ids
 
     def _keyword_ids_of(
         self,
-        kw: tuple[str, ...],
         kw_near: tuple[tuple[str, ...], ...],
         kwin: tuple[str, ...],
         context: tuple[str, ...],
+        kw: tuple[str, ...],
     ) -> _KeywordIds:
         """The keyword part of `_TokenIds` (kw, kw_prev, kw_next, kwin, then cue_lt, cue_gt,
-        ent_gt), kept per keyword-class tuple `kw`: tokens with the same classes share it."""
-        cache = self._keyword_ids
-        if len(cache) >= _CACHE_SIZE:
-            cache.clear()
+        ent_gt) of a token whose `_word` has these keyword parts; they all follow from its
+        keyword classes, so tokens with the same `kw` share it."""
         get = self.index.get
-        ids = cache[kw] = (
+        return (
             tuple(i for i in map(get, kw) if i is not None),
             tuple(i for i in map(get, kw_near[0]) if i is not None),
             tuple(i for i in map(get, kw_near[1]) if i is not None),
@@ -560,7 +577,6 @@ class Vocabulary:
             tuple(i for i in map(get, (f"cue>={c}" for c in context)) if i is not None),
             next((get(f"ent>={c[4:]}", -1) for c in reversed(context) if c.startswith("ent:")), -2),
         )
-        return ids
 
     def _bigram_id(self, prev: str, cur: str) -> int:
         cache = self._bigram_ids

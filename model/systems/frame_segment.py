@@ -66,20 +66,22 @@ def frame_segment_scores(
     for t in range(n):
         for c in range(nf):
             cum[t + 1, c] = cum[t, c] + state[t, c]
-    out = np.full((n, dmax, 1 + frame_columns.shape[0]), -np.inf)
-    chain = np.zeros(nf)
+    nframes = frame_columns.shape[0]
+    out = np.full((n, dmax, 1 + nframes), -np.inf)
+    chain = np.zeros(nf)  # per filler column: its chain V_P(q, r) plus its segment score
     for q in range(n):
         out[q, 0, 0] = state[q, nf]
         for d in range(1, min(dmax, n - q) + 1):
             r = q + d
             for c in range(nf):
-                chain[c] = cum[r, c] - cum[q, c] + (d - 1) * trans_fill[c]
+                chain[c] = cum[r, c] - cum[q, c] + (d - 1) * trans_fill[c] + seg_state[q, d - 1, c]
             base = seg_state[q, d - 1, nf]
-            for f in range(frame_columns.shape[0]):
-                out[q, d - 1, 1 + f] = base
+            row = out[q, d - 1]
+            for f in range(nframes):
+                v = base  # summed in a local, in the same order as adding into `out`, so the same floats
                 for slot in range(4):
-                    col = frame_columns[f, slot]
-                    out[q, d - 1, 1 + f] += chain[col] + seg_state[q, d - 1, col]
+                    v += chain[frame_columns[f, slot]]
+                row[1 + f] = v
     return out
 
 
@@ -100,7 +102,7 @@ class FrameSegmentModel(SegmentModel):
     def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b, c = self._offsets()
         state = csr_rows_sum(*x.tokens, w[:a].reshape(-1, N_COLUMNS))
-        seg_state = segment_scores(x.segments, w[b:c].reshape(-1, N_COLUMNS), self.max_len)
+        seg_state = segment_scores(x.segments, w[b:c].reshape(-1, N_COLUMNS), self._longest(x))
         seg = frame_segment_scores(state, w[a:b], seg_state, FRAME_COLUMNS)
         return seg, CLASSES, w[c : c + 9].reshape(3, 3)
 

@@ -139,11 +139,17 @@ class SegmentModel:
     # ---- what the subclasses define ------------------------------------------------------------
 
     def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(seg (n, max_len, N_LABELS), cls, trans) for `segment_decoders.decode`."""
+        """(seg (n, `_longest(x)`, N_LABELS), cls, trans) for `segment_decoders.decode`."""
         raise NotImplementedError
 
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         raise NotImplementedError
+
+    def _longest(self, x: Encoded) -> int:
+        """The segment lengths `_scores` tabulates for `x`: up to `max_len`, and no segment is
+        longer than the instruction, so a short instruction's score tables stay small (the
+        decoders never read a length past the end: the same result, less memory to fill)."""
+        return min(self.max_len, x.n)
 
     # ---- encoding and decoding -----------------------------------------------------------------
 
