@@ -607,14 +607,14 @@ class Vocabulary:
         # what `context_cues` and `entities_after` give token_features, as ids in one pass each way
         cue_lt_start, cue_gt_end = self._cue_edges
         cue_before: list[tuple[int, ...]] = [cue_lt_start] * n
-        extra: list[list[int]] = [[] for _ in range(n)]  # after `cue<`: cue>, ent>, after_exit, scope ids
+        extra: list[tuple[int, ...]] = [()] * n  # after `cue<`, `cue>` and `ent>`: after_exit, scope ids
         last, exiting, scope, scope_ids = cue_lt_start, False, 0, self._scope_ids
         for i, x in enumerate(info):
             cue_before[i] = last
             if exiting:
-                extra[i].append(exit_id)
-            if scope:
-                extra[i].extend(scope_ids[scope])
+                extra[i] = (exit_id, *scope_ids[scope])
+            elif scope:
+                extra[i] = scope_ids[scope]
             if x.context:
                 last = x.cue_lt
             g = x.flags
@@ -634,42 +634,48 @@ class Vocabulary:
                 if x.ent_gt != -2:
                     ent = x.ent_gt
         pad = (start, start, *info, end, end)  # token m at pad[m + 2]; window offsets -2, -1, +1, +2
-        bigrams = self._bigram_ids
         masks = (0, 0, 0, *(x.kwin for x in info), 0, 0, 0)  # token m at masks[m + 3]
-        kwin_ids = self._kwin_ids
-        flat: list[int] = []  # -1 where a single feature is unknown, dropped below
+        near = [
+            a | b | c | d | e | f
+            for a, b, c, d, e, f in zip(masks, masks[1:], masks[2:], masks[4:], masks[5:], masks[6:])
+        ]
+        bigrams, kwin_ids = self._bigram_ids, self._kwin_ids
+        flat: list[int] = []  # -1 where a feature is unknown, dropped below
         ext, app = flat.extend, flat.append
         ends = [0] * n
         prev = "<s>"
-        for i in range(n):
-            x = info[i]
+        # the neighbours come from `pad` (the edges past either end have `lower` "", never a sentence end)
+        rows = zip(info, pad, pad[1:], pad[3:], pad[4:], near, cue_before, after_ids, ent_after, extra)
+        for i, (x, x_2, x_1, x1, x2, window, cue_lt, cue_gt, ent_gt, rest) in enumerate(rows):
             ext(x.own)
-            ext((pad[i].seen_from[0], pad[i + 1].seen_from[1], pad[i + 3].seen_from[2], pad[i + 4].seen_from[3]))
+            app(x_2.seen_from[0])
+            app(x_1.seen_from[1])
+            app(x1.seen_from[2])
+            app(x2.seen_from[3])
             cur = x.lower
             v = bigrams.get((prev, cur))
             app(self._bigram_id(prev, cur) if v is None else v)
             prev = cur
             ext(x.kw)
-            ext(pad[i + 1].kw_prev)
-            ext(pad[i + 3].kw_next)
-            near = masks[i] | masks[i + 1] | masks[i + 2] | masks[i + 4] | masks[i + 5] | masks[i + 6]
-            if near:
-                window = kwin_ids.get(near)
-                if window is None:
-                    window = kwin_ids[near] = self._kwin_id(near)
-                ext(window)
-            if i == 0:
+            ext(x_1.kw_prev)
+            ext(x1.kw_next)
+            if window:
+                found = kwin_ids.get(window)
+                if found is None:
+                    found = kwin_ids[window] = self._kwin_id(window)
+                ext(found)
+            if x_1 is start:
                 app(bos)
-            if i == n - 1:
+            if x1 is end:
                 app(eos)
-            if i > 0 and pad[i + 1].lower in SENTENCE_END:
+            if x_1.lower in SENTENCE_END:
                 app(after)
-            if i + 1 < n and pad[i + 3].lower in SENTENCE_END:
+            if x1.lower in SENTENCE_END:
                 app(before)
-            ext(cue_before[i])
-            ext(after_ids[i])
-            app(ent_after[i])
-            ext(extra[i])
+            ext(cue_lt)
+            ext(cue_gt)
+            app(ent_gt)
+            ext(rest)
             ends[i] = len(flat)
         ids = np.array(flat, dtype=np.int64)
         known = ids >= 0
