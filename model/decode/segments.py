@@ -335,15 +335,30 @@ def free_succ(n_labels: int) -> np.ndarray:
     return np.zeros((1, n_labels - 1), np.int64)
 
 
-def _unpack(
+def unpack(
     n: int, scores: np.ndarray, starts: np.ndarray, labels: np.ndarray, lengths: np.ndarray
 ) -> list[tuple[float, Items]]:
+    """`kbest_segments`' arrays -> (score, items) per structure, best first."""
     out: list[tuple[float, Items]] = []
     for a in range(scores.shape[0]):
         m = int(lengths[a])
         qs = starts[a, :m].tolist()  # Python ints, as int() of each would give
         out.append((float(scores[a]), tuple(zip(qs, [*qs[1:], n], labels[a, :m].tolist()))))
     return out
+
+
+def search_inputs(n_labels: int, succ: np.ndarray | None, prune: bool = True) -> tuple[np.ndarray, bool]:
+    """The pose table and pruning flag `kbest_segments` takes for `decode(..., succ, prune=...)`
+    (checked; one array type, so the kernel is compiled once)."""
+    if succ is None:
+        return free_succ(n_labels), False
+    if succ.dtype.kind != "i" or succ.ndim != 2 or succ.shape[1] != n_labels - 1:
+        raise ValueError(
+            f"pose table: expected integers of shape (poses, {n_labels - 1}), got {succ.dtype} {succ.shape}"
+        )
+    # one array type per argument (int64, C order, writable: a read-only array is another numba
+    # type), so that the kernel is compiled once
+    return np.require(succ, np.int64, ["C", "W"]), bool(prune)
 
 
 def decode(
@@ -366,11 +381,5 @@ def decode(
         raise ValueError(f"k must be between 1 and 64, not {k}")
     if n == 0:
         return [(float(trans[-1, -1]), ())]
-    if succ is None:
-        return _unpack(n, *kbest_segments(seg, cls, trans, free_succ(nl), k, False))
-    if succ.dtype.kind != "i" or succ.ndim != 2 or succ.shape[1] != nl - 1:
-        raise ValueError(f"pose table: expected integers of shape (poses, {nl - 1}), got {succ.dtype} {succ.shape}")
-    # one array type per argument (int64, C order, writable: a read-only array is another numba
-    # type), so that the kernel is compiled once
-    succ = np.require(succ, np.int64, ["C", "W"])
-    return _unpack(n, *kbest_segments(seg, cls, trans, succ, k, bool(prune)))
+    table, prune = search_inputs(nl, succ, prune)
+    return unpack(n, *kbest_segments(seg, cls, trans, table, k, prune))

@@ -36,8 +36,14 @@ from typing import ClassVar
 
 import numpy as np
 
-from wayframe.model.decode.segments import Items
-from wayframe.model.features.segments import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
+from wayframe.model.decode.segments import Items, kbest_segments, search_inputs, unpack
+from wayframe.model.features.segments import (
+    csr_rows_sum,
+    max_segment_rows,
+    segment_scores,
+    segment_scores_kernel,
+    write_segment_rows,
+)
 from wayframe.model.jit import njit
 from wayframe.model.systems.perceptron import SparseVector
 from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel, kernel_inputs
@@ -106,10 +112,53 @@ class FrameSegmentModel(SegmentModel):
         seg = frame_segment_scores(state, w[a:b], seg_state, FRAME_COLUMNS)
         return seg, CLASSES, w[c : c + 9].reshape(3, 3)
 
+    def decode_items(self, w: np.ndarray, x: Encoded, succ: np.ndarray | None, k: int = 1) -> list[tuple[float, Items]]:
+        """`_scores` and `segment_decoders.decode` in one compiled call (`_kbest`): the same
+        kernels on the same arrays, without a Python round trip and a numba dispatch between
+        them (on text not seen before, with the CPU caches cold, each dispatch cost as much as a
+        short kernel)."""
+        if x.n == 0 or not 1 <= k <= 64:
+            return super().decode_items(w, x, succ, k)  # decode's own answer or error
+        table, prune = search_inputs(N_LABELS, succ)
+        a, b, c = self._offsets()
+        w = np.require(w, np.float64, ["C", "W"])
+        return unpack(
+            x.n, *_kbest(*kernel_inputs(x), w, a, b, c, self._longest(x), FRAME_COLUMNS, CLASSES, table, k, prune)
+        )
+
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         a, b, c = self._offsets()
         arr = np.array(items, dtype=np.int64).reshape(-1, 3)
         return _phi(arr, *kernel_inputs(x), a, b, c, FRAME_COLUMNS)
+
+
+@njit(cache=True)
+def _kbest(
+    indptr,
+    indices,
+    bptr,
+    bidx,
+    has_prefix,
+    period_prefix,
+    exits,
+    nb,
+    w,
+    a,
+    b,
+    c,
+    dmax,
+    frame_columns,
+    classes,
+    succ,
+    k,
+    prune,
+):
+    """`kbest_segments` of `FrameSegmentModel._scores`' tables (see `decode_items`)."""
+    state = csr_rows_sum(indptr, indices, w[:a].reshape((a // N_COLUMNS, N_COLUMNS)))
+    seg_weights = w[b:c].reshape(((c - b) // N_COLUMNS, N_COLUMNS))
+    seg_state = segment_scores_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
+    seg = frame_segment_scores(state, w[a:b], seg_state, frame_columns)
+    return kbest_segments(seg, classes, w[c : c + 9].reshape((3, 3)), succ, k, prune)
 
 
 @njit(cache=True)
