@@ -35,6 +35,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from itertools import chain, repeat
+from typing import NamedTuple
 
 import numpy as np
 
@@ -421,14 +422,18 @@ _KWIN_STRINGS = tuple(sorted({f"kwin={cls}:{value}" for cls, words in KEYWORDS.i
 """Every possible `kwin=` string, in the order `token_features` sorts them."""
 _KWIN_BIT = {name: 1 << b for b, name in enumerate(_KWIN_STRINGS)}
 
+_CUE_WORDS = tuple(sorted({w for words in KEYWORDS.values() for w in words}))
+"""Every word `cue_word` can answer: the keyword parts of `_word` of these are all there are."""
+
 _CACHE_SIZE = 1 << 16
 """Bound on a vocabulary's per-token and per-bigram id caches (cleared when full)."""
 
 
-@dataclass(frozen=True, slots=True)
-class _TokenIds:
-    """A token's contribution as ids (`Vocabulary.encode_tokens`); `kwin` is a bit mask over
-    `_KWIN_STRINGS`, so the window's union is an OR and its string order the bit order."""
+class _TokenIds(NamedTuple):
+    """A token's contribution as ids (`Vocabulary.encode_tokens`), -1 for an unknown feature in
+    `own` and `seen_from`; `kwin` is a bit mask over `_KWIN_STRINGS`, so the window's union is an
+    OR and its string order the bit order. (A named tuple: built once per distinct token, which on
+    unseen text is most of them, so it must be cheap to make, unlike a frozen dataclass.)"""
 
     own: tuple[int, ...]
     seen_from: tuple[int, ...]
@@ -449,6 +454,15 @@ class _TokenIds:
     """The `cl=` strings it gives every token of its clause."""
 
 
+_MISSING = repeat(-1)
+"""The default of every id look-up (`map(index.get, names, _MISSING)`): -1 for an unknown feature."""
+_new_token_ids = tuple.__new__
+_KeywordIds = tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...], int, tuple[int, ...], tuple[int, ...], int]
+_NO_KEYWORD: _KeywordIds = ((), (), (), 0, (), (), -2)
+"""The keyword part of `_TokenIds` (kw .. kwin, then cue_lt, cue_gt, ent_gt) of a token with no
+keyword class (most tokens)."""
+
+
 def _edge_ids(index: dict[str, int], side: int) -> _TokenIds:
     """The pseudo-token past the start (side 0, `<s>`) or the end (side 1, `</s>`) of an
     instruction, as seen by the window features."""
@@ -462,6 +476,7 @@ class Vocabulary:
     names: tuple[str, ...]
     index: dict[str, int] = field(init=False, repr=False, compare=False)
     _token_ids: dict[str, _TokenIds] = field(init=False, repr=False, compare=False)
+    _keyword_ids: dict[tuple[str, ...], _KeywordIds] = field(init=False, repr=False, compare=False)
     _bigram_ids: dict[tuple[str, str], int] = field(init=False, repr=False, compare=False)
     _kwin_ids: dict[int, tuple[int, ...]] = field(init=False, repr=False, compare=False)
     _kwin_bit_ids: tuple[int, ...] = field(init=False, repr=False, compare=False)
@@ -476,6 +491,14 @@ class Vocabulary:
             raise ValueError("vocabulary: duplicate feature names")
         object.__setattr__(self, "index", index)
         object.__setattr__(self, "_token_ids", {})
+        # the keyword part of every token with keyword classes, fixed with the vocabulary like the
+        # ids below: a keyword token (most of an instruction) then costs a dict look-up, seen or not
+        keyword_ids: dict[tuple[str, ...], _KeywordIds] = {}
+        object.__setattr__(self, "_keyword_ids", keyword_ids)
+        for cue in _CUE_WORDS:
+            _, kw, _, kw_near, kwin, context, _, _ = _word(cue)
+            if kw and kw not in keyword_ids:
+                keyword_ids[kw] = self._keyword_ids_of(kw_near, kwin, context, kw)
         object.__setattr__(self, "_bigram_ids", {})
         object.__setattr__(self, "_kwin_ids", {})
         object.__setattr__(self, "_kwin_bit_ids", tuple(index.get(name, -1) for name in _KWIN_STRINGS))
@@ -502,6 +525,12 @@ class Vocabulary:
     def __len__(self) -> int:
         return len(self.names)
 
+    def clear_caches(self) -> None:
+        """Empty the id caches of `encode_tokens` (per token, bigram, kwin window), e.g. to
+        measure decoding of text never seen before."""
+        for cache in (self._token_ids, self._bigram_ids, self._kwin_ids):
+            cache.clear()
+
     def encode(self, feature_lists: Sequence[Sequence[str]]) -> tuple[np.ndarray, np.ndarray]:
         """Token feature lists -> CSR `(indptr, indices)` (int64); unknown features dropped."""
         flat = list(chain.from_iterable(feature_lists))
@@ -522,23 +551,52 @@ class Vocabulary:
             cache.clear()
         get = self.index.get
         own, kw, seen_from, kw_near, kwin, context, flags, clause = _word(token)
-        ids = _TokenIds(
-            own=tuple(i for i in map(get, own) if i is not None),
-            seen_from=tuple(get(f, -1) for f in seen_from),
-            kw=tuple(i for i in map(get, kw) if i is not None),
-            kw_prev=tuple(i for i in map(get, kw_near[0]) if i is not None),
-            kw_next=tuple(i for i in map(get, kw_near[1]) if i is not None),
-            kwin=sum(_KWIN_BIT[c] for c in set(kwin)),
-            lower=token.lower(),
-            context=context,
-            flags=flags,
-            cue_lt=tuple(i for i in map(get, (f"cue<={c}" for c in context)) if i is not None),
-            cue_gt=tuple(i for i in map(get, (f"cue>={c}" for c in context)) if i is not None),
-            ent_gt=next((get(f"ent>={c[4:]}", -1) for c in reversed(context) if c.startswith("ent:")), -2),
-            clause=clause,
+        if kw:
+            keyed = self._keyword_ids.get(kw) or self._keyword_ids_of(kw_near, kwin, context, kw)
+        else:
+            keyed = _NO_KEYWORD
+        # tuple.__new__ skips the named tuple's Python-level __new__; own ids keep -1 for an
+        # unknown feature, dropped with the rest when the CSR is made
+        ids = cache[token] = _new_token_ids(
+            _TokenIds,
+            (
+                tuple(map(get, own, _MISSING)),
+                tuple(map(get, seen_from, _MISSING)),
+                keyed[0],
+                keyed[1],
+                keyed[2],
+                keyed[3],
+                token.lower(),
+                context,
+                flags,
+                keyed[4],
+                keyed[5],
+                keyed[6],
+                clause,
+            ),
         )
-        cache[token] = ids
         return ids
+
+    def _keyword_ids_of(
+        self,
+        kw_near: tuple[tuple[str, ...], ...],
+        kwin: tuple[str, ...],
+        context: tuple[str, ...],
+        kw: tuple[str, ...],
+    ) -> _KeywordIds:
+        """The keyword part of `_TokenIds` (kw, kw_prev, kw_next, kwin, then cue_lt, cue_gt,
+        ent_gt) of a token whose `_word` has these keyword parts; they all follow from its
+        keyword classes, so tokens with the same `kw` share it."""
+        get = self.index.get
+        return (
+            tuple(i for i in map(get, kw) if i is not None),
+            tuple(i for i in map(get, kw_near[0]) if i is not None),
+            tuple(i for i in map(get, kw_near[1]) if i is not None),
+            sum(_KWIN_BIT[c] for c in set(kwin)),
+            tuple(i for i in map(get, (f"cue<={c}" for c in context)) if i is not None),
+            tuple(i for i in map(get, (f"cue>={c}" for c in context)) if i is not None),
+            next((get(f"ent>={c[4:]}", -1) for c in reversed(context) if c.startswith("ent:")), -2),
+        )
 
     def _bigram_id(self, prev: str, cur: str) -> int:
         cache = self._bigram_ids
@@ -582,14 +640,14 @@ class Vocabulary:
         # what `context_cues` and `entities_after` give token_features, as ids in one pass each way
         cue_lt_start, cue_gt_end = self._cue_edges
         cue_before: list[tuple[int, ...]] = [cue_lt_start] * n
-        extra: list[list[int]] = [[] for _ in range(n)]  # after `cue<`: cue>, ent>, after_exit, scope ids
+        extra: list[tuple[int, ...]] = [()] * n  # after `cue<`, `cue>` and `ent>`: after_exit, scope ids
         last, exiting, scope, scope_ids = cue_lt_start, False, 0, self._scope_ids
         for i, x in enumerate(info):
             cue_before[i] = last
             if exiting:
-                extra[i].append(exit_id)
-            if scope:
-                extra[i].extend(scope_ids[scope])
+                extra[i] = (exit_id, *scope_ids[scope])
+            elif scope:
+                extra[i] = scope_ids[scope]
             if x.context:
                 last = x.cue_lt
             g = x.flags
@@ -610,42 +668,48 @@ class Vocabulary:
                     ent = x.ent_gt
         clause_ids = self._clause_ids(info)
         pad = (start, start, *info, end, end)  # token m at pad[m + 2]; window offsets -2, -1, +1, +2
-        bigrams = self._bigram_ids
         masks = (0, 0, 0, *(x.kwin for x in info), 0, 0, 0)  # token m at masks[m + 3]
-        kwin_ids = self._kwin_ids
-        flat: list[int] = []  # -1 where a single feature is unknown, dropped below
+        near = [
+            a | b | c | d | e | f
+            for a, b, c, d, e, f in zip(masks, masks[1:], masks[2:], masks[4:], masks[5:], masks[6:])
+        ]
+        bigrams, kwin_ids = self._bigram_ids, self._kwin_ids
+        flat: list[int] = []  # -1 where a feature is unknown, dropped below
         ext, app = flat.extend, flat.append
         ends = [0] * n
         prev = "<s>"
-        for i in range(n):
-            x = info[i]
+        # the neighbours come from `pad` (the edges past either end have `lower` "", never a sentence end)
+        rows = zip(info, pad, pad[1:], pad[3:], pad[4:], near, cue_before, after_ids, ent_after, extra)
+        for i, (x, x_2, x_1, x1, x2, window, cue_lt, cue_gt, ent_gt, rest) in enumerate(rows):
             ext(x.own)
-            ext((pad[i].seen_from[0], pad[i + 1].seen_from[1], pad[i + 3].seen_from[2], pad[i + 4].seen_from[3]))
+            app(x_2.seen_from[0])
+            app(x_1.seen_from[1])
+            app(x1.seen_from[2])
+            app(x2.seen_from[3])
             cur = x.lower
             v = bigrams.get((prev, cur))
             app(self._bigram_id(prev, cur) if v is None else v)
             prev = cur
             ext(x.kw)
-            ext(pad[i + 1].kw_prev)
-            ext(pad[i + 3].kw_next)
-            near = masks[i] | masks[i + 1] | masks[i + 2] | masks[i + 4] | masks[i + 5] | masks[i + 6]
-            if near:
-                window = kwin_ids.get(near)
-                if window is None:
-                    window = kwin_ids[near] = self._kwin_id(near)
-                ext(window)
-            if i == 0:
+            ext(x_1.kw_prev)
+            ext(x1.kw_next)
+            if window:
+                found = kwin_ids.get(window)
+                if found is None:
+                    found = kwin_ids[window] = self._kwin_id(window)
+                ext(found)
+            if x_1 is start:
                 app(bos)
-            if i == n - 1:
+            if x1 is end:
                 app(eos)
-            if i > 0 and pad[i + 1].lower in SENTENCE_END:
+            if x_1.lower in SENTENCE_END:
                 app(after)
-            if i + 1 < n and pad[i + 3].lower in SENTENCE_END:
+            if x1.lower in SENTENCE_END:
                 app(before)
-            ext(cue_before[i])
-            ext(after_ids[i])
-            app(ent_after[i])
-            ext(extra[i])
+            ext(cue_lt)
+            ext(cue_gt)
+            app(ent_gt)
+            ext(rest)
             ext(clause_ids[i])
             ends[i] = len(flat)
         ids = np.array(flat, dtype=np.int64)
