@@ -142,7 +142,7 @@ class SegmentLayout:
 
 
 @njit(cache=True)
-def _inputs(
+def segment_input_arrays(
     indptr: np.ndarray,
     indices: np.ndarray,
     boundary: np.ndarray,
@@ -193,7 +193,7 @@ class SegmentInputs:
 def segment_inputs(tokens: tuple[np.ndarray, np.ndarray], layout: SegmentLayout) -> SegmentInputs:
     """From an instruction's token feature CSR (`Vocabulary.encode`)."""
     indptr, indices = tokens
-    bptr, bidx, has, per, exits = _inputs(
+    bptr, bidx, has, per, exits = segment_input_arrays(
         indptr, indices, layout.boundary, layout.keyword, layout.period, len(KEYWORD_CLASSES)
     )
     return SegmentInputs(indptr.shape[0] - 1, bptr, bidx, has, per, exits, layout.n_boundary)

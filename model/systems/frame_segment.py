@@ -32,14 +32,18 @@ seg_state's last column is the any-frame one; seg_trans rows O, I, START and col
 
 from __future__ import annotations
 
-from typing import ClassVar
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from wayframe.model.decode.segments import Items, kbest_segments, search_inputs, unpack
 from wayframe.model.features.segments import (
+    KEYWORD_CLASSES,
     csr_rows_sum,
     max_segment_rows,
+    segment_input_arrays,
+    segment_inputs,
     segment_scores,
     segment_scores_kernel,
     write_segment_rows,
@@ -48,6 +52,11 @@ from wayframe.model.jit import njit
 from wayframe.model.systems.perceptron import SparseVector
 from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel, kernel_inputs
 from wayframe.schema.frames import FILLERS, SLOTS, VALID_FRAMES
+
+if TYPE_CHECKING:
+    from wayframe.corpus.world.simulator import Simulator
+    from wayframe.model.decode.analysis import Analysis
+    from wayframe.schema.pose import Pose
 
 FILLER_COLUMNS: tuple[str, ...] = tuple(f for slot in SLOTS for f in FILLERS[slot])
 """G E H D L R S 1 2 3 Z; the `O` column follows."""
@@ -126,6 +135,30 @@ class FrameSegmentModel(SegmentModel):
             x.n, *_kbest(*kernel_inputs(x), w, a, b, c, self._longest(x), FRAME_COLUMNS, CLASSES, table, k, prune)
         )
 
+    def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
+        """`SegmentModel.predict` with the segment inputs worked out inside the compiled call too
+        (`_kbest_of_tokens`): one numba dispatch per decode, the same arrays and scores."""
+        ids = self.token_vocab.encode_tokens(list(tokens))
+        n = len(ids[0]) - 1
+        if n == 0:
+            return self.predict_encoded(Encoded(0, ids, segment_inputs(ids, self.layout)), start, sim, k)
+        layout = self.layout
+        a, b, c = self._offsets()
+        dmax = min(self.max_len, n)  # `_longest`
+
+        def decode_items(w: np.ndarray, succ: np.ndarray | None, m: int) -> list[tuple[float, Items]]:
+            table, prune = search_inputs(N_LABELS, succ)
+            w = np.require(w, np.float64, ["C", "W"])
+            arrays = (ids[0], ids[1], layout.boundary, layout.keyword, layout.period, len(KEYWORD_CLASSES))
+            return unpack(
+                n,
+                *_kbest_of_tokens(
+                    *arrays, layout.n_boundary, w, a, b, c, dmax, FRAME_COLUMNS, CLASSES, table, m, prune
+                ),
+            )
+
+        return self._analyses(decode_items, start, sim, k)
+
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         a, b, c = self._offsets()
         arr = np.array(items, dtype=np.int64).reshape(-1, 3)
@@ -159,6 +192,36 @@ def _kbest(
     seg_state = segment_scores_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
     seg = frame_segment_scores(state, w[a:b], seg_state, frame_columns)
     return kbest_segments(seg, classes, w[c : c + 9].reshape((3, 3)), succ, k, prune)
+
+
+@njit(cache=True)
+def _kbest_of_tokens(
+    indptr, indices, boundary, keyword, period, n_classes, nb, w, a, b, c, dmax, frame_columns, classes, succ, k, prune
+):
+    """`_kbest` from the token CSR alone: `segment_inputs`' arrays made here (see `predict`)."""
+    bptr, bidx, has_prefix, period_prefix, exits = segment_input_arrays(
+        indptr, indices, boundary, keyword, period, n_classes
+    )
+    return _kbest(
+        indptr,
+        indices,
+        bptr,
+        bidx,
+        has_prefix,
+        period_prefix,
+        exits,
+        nb,
+        w,
+        a,
+        b,
+        c,
+        dmax,
+        frame_columns,
+        classes,
+        succ,
+        k,
+        prune,
+    )
 
 
 @njit(cache=True)

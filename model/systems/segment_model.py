@@ -194,12 +194,22 @@ class SegmentModel:
 
     def predict_encoded(self, x: Encoded, start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
         """`predict` from `encode_features` output (features extracted once, e.g. in a benchmark)."""
+        return self._analyses(lambda w, succ, n: self.decode_items(w, x, succ, n), start, sim, k)
+
+    def _analyses(
+        self,
+        decode_items: Callable[[np.ndarray, np.ndarray | None, int], list[tuple[float, Items]]],
+        start: Pose,
+        sim: Simulator,
+        k: int,
+    ) -> list[Analysis]:
+        """The k best analyses from `decode_items(weights, pose table, n)` (the n best structures)."""
         if not 1 <= k <= MAX_K:
             raise ValueError(f"k must be between 1 and {MAX_K}, not {k}")
         w, succ = self.averaged(), self._succ(start, sim)
 
         def found(n: int) -> list[Analysis]:
-            return [Analysis(items_to_segments(items), score) for score, items in self.decode_items(w, x, succ, n)]
+            return [Analysis(items_to_segments(items), score) for score, items in decode_items(w, succ, n)]
 
         out = found(k)
         if any(not a.segments for a in out):  # the empty analysis is among them: one more to keep k
