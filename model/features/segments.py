@@ -142,6 +142,29 @@ class SegmentLayout:
 
 
 @njit(cache=True)
+def rows_csr(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`features.tokens.rows_to_csr` compiled: `Vocabulary.token_rows` (ids, -1 unknown, -2 closing
+    each token's row) -> CSR `(indptr, indices)` without the unknown ids."""
+    n = 0
+    for a in range(rows.shape[0]):
+        if rows[a] == -2:
+            n += 1
+    indptr = np.zeros(n + 1, np.int64)
+    indices = np.empty(rows.shape[0], np.int64)
+    m = 0
+    t = 0
+    for a in range(rows.shape[0]):
+        v = rows[a]
+        if v >= 0:
+            indices[m] = v
+            m += 1
+        elif v == -2:
+            t += 1
+            indptr[t] = m
+    return indptr, indices[:m]
+
+
+@njit(cache=True)
 def segment_input_arrays(
     indptr: np.ndarray,
     indices: np.ndarray,

@@ -408,6 +408,19 @@ _KWIN_BIT = {name: 1 << b for b, name in enumerate(_KWIN_STRINGS)}
 _CUE_WORDS = tuple(sorted({w for words in KEYWORDS.values() for w in words}))
 """Every word `cue_word` can answer: the keyword parts of `_word` of these are all there are."""
 
+ROW_END = -2
+"""Closes a token's row in `Vocabulary.token_rows` (feature ids are >= 0, -1 an unknown one)."""
+
+
+def rows_to_csr(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`Vocabulary.token_rows` as an int64 array -> CSR `(indptr, indices)`, unknown ids dropped."""
+    ends = np.flatnonzero(rows == ROW_END)
+    known = rows >= 0
+    indptr = np.zeros(len(ends) + 1, dtype=np.int64)
+    indptr[1:] = np.cumsum(known)[ends]
+    return indptr, rows[known]
+
+
 _CACHE_SIZE = 1 << 16
 """Bound on a vocabulary's per-token and per-bigram id caches (cleared when full)."""
 
@@ -600,6 +613,12 @@ class Vocabulary:
         """`encode(token_features(tokens))`, the same ids in the same order, without building the
         feature strings: the ids each distinct token contributes are cached, so prediction only
         assembles integers (the string path cost about half of fs-backend's end-to-end predict)."""
+        return rows_to_csr(np.array(self.token_rows(tokens), dtype=np.int64))
+
+    def token_rows(self, tokens: Sequence[str]) -> list[int]:
+        """`encode_tokens` before it becomes a CSR: each token's feature ids in order, -1 for an
+        unknown one, each token's row closed by `ROW_END` (`rows_to_csr` makes the CSR; a
+        compiled decoder may make it itself)."""
         n = len(tokens)
         cache = self._token_ids
         info = [cache.get(t) or self._ids_of(t) for t in tokens]
@@ -640,13 +659,12 @@ class Vocabulary:
             for a, b, c, d, e, f in zip(masks, masks[1:], masks[2:], masks[4:], masks[5:], masks[6:])
         ]
         bigrams, kwin_ids = self._bigram_ids, self._kwin_ids
-        flat: list[int] = []  # -1 where a feature is unknown, dropped below
+        flat: list[int] = []  # -1 where a feature is unknown (dropped in the CSR)
         ext, app = flat.extend, flat.append
-        ends = [0] * n
         prev = "<s>"
         # the neighbours come from `pad` (the edges past either end have `lower` "", never a sentence end)
         rows = zip(info, pad, pad[1:], pad[3:], pad[4:], near, cue_before, after_ids, ent_after, extra)
-        for i, (x, x_2, x_1, x1, x2, window, cue_lt, cue_gt, ent_gt, rest) in enumerate(rows):
+        for x, x_2, x_1, x1, x2, window, cue_lt, cue_gt, ent_gt, rest in rows:
             ext(x.own)
             app(x_2.seen_from[0])
             app(x_1.seen_from[1])
@@ -676,13 +694,8 @@ class Vocabulary:
             ext(cue_gt)
             app(ent_gt)
             ext(rest)
-            ends[i] = len(flat)
-        ids = np.array(flat, dtype=np.int64)
-        known = ids >= 0
-        indptr = np.zeros(n + 1, dtype=np.int64)
-        if n:
-            indptr[1:] = np.cumsum(known)[np.array(ends, dtype=np.int64) - 1]
-        return indptr, ids[known]
+            app(ROW_END)
+        return flat
 
     def to_json(self) -> list[str]:
         return list(self.names)

@@ -42,8 +42,8 @@ from wayframe.model.features.segments import (
     KEYWORD_CLASSES,
     csr_rows_sum,
     max_segment_rows,
+    rows_csr,
     segment_input_arrays,
-    segment_inputs,
     segment_scores,
     segment_scores_kernel,
     write_segment_rows,
@@ -136,12 +136,12 @@ class FrameSegmentModel(SegmentModel):
         )
 
     def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
-        """`SegmentModel.predict` with the segment inputs worked out inside the compiled call too
-        (`_kbest_of_tokens`): one numba dispatch per decode, the same arrays and scores."""
-        ids = self.token_vocab.encode_tokens(list(tokens))
-        n = len(ids[0]) - 1
-        if n == 0:
-            return self.predict_encoded(Encoded(0, ids, segment_inputs(ids, self.layout)), start, sim, k)
+        """`SegmentModel.predict` with the token CSR and the segment inputs worked out inside the
+        compiled call too (`_kbest_of_rows`): one numba dispatch per decode, the same arrays and scores."""
+        if not tokens:
+            return super().predict(tokens, start, sim, k)
+        rows = np.array(self.token_vocab.token_rows(list(tokens)), dtype=np.int64)
+        n = len(tokens)
         layout = self.layout
         a, b, c = self._offsets()
         dmax = min(self.max_len, n)  # `_longest`
@@ -149,13 +149,8 @@ class FrameSegmentModel(SegmentModel):
         def decode_items(w: np.ndarray, succ: np.ndarray | None, m: int) -> list[tuple[float, Items]]:
             table, prune = search_inputs(N_LABELS, succ)
             w = np.require(w, np.float64, ["C", "W"])
-            arrays = (ids[0], ids[1], layout.boundary, layout.keyword, layout.period, len(KEYWORD_CLASSES))
-            return unpack(
-                n,
-                *_kbest_of_tokens(
-                    *arrays, layout.n_boundary, w, a, b, c, dmax, FRAME_COLUMNS, CLASSES, table, m, prune
-                ),
-            )
+            arrays = (rows, layout.boundary, layout.keyword, layout.period, len(KEYWORD_CLASSES), layout.n_boundary)
+            return unpack(n, *_kbest_of_rows(*arrays, w, a, b, c, dmax, FRAME_COLUMNS, CLASSES, table, m, prune))
 
         return self._analyses(decode_items, start, sim, k)
 
@@ -195,10 +190,12 @@ def _kbest(
 
 
 @njit(cache=True)
-def _kbest_of_tokens(
-    indptr, indices, boundary, keyword, period, n_classes, nb, w, a, b, c, dmax, frame_columns, classes, succ, k, prune
+def _kbest_of_rows(
+    rows, boundary, keyword, period, n_classes, nb, w, a, b, c, dmax, frame_columns, classes, succ, k, prune
 ):
-    """`_kbest` from the token CSR alone: `segment_inputs`' arrays made here (see `predict`)."""
+    """`_kbest` from `Vocabulary.token_rows` alone: the token CSR and `segment_inputs`' arrays
+    made here (see `predict`)."""
+    indptr, indices = rows_csr(rows)
     bptr, bidx, has_prefix, period_prefix, exits = segment_input_arrays(
         indptr, indices, boundary, keyword, period, n_classes
     )
