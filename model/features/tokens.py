@@ -619,16 +619,16 @@ class Vocabulary:
         return i
 
     def _clause_ids(self, info: Sequence[_TokenIds]) -> list[tuple[int, ...]]:
-        """Per token: the ids of its clause's `cl=` strings (`clause_classes`), in string order."""
+        """Per token: the ids of its clause's `cl=` strings (`clause_classes`, the one clause rule),
+        in string order."""
         get = self.index.get
+        ids: dict[tuple[str, ...], tuple[int, ...]] = {}
         out: list[tuple[int, ...]] = []
-        start, n = 0, len(info)
-        for i in range(n + 1):
-            if i == n or (i > start and info[i].flags & 4):
-                found = {c for m in range(start, i) for c in info[m].clause}
-                ids = tuple(k for k in map(get, sorted(found)) if k is not None) if found else ()
-                out.extend([ids] * (i - start))
-                start = i
+        for names in clause_classes([x.clause for x in info], [x.flags for x in info]):
+            found = ids.get(names)
+            if found is None:
+                found = ids[names] = tuple(k for k in map(get, names) if k is not None)
+            out.append(found)
         return out
 
     def _kwin_id(self, mask: int) -> tuple[int, ...]:
