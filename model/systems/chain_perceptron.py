@@ -18,7 +18,7 @@ from wayframe.model.decode.analysis import Analysis
 from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, tags_to_ids
 from wayframe.model.features.tokens import Vocabulary
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
-from wayframe.model.systems.settings import DEFAULT_EPOCHS
+from wayframe.model.systems.settings import DEFAULT_EPOCHS, LEGACY_EPOCHS
 from wayframe.model.systems.sharing import shared_token_features
 from wayframe.schema.pose import Pose
 from wayframe.schema.segments import Segment, segments_to_bio
@@ -192,5 +192,5 @@ class ChainPerceptron:
             PerceptronState.from_arrays(dict(arrays)),
             labels.copy(),
             bool(meta["backend"]),
-            int(meta.get("epochs", DEFAULT_EPOCHS)),
+            int(meta.get("epochs", LEGACY_EPOCHS)),
         )

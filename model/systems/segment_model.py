@@ -24,7 +24,7 @@ from wayframe.model.decode.segments import Items, decode
 from wayframe.model.features.segments import SEGMENT_FEATURE_VERSION, SegmentInputs, SegmentLayout, segment_inputs
 from wayframe.model.features.tokens import FEATURE_VERSION, Vocabulary
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
-from wayframe.model.systems.settings import DEFAULT_EPOCHS
+from wayframe.model.systems.settings import DEFAULT_EPOCHS, LEGACY_EPOCHS
 from wayframe.model.systems.sharing import shared_token_features
 from wayframe.schema.frames import VALID_FRAMES
 from wayframe.schema.pose import Pose
@@ -305,7 +305,7 @@ class SegmentModel:
         for key in ("token_vocabulary", "max_len", "backend"):
             if key not in meta:
                 raise ValueError(f"metadata has no {key!r}")
-        epochs = meta.get("epochs", DEFAULT_EPOCHS)
+        epochs = meta.get("epochs", LEGACY_EPOCHS)
         for key, value in (("max_len", meta["max_len"]), ("epochs", epochs)):
             if not isinstance(value, int) or isinstance(value, bool):
                 raise ValueError(f"{key} must be an integer, not {value!r}")

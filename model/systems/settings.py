@@ -14,7 +14,11 @@ from numbers import Integral, Real
 from types import MappingProxyType
 from typing import Any
 
-DEFAULT_EPOCHS = 10
+DEFAULT_EPOCHS = 30
+"""Chosen by mixed cross-validation on the bundled corpus (`bench/bench_epochs.py`): fs-backend gains
+up to 30 epochs and then levels off; every perceptron-trained system gains from 10 to 30."""
+LEGACY_EPOCHS = 10
+"""The epochs of a model file that does not record them: the default when files began to."""
 DEFAULT_C1 = 0.0
 """L1 coefficient: none (CRFsuite's default)."""
 DEFAULT_C2 = 1.0

@@ -13,9 +13,9 @@ from wayframe.schema.errors import WayframeError
 DEFAULTS = {
     w.Heuristic: {},
     w.CRF: {"c1": 0.0, "c2": 1.0, "max_iterations": 100, "backend": False},
-    w.Perceptron: {"epochs": 10, "backend": False, "seed": 0},
-    w.SemiMarkov: {"epochs": 10, "seed": 0},
-    w.FrameSegment: {"epochs": 10, "backend": False, "seed": 0},
+    w.Perceptron: {"epochs": 30, "backend": False, "seed": 0},
+    w.SemiMarkov: {"epochs": 30, "seed": 0},
+    w.FrameSegment: {"epochs": 30, "backend": False, "seed": 0},
 }
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from wayframe.commands.train import SETTING_OPTIONS, settings_from
+from wayframe.model.systems.settings import DEFAULT_EPOCHS
 
 if TYPE_CHECKING:
     from wayframe.model.evaluation.runs import EvalResult
@@ -67,7 +68,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="perceptron epochs of perceptron*, semimarkov, fs* (default 10)",
+        help=f"perceptron epochs of perceptron*, semimarkov, fs* (default {DEFAULT_EPOCHS})",
     )
     p.add_argument(
         "--max-iterations", type=int, default=None, metavar="N", help="L-BFGS iterations of crf* (default 100)"

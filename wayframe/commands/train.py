@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from wayframe.model.systems.settings import DEFAULT_EPOCHS
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
@@ -31,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="perceptron epochs: perceptron*, semimarkov, fs* (default 10)",
+        help=f"perceptron epochs: perceptron*, semimarkov, fs* (default {DEFAULT_EPOCHS})",
     )
     p.add_argument(
         "--max-iterations",
