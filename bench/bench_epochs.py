@@ -1,7 +1,7 @@
 """How many perceptron epochs: mixed cross-validation on the bundled corpus at several epoch counts.
 
 Prints one markdown table, follow-through % (frame-sequence accuracy after the slash) of every
-perceptron-trained system at each count, and the training seconds the folds took. This is how
+perceptron-trained system at each count, and the wall seconds of each cross-validation. This is how
 `DEFAULT_EPOCHS` (model/systems/settings.py) was chosen: on the training corpus by cross-validation,
 never on `corpus/data/dev-real`. Figures are deterministic; only the seconds depend on the load.
 
