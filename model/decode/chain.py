@@ -68,6 +68,12 @@ BIO_TRANS_MASK, BIO_START_MASK = _bio_masks()
 """Added to transition/start scores: 0 where IOB2 allows the tag, -inf where it does not."""
 
 
+_BIT_INDEX = np.full(67, -1, dtype=np.int64)
+_BIT_INDEX[[(1 << b) % 67 for b in range(64)]] = np.arange(64)
+"""`_BIT_INDEX[(1 << b) % 67] == b` for b < 64 (2**b mod 67 differs for every such b): the index
+of a one-bit mask (a pose's 37 tags fit one int64 in `_viterbi_backend1`)."""
+
+
 @njit(cache=True)
 def emissions(state_weights: np.ndarray, indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
     """emit[i, t] = sum of state_weights[f, t] over the features f of token i (CSR)."""
@@ -113,7 +119,49 @@ def _insert_at(scores: np.ndarray, backs: np.ndarray, t: int, q: int, s: float, 
 
 
 @njit(cache=True)
+def _viterbi1(emit: np.ndarray, trans: np.ndarray, start: np.ndarray):
+    """`_viterbi` for k = 1 over plain (n, tags) arrays, transitions read into each tag from one
+    contiguous row: the same candidates in the same order, the same sums (s + tr) + e and the
+    same strict comparisons (ties keep the earlier tag), so the same score and path bit for bit."""
+    n, n_tags = emit.shape
+    into = np.ascontiguousarray(trans.T)  # into[t, tp] = trans[tp, t]
+    v = np.full((n, n_tags), -np.inf)
+    bp = np.full((n, n_tags), -1, dtype=np.int64)
+    for t in range(n_tags):
+        v[0, t] = start[t] + emit[0, t]
+    for i in range(1, n):
+        for t in range(n_tags):
+            e = emit[i, t]
+            if e == -np.inf:
+                continue
+            top = -np.inf
+            arg = -1
+            for tp in range(n_tags):
+                s = v[i - 1, tp] + into[t, tp] + e
+                if s > top:
+                    top = s
+                    arg = tp
+            v[i, t] = top
+            bp[i, t] = arg
+    best = np.full(1, -np.inf)
+    back = np.full(1, -1, dtype=np.int64)
+    for t in range(n_tags):
+        if v[n - 1, t] > best[0]:
+            best[0] = v[n - 1, t]
+            back[0] = t
+    paths = np.full((1, n), -1, dtype=np.int64)
+    if back[0] >= 0:
+        t = back[0]
+        for i in range(n - 1, -1, -1):
+            paths[0, i] = t
+            t = bp[i, t]
+    return best, paths
+
+
+@njit(cache=True)
 def _viterbi(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, k: int):
+    if k == 1:
+        return _viterbi1(emit, trans, start)
     n, n_tags = emit.shape
     v = np.full((n, n_tags, k), -np.inf)
     bp = np.full((n, n_tags, k), -1, dtype=np.int64)
@@ -298,17 +346,26 @@ def _viterbi_backend1(
 ):
     """`_viterbi_backend` for k = 1, with plain floats where that keeps k-long lists: the same states
     visited in the same order, the same comparisons (ties keep the earlier candidate) and the same
-    sums, so the same best score bit for bit and the same path. Frames whose tags `emit` forbids at
-    a token are dropped once per token instead of once per pose. Training (k = 1 throughout) spends
-    most of a backend system's time here.
+    sums, so the same best score bit for bit and the same path. Which (pose, tag) cells hold a
+    score is a bit mask per pose (tags < 64), so a position starts without clearing rows and the
+    live tags of a pose come out of its mask in ascending order; each pose walks only its feasible
+    frames. Training (k = 1 throughout) spends most of a backend system's time here.
     """
     n, n_tags = emit.shape
     n_poses, n_frames = succ.shape
-    prev = np.full((n_poses, n_tags), -np.inf)
-    cur = np.full((n_poses, n_tags), -np.inf)
-    prev_on = np.zeros(n_poses, dtype=np.bool_)
-    cur_on = np.zeros(n_poses, dtype=np.bool_)
+    prev = np.empty((n_poses, n_tags))
+    cur = np.empty((n_poses, n_tags))
+    prev_set = np.zeros(n_poses, dtype=np.int64)  # bit t: prev[p, t] holds a score (else -inf)
+    cur_set = np.zeros(n_poses, dtype=np.int64)
     bp = np.empty((n, n_poses, n_tags), dtype=np.int64)
+    # the frames feasible from each pose, ascending
+    feas = np.empty((n_poses, n_frames), dtype=np.int64)
+    n_feas = np.zeros(n_poses, dtype=np.int64)
+    for p in range(n_poses):
+        for x in range(n_frames):
+            if succ[p, x] >= 0:
+                feas[p, n_feas[p]] = x
+                n_feas[p] += 1
     for t in range(n_tags):
         s = start[t] + emit[0, t]
         if s == -np.inf:
@@ -320,38 +377,32 @@ def _viterbi_backend1(
             continue
         if q >= 0 and not s + future[0, t] < floor:
             prev[q, t] = s
-            prev_on[q] = True
+            prev_set[q] |= 1 << t
     live = np.empty(n_tags, dtype=np.int64)
-    xs = np.empty(n_frames + 1, dtype=np.int64)
     for i in range(1, n):
         for p in range(n_poses):
-            if cur_on[p]:
-                cur[p, :] = -np.inf
-                cur_on[p] = False
-        n_xs = 0
-        for x in range(-1, n_frames):
-            if emit[i, 0 if x < 0 else 1 + 2 * x] > -np.inf:
-                xs[n_xs] = x
-                n_xs += 1
+            cur_set[p] = 0
         bpi = bp[i]
         for p in range(n_poses):
-            if not prev_on[p]:
+            m = prev_set[p]
+            if m == 0:
                 continue
             n_live = 0
-            for tp in range(n_tags):
-                if prev[p, tp] > -np.inf:
-                    live[n_live] = tp
-                    n_live += 1
-            for jx in range(n_xs):
-                x = xs[jx]
-                if x < 0:
+            while m != 0:
+                low = m & -m
+                live[n_live] = _BIT_INDEX[low % 67]
+                n_live += 1
+                m ^= low
+            for jx in range(-1, n_feas[p]):
+                if jx < 0:
                     t, q = 0, p
                 else:
+                    x = feas[p, jx]
                     q = succ[p, x]
-                    if q < 0:
-                        continue
                     t = 1 + 2 * x
                 e = emit[i, t]
+                if e == -np.inf:
+                    continue
                 bound = floor - e - future[i, t]
                 top = -np.inf
                 top_b = -1
@@ -369,10 +420,11 @@ def _viterbi_backend1(
                 if top == -np.inf:
                     continue
                 s = top + e
-                if s > cur[q, t]:
+                bit = 1 << t
+                if cur_set[q] & bit == 0 or s > cur[q, t]:
                     cur[q, t] = s
                     bpi[q, t] = top_b
-                cur_on[q] = True
+                    cur_set[q] |= bit
             for j in range(n_live):
                 tp = live[j]
                 if tag_kind[tp] == 0:
@@ -385,18 +437,21 @@ def _viterbi_backend1(
                 s = prev[p, tp] + tr + e
                 if s < floor - future[i, t] or s == -np.inf:
                     continue
-                if s > cur[p, t]:
+                bit = 1 << t
+                if cur_set[p] & bit == 0 or s > cur[p, t]:
                     cur[p, t] = s
                     bpi[p, t] = p * n_tags + tp
-                cur_on[p] = True
+                    cur_set[p] |= bit
         prev, cur = cur, prev
-        prev_on, cur_on = cur_on, prev_on
+        prev_set, cur_set = cur_set, prev_set
     best = np.full(1, -np.inf)
     back = np.full(1, -1, dtype=np.int64)
     for p in range(n_poses):
-        if not prev_on[p]:
-            continue
-        for t in range(n_tags):
+        m = prev_set[p]
+        while m != 0:
+            low = m & -m
+            t = _BIT_INDEX[low % 67]
+            m ^= low
             v = prev[p, t]
             if v > best[0]:
                 best[0] = v

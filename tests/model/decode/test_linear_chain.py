@@ -147,3 +147,30 @@ def test_emissions_sum_feature_rows() -> None:
     indptr = np.array([0, 2, 2, 3])
     indices = np.array([0, 3, 1])
     np.testing.assert_allclose(emissions(w, indptr, indices), [[9, 11, 13], [0, 0, 0], [3, 4, 5]])
+
+
+@pytest.mark.parametrize("integer", [True, False])
+def test_the_one_best_viterbi_is_the_first_of_the_two_best_bit_for_bit(integer: bool) -> None:
+    """`_viterbi` at k = 1 (its own loop, which training runs) against the head of its k = 2 list:
+    the same score bytes and the same path, with ties (integer weights) and forbidden tags."""
+    from wayframe.model.decode import chain
+
+    rng = np.random.default_rng(21 if integer else 22)
+    for trial in range(300):
+        n = int(rng.integers(1, 20))
+        if integer:
+            emit = rng.integers(-2, 3, (n, N_TAGS)).astype(float)
+            trans = rng.integers(-1, 2, (N_TAGS, N_TAGS)).astype(float)
+            start = rng.integers(-1, 2, N_TAGS).astype(float)
+        else:
+            emit = rng.normal(0, 2, (n, N_TAGS))
+            trans = rng.normal(0, 1, (N_TAGS, N_TAGS))
+            start = rng.normal(0, 1, N_TAGS)
+        emit[:, rng.random(N_TAGS) < 0.3] = -np.inf
+        emit[rng.random((n, N_TAGS)) < 0.05] = -np.inf
+        trans = trans + chain.BIO_TRANS_MASK
+        start = start + chain.BIO_START_MASK
+        one_s, one_p = chain._viterbi(emit, trans, start, 1)
+        two_s, two_p = chain._viterbi(emit, trans, start, 2)
+        assert one_s[:1].tobytes() == two_s[:1].tobytes(), trial
+        assert np.array_equal(one_p[0], two_p[0]) or one_s[0] == -np.inf, trial
