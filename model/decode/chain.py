@@ -610,10 +610,12 @@ def decode_backend(
     # k + 1 is the fewest the shortcut needs; a (k + 2)-th path cost more time than it pruned.
     # At k = 1 the plain best comes first alone: the runner-up only matters to the shortcut, so it
     # is found only when the best is feasible as it is (the best of a 2-best run is the 1-best).
-    plain_best, plain_paths = _viterbi(emit, trans, start, 1 if k == 1 else k + 1)
-    if k == 1 and plain_best[0] > -np.inf:
-        if np.array_equal(_repaired(plain_paths[0], emit, trans, TAG_KIND, TAG_FRAME, succ), plain_paths[0]):
-            plain_best, plain_paths = _viterbi(emit, trans, start, 2)
+    if k == 1:
+        rows = [np.asarray(h, np.int64) for h in hints]
+        fitting = [h for h in rows if h.shape == (n,)]
+        packed = np.array(fitting, np.int64).reshape(len(fitting), n)
+        return _results(*_decode_backend1(emit, trans, start, succ, packed, bool(shortcut)))
+    plain_best, plain_paths = _viterbi(emit, trans, start, k + 1)
     known: dict[tuple[int, ...], float] = {}
     feasible_first = 0  # how many of the plain best, from the first on, are feasible as they are
     for a, (s, path) in enumerate(zip(plain_best, plain_paths)):
@@ -635,13 +637,11 @@ def decode_backend(
     floor = feasible[k - 1] if len(feasible) >= k else -np.inf
     floor -= 1e-9 * (1.0 + abs(floor)) if np.isfinite(floor) else 0.0  # rounding must not prune a tie
     future = _future_bound(emit, trans)
-    if k == 1:
-        best, paths = _viterbi_backend1(emit, trans, start, TAG_KIND, TAG_FRAME, succ, future, floor)
-    else:
-        best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k, future, floor)
+    best, paths = _viterbi_backend(emit, trans, start, TAG_KIND, TAG_FRAME, succ, k, future, floor)
     return _results(best, paths)
 
 
+@njit(cache=True)
 def _separated(best: np.ndarray, k: int) -> bool:
     """Each of the first k scores exceeds the next one by more than rounding error (-inf: none)."""
     for a in range(k):
@@ -651,12 +651,56 @@ def _separated(best: np.ndarray, k: int) -> bool:
     return True
 
 
+@njit(cache=True)
 def _search_order_score(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, path: np.ndarray) -> float:
     """A path's score summed as `_viterbi_backend` sums it: ((s + trans) + emit) token by token."""
-    s = float(start[path[0]]) + float(emit[0, path[0]])
+    s = start[path[0]] + emit[0, path[0]]
     for i in range(1, path.shape[0]):
-        s = (s + float(trans[path[i - 1], path[i]])) + float(emit[i, path[i]])
+        s = (s + trans[path[i - 1], path[i]]) + emit[i, path[i]]
     return s
+
+
+@njit(cache=True)
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    if a.shape[0] != b.shape[0]:
+        return False
+    for i in range(a.shape[0]):
+        if a[i] != b[i]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _decode_backend1(
+    emit: np.ndarray, trans: np.ndarray, start: np.ndarray, succ: np.ndarray, hints: np.ndarray, shortcut: bool
+):
+    """`decode_backend` at k = 1, every step in one compiled call: training decodes thousands of
+    short sentences, and the Python steps between the kernels cost as much as the search. The same
+    steps in the same order (see `decode_backend`); `hints` is (m, n), one hint per row. Returns
+    (best, paths) like the kernels."""
+    plain_best, plain_paths = _viterbi1(emit, trans, start)
+    if plain_best[0] > -np.inf:
+        if _same(_repaired(plain_paths[0], emit, trans, TAG_KIND, TAG_FRAME, succ), plain_paths[0]):
+            plain_best, plain_paths = _viterbi(emit, trans, start, 2)
+    floor = -np.inf  # at k = 1 the floor is the best of the known feasible scores
+    feasible_first = 0
+    for a in range(plain_best.shape[0]):
+        if plain_best[a] > -np.inf:
+            fixed = _repaired(plain_paths[a], emit, trans, TAG_KIND, TAG_FRAME, succ)
+            floor = max(floor, _score(emit, trans, start, fixed))
+            if feasible_first == a and _same(fixed, plain_paths[a]):
+                feasible_first += 1
+    if shortcut and feasible_first >= 1 and _separated(plain_best, 1):
+        best = np.full(1, _search_order_score(emit, trans, start, plain_paths[0]))
+        return best, plain_paths[:1].copy()
+    for h in range(hints.shape[0]):
+        if _score(emit, trans, start, hints[h]) > -np.inf:
+            fixed = _repaired(hints[h], emit, trans, TAG_KIND, TAG_FRAME, succ)
+            floor = max(floor, _score(emit, trans, start, fixed))
+    if np.isfinite(floor):
+        floor -= 1e-9 * (1.0 + abs(floor))  # rounding must not prune a tie
+    future = _future_bound(emit, trans)
+    return _viterbi_backend1(emit, trans, start, TAG_KIND, TAG_FRAME, succ, future, floor)
 
 
 def path_score(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, tags: tuple[int, ...]) -> float:

@@ -17,6 +17,7 @@ import numpy as np
 from wayframe.model.decode.analysis import Analysis
 from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, tags_to_ids
 from wayframe.model.features.tokens import Vocabulary
+from wayframe.model.jit import njit
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
 from wayframe.model.systems.settings import DEFAULT_EPOCHS, LEGACY_EPOCHS
 from wayframe.model.systems.sharing import shared_token_features
@@ -52,19 +53,29 @@ def split_weights(w: np.ndarray, n_features: int) -> tuple[np.ndarray, np.ndarra
 def chain_phi(encoded: tuple[np.ndarray, np.ndarray], y: Sequence[int], n_features: int) -> SparseVector:
     """phi(x, y): one count per (token feature, tag), per (tag, next tag) and for the first tag."""
     indptr, indices = encoded
-    tags = np.asarray(y, dtype=np.int64)
-    if tags.size == 0:
-        return np.zeros(0, np.int64), np.zeros(0)
-    per_nnz = np.repeat(tags, np.diff(indptr))
-    base = n_features * N_TAGS
-    idx = np.concatenate(
-        [
-            indices * N_TAGS + per_nnz,
-            base + tags[:-1] * N_TAGS + tags[1:],
-            [base + N_TAGS * N_TAGS + tags[0]],
-        ]
-    )
+    if len(y) != indptr.shape[0] - 1:
+        raise ValueError(f"{len(y)} tags for {indptr.shape[0] - 1} tokens")
+    idx = _chain_phi_ids(indptr, indices, np.asarray(y, dtype=np.int64), n_features * N_TAGS)
     return idx, np.ones(idx.size)
+
+
+@njit(cache=True)
+def _chain_phi_ids(indptr: np.ndarray, indices: np.ndarray, tags: np.ndarray, base: int) -> np.ndarray:
+    """The weight ids of `chain_phi`: state ids token by token, then transitions, then the start."""
+    n = tags.shape[0]
+    if n == 0:
+        return np.zeros(0, np.int64)
+    out = np.empty(indptr[n] - indptr[0] + n, np.int64)
+    m = 0
+    for i in range(n):
+        for a in range(indptr[i], indptr[i + 1]):
+            out[m] = indices[a] * N_TAGS + tags[i]
+            m += 1
+    for i in range(n - 1):
+        out[m] = base + tags[i] * N_TAGS + tags[i + 1]
+        m += 1
+    out[m] = base + N_TAGS * N_TAGS + tags[0]
+    return out
 
 
 class ChainPerceptron:
