@@ -317,10 +317,122 @@ def segment_scores_kernel(
     return out
 
 
-def segment_scores(inputs: SegmentInputs, weights: np.ndarray, dmax: int) -> np.ndarray:
+@njit(cache=True)
+def segment_scores_integral_kernel(
+    bptr: np.ndarray,
+    bidx: np.ndarray,
+    has_prefix: np.ndarray,
+    period_prefix: np.ndarray,
+    exits: np.ndarray,
+    weights: np.ndarray,
+    nb: int,
+    dmax: int,
+) -> np.ndarray:
+    """`segment_scores_kernel` for integer weights (the perceptron's raw weights in training): the
+    same features, summed in another order. From each start q the segment grows one token at a
+    time, so the `has:` classes and the absence rows are added as they change instead of afresh
+    per (q, r), and the boundary rows are added once per start and once per end. Integer sums
+    below 2**53 are exact in any order, so the scores are the same floats; the raw weights are
+    sums of integer counts over at most epochs x examples updates, far below that."""
+    n = bptr.shape[0] - 1
+    ncol = weights.shape[1]
+    nfix = N_FIXED
+    ngroups = NO_CUE_ROW - LACK_ROW
+    # per start q: first(q) + before(q) + seg-bias; per end r - 1: last(r - 1) + after(r - 1)
+    opening = np.zeros((n, ncol))
+    closing = np.zeros((n, ncol))
+    for t in range(n):
+        for col in range(ncol):
+            opening[t, col] = weights[0, col]
+        for a in range(bptr[t], bptr[t + 1]):
+            b = bidx[a]
+            for col in range(ncol):
+                opening[t, col] += weights[nfix + b, col]
+                closing[t, col] += weights[nfix + nb + b, col]
+    for t in range(n):
+        for a in range(bptr[t], bptr[t + 1]):
+            b = bidx[a]
+            for col in range(ncol):
+                if t + 1 < n:
+                    opening[t + 1, col] += weights[nfix + 2 * nb + b, col]
+                if t > 0:
+                    closing[t - 1, col] += weights[nfix + 3 * nb + b, col]
+    for col in range(ncol):
+        if n > 0:
+            opening[0, col] += weights[BEFORE_START_ROW, col]
+            closing[n - 1, col] += weights[AFTER_END_ROW, col]
+    # the keyword classes each token brings (from the prefix counts)
+    ncls = has_prefix.shape[0]
+    cptr = np.zeros(n + 1, np.int64)
+    cidx = np.empty(n * ncls if n > 0 else 1, np.int64)
+    m = 0
+    for t in range(n):
+        for c in range(ncls):
+            if has_prefix[c, t + 1] > has_prefix[c, t]:
+                cidx[m] = c
+                m += 1
+        cptr[t + 1] = m
+    out = np.full((n, dmax, ncol), -np.inf)
+    nbk = _BUCKET.shape[0]
+    seen = np.zeros(ncls, np.bool_)
+    found = np.zeros(ngroups, np.int64)
+    absent = np.zeros(N_FIXED, np.int64)
+    has_sum = np.zeros(ncol)
+    lack_sum = np.zeros(ncol)
+    for q in range(n):
+        seen[:] = False
+        found[:] = 0
+        has_sum[:] = 0.0
+        specified = False
+        cued = False
+        stale = True
+        for d in range(1, min(dmax, n - q) + 1):
+            r = q + d
+            for a in range(cptr[r - 1], cptr[r]):
+                c = cidx[a]
+                if seen[c]:
+                    continue
+                seen[c] = True
+                for col in range(ncol):
+                    has_sum[col] += weights[HAS_ROW + c, col]
+                if _CUE[c] and not cued:
+                    cued = True
+                    stale = True
+                if _SPECIFYING[c] and not specified:
+                    specified = True
+                    stale = True
+                g = _GROUP_OF[c]
+                if g >= 0 and found[g] == 0:
+                    found[g] = 1
+                    stale = True
+            if stale:
+                lack_sum[:] = 0.0
+                for j in range(_absence_rows(found, specified, cued, exits[q], absent)):
+                    for col in range(ncol):
+                        lack_sum[col] += weights[absent[j], col]
+                stale = False
+            bucket = _BUCKET[min(d, nbk) - 1]
+            inside = period_prefix[r - 1] - period_prefix[q] > 0
+            for col in range(ncol):
+                v = (
+                    opening[q, col]
+                    + closing[r - 1, col]
+                    + weights[LEN_ROW + bucket, col]
+                    + has_sum[col]
+                    + lack_sum[col]
+                )
+                if inside:
+                    v += weights[PERIOD_ROW, col]
+                out[q, d - 1, col] = v
+    return out
+
+
+def segment_scores(inputs: SegmentInputs, weights: np.ndarray, dmax: int, integral: bool = False) -> np.ndarray:
     """(n, dmax, columns): score of segment [q, q+d+1) in each label column; -inf past the end.
-    `weights` is (layout.size, columns)."""
-    return segment_scores_kernel(
+    `weights` is (layout.size, columns); `integral`: every weight is an integer (the faster kernel,
+    the same scores)."""
+    kernel = segment_scores_integral_kernel if integral else segment_scores_kernel
+    return kernel(
         inputs.bptr,
         inputs.bidx,
         inputs.has_prefix,

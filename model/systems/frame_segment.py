@@ -45,6 +45,7 @@ from wayframe.model.features.segments import (
     rows_csr,
     segment_input_arrays,
     segment_scores,
+    segment_scores_integral_kernel,
     segment_scores_kernel,
     write_segment_rows,
 )
@@ -114,25 +115,30 @@ class FrameSegmentModel(SegmentModel):
         b = a + N_FILLERS
         return a, b, b + self.layout.size * N_COLUMNS
 
-    def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _scores(self, w: np.ndarray, x: Encoded, integral: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b, c = self._offsets()
         state = csr_rows_sum(*x.tokens, w[:a].reshape(-1, N_COLUMNS))
-        seg_state = segment_scores(x.segments, w[b:c].reshape(-1, N_COLUMNS), self._longest(x))
+        seg_state = segment_scores(x.segments, w[b:c].reshape(-1, N_COLUMNS), self._longest(x), integral)
         seg = frame_segment_scores(state, w[a:b], seg_state, FRAME_COLUMNS)
         return seg, CLASSES, w[c : c + 9].reshape(3, 3)
 
-    def decode_items(self, w: np.ndarray, x: Encoded, succ: np.ndarray | None, k: int = 1) -> list[tuple[float, Items]]:
+    def decode_items(
+        self, w: np.ndarray, x: Encoded, succ: np.ndarray | None, k: int = 1, *, integral: bool = False
+    ) -> list[tuple[float, Items]]:
         """`_scores` and `segment_decoders.decode` in one compiled call (`_kbest`): the same
         kernels on the same arrays, without a Python round trip and a numba dispatch between
         them (on text not seen before, with the CPU caches cold, each dispatch cost as much as a
         short kernel)."""
         if x.n == 0 or not 1 <= k <= 64:
-            return super().decode_items(w, x, succ, k)  # decode's own answer or error
+            return super().decode_items(w, x, succ, k, integral=integral)  # decode's own answer or error
         table, prune = search_inputs(N_LABELS, succ)
         a, b, c = self._offsets()
         w = np.require(w, np.float64, ["C", "W"])
         return unpack(
-            x.n, *_kbest(*kernel_inputs(x), w, a, b, c, self._longest(x), FRAME_COLUMNS, CLASSES, table, k, prune)
+            x.n,
+            *_kbest(
+                *kernel_inputs(x), w, a, b, c, self._longest(x), FRAME_COLUMNS, CLASSES, table, k, prune, bool(integral)
+            ),
         )
 
     def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
@@ -150,7 +156,8 @@ class FrameSegmentModel(SegmentModel):
             table, prune = search_inputs(N_LABELS, succ)
             w = np.require(w, np.float64, ["C", "W"])
             arrays = (rows, layout.boundary, layout.keyword, layout.period, len(KEYWORD_CLASSES), layout.n_boundary)
-            return unpack(n, *_kbest_of_rows(*arrays, w, a, b, c, dmax, FRAME_COLUMNS, CLASSES, table, m, prune))
+            kbest = _kbest_of_rows(*arrays, w, a, b, c, dmax, FRAME_COLUMNS, CLASSES, table, m, prune, False)
+            return unpack(n, *kbest)
 
         return self._analyses(decode_items, start, sim, k)
 
@@ -180,18 +187,22 @@ def _kbest(
     succ,
     k,
     prune,
+    integral,
 ):
     """`kbest_segments` of `FrameSegmentModel._scores`' tables (see `decode_items`)."""
     state = csr_rows_sum(indptr, indices, w[:a].reshape((a // N_COLUMNS, N_COLUMNS)))
     seg_weights = w[b:c].reshape(((c - b) // N_COLUMNS, N_COLUMNS))
-    seg_state = segment_scores_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
+    if integral:
+        seg_state = segment_scores_integral_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
+    else:
+        seg_state = segment_scores_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
     seg = frame_segment_scores(state, w[a:b], seg_state, frame_columns)
     return kbest_segments(seg, classes, w[c : c + 9].reshape((3, 3)), succ, k, prune)
 
 
 @njit(cache=True)
 def _kbest_of_rows(
-    rows, boundary, keyword, period, n_classes, nb, w, a, b, c, dmax, frame_columns, classes, succ, k, prune
+    rows, boundary, keyword, period, n_classes, nb, w, a, b, c, dmax, frame_columns, classes, succ, k, prune, integral
 ):
     """`_kbest` from `Vocabulary.token_rows` alone: the token CSR and `segment_inputs`' arrays
     made here (see `predict`)."""
@@ -218,6 +229,7 @@ def _kbest_of_rows(
         succ,
         k,
         prune,
+        integral,
     )
 
 

@@ -138,8 +138,9 @@ class SegmentModel:
 
     # ---- what the subclasses define ------------------------------------------------------------
 
-    def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(seg (n, `_longest(x)`, N_LABELS), cls, trans) for `segment_decoders.decode`."""
+    def _scores(self, w: np.ndarray, x: Encoded, integral: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(seg (n, `_longest(x)`, N_LABELS), cls, trans) for `segment_decoders.decode`; `integral`:
+        every weight in `w` is an integer (see `decode_items`)."""
         raise NotImplementedError
 
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
@@ -164,8 +165,13 @@ class SegmentModel:
         tokens = self.token_vocab.encode(feature_lists)
         return Encoded(len(feature_lists), tokens, segment_inputs(tokens, self.layout))
 
-    def decode_items(self, w: np.ndarray, x: Encoded, succ: np.ndarray | None, k: int = 1) -> list[tuple[float, Items]]:
-        seg, cls, trans = self._scores(w, x)
+    def decode_items(
+        self, w: np.ndarray, x: Encoded, succ: np.ndarray | None, k: int = 1, *, integral: bool = False
+    ) -> list[tuple[float, Items]]:
+        """The k best structures under weights `w`. `integral=True` says every weight is an
+        integer, as the raw perceptron weights are (sums of integer feature counts); the segment
+        scores then come from a faster kernel that adds in another order, exactly."""
+        seg, cls, trans = self._scores(w, x, integral)
         return decode(seg, cls, trans, succ, k)
 
     def phi(self, x: Encoded, segments: Sequence[Segment]) -> SparseVector:
@@ -277,7 +283,9 @@ class SegmentModel:
         raise NotImplementedError
 
     def _decode_item(self, w: np.ndarray, item: _Item) -> Items:
-        return self.decode_items(w, item.x, item.succ, 1)[0][1]
+        """Training's decode: `w` is the raw weight vector, integers only (it starts at zero and
+        each update adds integer counts)."""
+        return self.decode_items(w, item.x, item.succ, 1, integral=True)[0][1]
 
     def _phi_item(self, item: _Item, y: Items) -> SparseVector:
         return self._phi_items(item.x, y)

@@ -44,10 +44,10 @@ class SemiMarkovModel(SegmentModel):
         a = len(self.token_vocab) * N_LABELS
         return a, a + self.layout.size * N_LABELS
 
-    def _scores(self, w: np.ndarray, x: Encoded) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _scores(self, w: np.ndarray, x: Encoded, integral: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b = self._offsets()
         state = csr_rows_sum(*x.tokens, w[:a].reshape(-1, N_LABELS))
-        seg = segment_scores(x.segments, w[a:b].reshape(-1, N_LABELS), self._longest(x))
+        seg = segment_scores(x.segments, w[a:b].reshape(-1, N_LABELS), self._longest(x), integral)
         return with_inside(seg, state, NEG), CLASSES, w[b : b + N_TRANS * N_TRANS].reshape(N_TRANS, N_TRANS)
 
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:

@@ -76,3 +76,26 @@ def test_unknown_words_are_dropped():
     vocab, layout, inputs = setup(["go", "left"], ["zebra", "left"])
     got = names(vocab, layout, segment_feature_ids(inputs, 0, 2))
     assert not any("zebra" in g for g in got) and "last:lw=left" in got and "has:dir:left" in got
+
+
+ROUTE_WORDS = (
+    "Hi , exit the room and turn left . Walk past the kitchen then take the third door on your right "
+    "until the end of the hall , go straight and stop at the second opening on the left"
+).split()
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_integer_weight_kernel_gives_the_same_floats(seed):
+    """`integral=True` (training's raw weights) adds in another order: on integer weights every
+    score is the same float as the reference kernel's, -inf past the end included; the feature
+    sums pin both to the definition."""
+    rng = np.random.default_rng(100 + seed)
+    words = list(rng.choice(ROUTE_WORDS, size=int(rng.integers(1, 30))))
+    vocab, layout, inputs = setup(ROUTE_WORDS, words)
+    weights = rng.integers(-50, 51, size=(layout.size, int(rng.integers(1, 20)))).astype(float)
+    dmax = int(rng.integers(1, 35))
+    fast = segment_scores(inputs, weights, dmax, integral=True)
+    assert fast.tobytes() == segment_scores(inputs, weights, dmax).tobytes()
+    for q in range(len(words)):
+        for d in range(1, min(dmax, len(words) - q) + 1):
+            assert np.array_equal(fast[q, d - 1], weights[segment_feature_ids(inputs, q, q + d)].sum(axis=0))
