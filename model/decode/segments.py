@@ -246,6 +246,68 @@ def _search(seg, cls, trans, succ, k, floor, prune, out, edge, out_o, dead, beam
 
 
 @njit(cache=True)
+def _search1(seg, cls, trans, succ):
+    """`_search` for one pose, k = 1 and no pruning (the map-free systems' decode, in training and
+    prediction), over (position, class) arrays: the same candidates in the same order, the same
+    sums and the same strict comparisons (ties keep the earlier item), so the same best score and
+    back pointers, shaped as `_search` returns them."""
+    n, dmax, nl = seg.shape
+    nc1 = trans.shape[0]
+    nc = nc1 - 1
+    val = np.full((n + 1, nc1), NEG)
+    b_item = np.empty((n + 1, nc1), np.int64)
+    b_prev = np.empty((n + 1, nc1), np.int64)
+    val[0, nc] = 0.0
+    ent = np.empty(nc)
+    ent_prev = np.zeros(nc, np.int64)
+    for q in range(n):
+        reached = False
+        for c in range(nc1):
+            if val[q, c] > NEG:
+                reached = True
+        if not reached:
+            continue
+        for c2 in range(nc):
+            ent[c2] = NEG
+            for c in range(nc1):
+                v = val[q, c]
+                if v == NEG:
+                    continue
+                v += trans[c, c2]
+                if v > ent[c2]:
+                    ent[c2] = v
+                    ent_prev[c2] = c
+        for lab in range(nl):
+            if lab > 0 and succ[0, lab - 1] < 0:
+                continue
+            c2 = cls[lab]
+            e = ent[c2]
+            if e == NEG:
+                continue
+            for d in range(1, min(dmax, n - q) + 1):
+                s = seg[q, d - 1, lab]
+                if s == NEG:
+                    continue
+                r = q + d
+                v = e + s
+                if v > val[r, c2]:
+                    val[r, c2] = v
+                    b_item[r, c2] = q * nl + lab
+                    b_prev[r, c2] = ent_prev[c2]
+    best = np.full(1, NEG)
+    best_at = np.zeros(1, np.int64)
+    for c in range(nc1):
+        v = val[n, c]
+        if v == NEG:
+            continue
+        v += trans[c, nc]
+        if v > best[0]:
+            best[0] = v
+            best_at[0] = c
+    return best, best_at, b_item.reshape((n + 1, nc1, 1, 1)), b_prev.reshape((n + 1, nc1, 1, 1))
+
+
+@njit(cache=True)
 def _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev):
     m = 0
     while m < k and best[m] > NEG:
@@ -293,8 +355,13 @@ def kbest_segments(seg, cls, trans, succ, k, prune):
     off = k < 0
     no_beam = k * 0
     if not prune:
-        dummy = np.zeros((1, 1))
-        best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, NEG, off, dummy, dummy, dummy, dead, no_beam)
+        if k == 1 and npose == 1:
+            best, best_at, b_item, b_prev = _search1(seg, cls, trans, succ)
+        else:
+            dummy = np.zeros((1, 1))
+            best, best_at, b_item, b_prev = _search(
+                seg, cls, trans, succ, k, NEG, off, dummy, dummy, dummy, dead, no_beam
+            )
         return _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
     for p in range(npose):
         dead[p] = True

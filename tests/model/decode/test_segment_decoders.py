@@ -116,3 +116,31 @@ def test_outside_is_the_best_completion():
             assert abs(out[0, start] - best) < 1e-9
         else:
             assert out[0, start] == trans[start, -1]
+
+
+@pytest.mark.parametrize("integer", [True, False])
+def test_the_one_pose_one_best_search_is_the_general_search_bit_for_bit(integer: bool) -> None:
+    """`_search1` (the map-free systems' k = 1 decode) against `_search` at one pose and k = 1: the
+    same score bytes and the same structure, with ties (integer scores), impossible items and a
+    one-pose table that forbids some frames."""
+    from wayframe.model.decode import segments as sd
+
+    rng = np.random.default_rng(31 if integer else 32)
+    dead, dummy = np.zeros(1, np.bool_), np.zeros((1, 1))
+    for trial in range(400):
+        n, dmax, nl = int(rng.integers(1, 25)), int(rng.integers(1, 12)), int(rng.integers(2, 20))
+        seg = rng.integers(-3, 4, (n, dmax, nl)).astype(float) if integer else rng.normal(size=(n, dmax, nl))
+        seg[:, 1:, 0] = NEG
+        seg[rng.random(seg.shape) < 0.2] = NEG
+        cls = np.array([0] + [1] * (nl - 1)) if trial % 2 else np.arange(nl)
+        nc = int(cls.max()) + 1
+        trans = rng.integers(-2, 3, (nc + 1, nc + 1)).astype(float) if integer else rng.normal(size=(nc + 1, nc + 1))
+        succ = np.zeros((1, nl - 1), np.int64)
+        if trial % 3 == 0:
+            succ[0, rng.random(nl - 1) < 0.4] = -1
+        general = sd._search(seg, cls, trans, succ, 1, NEG, False, dummy, dummy, dummy, dead, 0)
+        one = sd._search1(seg, cls, trans, succ)
+        assert one[0].tobytes() == general[0].tobytes(), trial
+        a = sd._backtrack(n, nl, 1, 1, *general)
+        b = sd._backtrack(n, nl, 1, 1, *one)
+        assert all(np.array_equal(x, y) for x, y in zip(a, b)), trial
