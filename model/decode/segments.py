@@ -246,6 +246,121 @@ def _search(seg, cls, trans, succ, k, floor, prune, out, edge, out_o, dead, beam
 
 
 @njit(cache=True)
+def _search_k1(seg, cls, trans, succ, floor, prune, out, edge, out_o, dead, beam):
+    """`_search` at k = 1 (training's decode, with the map and pruning): one score per (position,
+    class, pose) instead of a k-long list, the same states in the same order, the same sums,
+    bounds and strict comparisons, so the same best score and back pointers, shaped as `_search`
+    returns them."""
+    n, dmax, nl = seg.shape
+    nc1 = trans.shape[0]
+    nc = nc1 - 1
+    npose = succ.shape[0]
+    val = np.full((n + 1, nc1, npose), NEG)
+    b_item = np.empty((n + 1, nc1, npose), np.int64)
+    b_prev = np.empty((n + 1, nc1, npose), np.int64)
+    active = np.empty((n + 1, npose), np.int64)
+    n_active = np.zeros(n + 1, np.int64)
+    seen = np.zeros((n + 1, npose), np.bool_)
+    val[0, nc, 0] = 0.0
+    active[0, 0] = 0
+    n_active[0] = 1
+    seen[0, 0] = True
+    ent = np.full(nc, NEG)
+    ent_prev = np.zeros(nc, np.int64)
+    keep = np.zeros(max(beam, 1), np.int64)
+    keep_score = np.full(max(beam, 1), NEG)
+    for q in range(n):
+        m_act = n_active[q]
+        beamed = beam > 0 and m_act > beam
+        if beamed:
+            for i in range(beam):
+                keep_score[i] = NEG
+            for a in range(m_act):
+                p = active[q, a]
+                bp = NEG
+                for c in range(nc1):
+                    v = val[q, c, p]
+                    if v > NEG:
+                        v += out_o[q, c] if dead[p] else out[q, c]
+                        if v > bp:
+                            bp = v
+                if bp > keep_score[beam - 1]:
+                    i = beam - 1
+                    while i > 0 and keep_score[i - 1] < bp:
+                        keep_score[i] = keep_score[i - 1]
+                        keep[i] = keep[i - 1]
+                        i -= 1
+                    keep_score[i] = bp
+                    keep[i] = p
+            m_act = 0
+            for i in range(beam):
+                if keep_score[i] > NEG:
+                    m_act += 1
+        for a in range(m_act):
+            p = keep[a] if beamed else active[q, a]
+            if prune:
+                alive = False
+                for c in range(nc1):
+                    v = val[q, c, p]
+                    if v > NEG and v + (out_o[q, c] if dead[p] else out[q, c]) >= floor:
+                        alive = True
+                if not alive:
+                    continue
+            for c2 in range(nc):
+                ent[c2] = NEG
+                for c in range(nc1):
+                    v = val[q, c, p]
+                    if v == NEG:
+                        continue
+                    v += trans[c, c2]
+                    if v <= ent[c2]:
+                        continue
+                    ent[c2] = v
+                    ent_prev[c2] = c * npose + p
+            for lab in range(nl):
+                p2 = p if lab == 0 else succ[p, lab - 1]
+                if p2 < 0:
+                    continue
+                c2 = cls[lab]
+                e = ent[c2]
+                if e == NEG:
+                    continue
+                if prune and e + edge[q, lab] < floor:
+                    continue
+                for d in range(1, min(dmax, n - q) + 1):
+                    s = seg[q, d - 1, lab]
+                    if s == NEG:
+                        continue
+                    r = q + d
+                    v = e + s
+                    if prune and v + (out_o[r, c2] if dead[p2] else out[r, c2]) < floor:
+                        continue
+                    if v <= val[r, c2, p2]:
+                        continue
+                    if not seen[r, p2]:
+                        seen[r, p2] = True
+                        active[r, n_active[r]] = p2
+                        n_active[r] += 1
+                    val[r, c2, p2] = v
+                    b_item[r, c2, p2] = q * nl + lab
+                    b_prev[r, c2, p2] = ent_prev[c2]
+    best = np.full(1, NEG)
+    best_at = np.zeros(1, np.int64)
+    for a in range(n_active[n]):
+        p = active[n, a]
+        for c in range(nc1):
+            v = val[n, c, p]
+            if v == NEG:
+                continue
+            v += trans[c, nc]
+            if v <= best[0]:
+                continue
+            best[0] = v
+            best_at[0] = c * npose + p
+    return best, best_at, b_item.reshape((n + 1, nc1, npose, 1)), b_prev.reshape((n + 1, nc1, npose, 1))
+
+
+@njit(cache=True)
 def _search1(seg, cls, trans, succ):
     """`_search` for one pose, k = 1 and no pruning (the map-free systems' decode, in training and
     prediction), over (position, class) arrays: the same candidates in the same order, the same
@@ -371,7 +486,14 @@ def kbest_segments(seg, cls, trans, succ, k, prune):
                 break
     out, edge = outside_scores(seg, cls, trans)
     out_o = _outside_o(seg, cls, trans)
-    best, best_at, b_item, b_prev = _search(seg, cls, trans, succ, k, NEG, off, out, edge, out_o, dead, no_beam + BEAM)
+    if k == 1:
+        best, best_at, b_item, b_prev = _search_k1(
+            seg, cls, trans, succ, NEG, off, out, edge, out_o, dead, no_beam + BEAM
+        )
+    else:
+        best, best_at, b_item, b_prev = _search(
+            seg, cls, trans, succ, k, NEG, off, out, edge, out_o, dead, no_beam + BEAM
+        )
     scores, starts, labels, lengths = _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
     m = scores.shape[0]
     floor = NEG
@@ -391,9 +513,14 @@ def kbest_segments(seg, cls, trans, succ, k, prune):
             floor = min(scores[m - 1] if m > 0 else np.inf, out_o[0, trans.shape[0] - 1])
     if floor > NEG:
         floor -= 1e-9 * (1.0 + abs(floor))
-    best, best_at, b_item, b_prev = _search(
-        seg, cls, trans, succ, k, floor, floor > NEG, out, edge, out_o, dead, no_beam
-    )
+    if k == 1:
+        best, best_at, b_item, b_prev = _search_k1(
+            seg, cls, trans, succ, floor, floor > NEG, out, edge, out_o, dead, no_beam
+        )
+    else:
+        best, best_at, b_item, b_prev = _search(
+            seg, cls, trans, succ, k, floor, floor > NEG, out, edge, out_o, dead, no_beam
+        )
     return _backtrack(n, nl, k, npose, best, best_at, b_item, b_prev)
 
 

@@ -144,3 +144,44 @@ def test_the_one_pose_one_best_search_is_the_general_search_bit_for_bit(integer:
         a = sd._backtrack(n, nl, 1, 1, *general)
         b = sd._backtrack(n, nl, 1, 1, *one)
         assert all(np.array_equal(x, y) for x, y in zip(a, b)), trial
+
+
+@pytest.mark.parametrize("integer", [True, False])
+def test_the_one_best_map_search_is_the_general_search_bit_for_bit(integer: bool) -> None:
+    """`_search_k1` (k = 1 with a map: training's decode) against `_search` at k = 1, in both of
+    `kbest_segments`' passes (the beam that finds a floor, and the pruned exact search) and
+    unpruned: the same score bytes and the same structure, with ties and rooms (dead poses)."""
+    from wayframe.model.decode import segments as sd
+
+    rng = np.random.default_rng(41 if integer else 42)
+    checked = 0
+    for trial in range(300):
+        n, dmax, nl = int(rng.integers(1, 20)), int(rng.integers(1, 10)), int(rng.integers(2, 20))
+        seg = rng.integers(-3, 4, (n, dmax, nl)).astype(float) if integer else rng.normal(size=(n, dmax, nl))
+        seg[:, 1:, 0] = NEG
+        seg[rng.random(seg.shape) < 0.2] = NEG
+        seg[:, 0, 0] = np.maximum(seg[:, 0, 0], -2.0)  # O always possible, as in the models
+        cls = np.array([0] + [1] * (nl - 1)) if trial % 2 else np.arange(nl)
+        nc = int(cls.max()) + 1
+        trans = rng.integers(-2, 3, (nc + 1, nc + 1)).astype(float) if integer else rng.normal(size=(nc + 1, nc + 1))
+        npose = int(rng.integers(1, 15))
+        succ = rng.integers(0, npose, size=(npose, nl - 1))
+        succ[rng.random(succ.shape) < 0.6] = -1
+        dead = np.array([not (succ[p] >= 0).any() for p in range(npose)])
+        out, edge = sd.outside_scores(seg, cls, trans)
+        out_o = sd._outside_o(seg, cls, trans)
+        beam_best = sd._search(seg, cls, trans, succ, 1, NEG, False, out, edge, out_o, dead, 1)[0][0]
+        for floor, prune, beam in (
+            (NEG, False, 1),
+            (NEG, False, 0),
+            (beam_best - 1e-9, True, 0),
+            (beam_best + 1.0, True, 0),
+        ):
+            general = sd._search(seg, cls, trans, succ, 1, floor, prune, out, edge, out_o, dead, beam)
+            one = sd._search_k1(seg, cls, trans, succ, floor, prune, out, edge, out_o, dead, beam)
+            assert one[0].tobytes() == general[0].tobytes(), trial
+            a = sd._backtrack(n, nl, 1, npose, *general)
+            b = sd._backtrack(n, nl, 1, npose, *one)
+            assert all(np.array_equal(x, y) for x, y in zip(a, b)), trial
+            checked += a[0].shape[0]
+    assert checked > 600  # most searches find a structure
