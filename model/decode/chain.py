@@ -538,6 +538,38 @@ def _score(emit: np.ndarray, trans: np.ndarray, start: np.ndarray, path: np.ndar
     return s
 
 
+@njit(cache=True)
+def best_tags(
+    state: np.ndarray,
+    trans: np.ndarray,
+    start: np.ndarray,
+    labels: np.ndarray,
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    succ: np.ndarray,
+    hints: np.ndarray,
+    backend: bool,
+) -> np.ndarray:
+    """The best tag ids of one instruction (CSR token features) in one compiled call: the path of
+    `ChainScorer(...).best((indptr, indices), succ if backend else None, 1, hints)`, by the same
+    steps on the same arrays (`hints`: (m, n), one per row). Training decodes every instruction
+    in every epoch, and the Python steps between the kernels cost as much as the search."""
+    n = indptr.shape[0] - 1
+    if n == 0:
+        return np.zeros(0, np.int64)
+    emit = emissions(state, indptr, indices)
+    for t in range(emit.shape[1]):
+        if not labels[t]:
+            emit[:, t] = -np.inf
+    masked_trans = trans + BIO_TRANS_MASK
+    masked_start = start + BIO_START_MASK
+    if backend:
+        best, paths = _decode_backend1(emit, masked_trans, masked_start, succ, hints, True)
+    else:
+        best, paths = _viterbi1(emit, masked_trans, masked_start)
+    return paths[0].copy()
+
+
 def _check_k(k: int) -> int:
     """Answers hold at most MAX_K analyses; the decoders find one more (`with_actions` drops the empty one)."""
     if not 1 <= k <= MAX_K + 1:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wayframe.model.decode.analysis import Analysis
-from wayframe.model.decode.chain import N_TAGS, ChainScorer, frames_to_mask, tags_to_ids
+from wayframe.model.decode.chain import N_FRAMES, N_TAGS, ChainScorer, best_tags, frames_to_mask, tags_to_ids
 from wayframe.model.features.tokens import Vocabulary
 from wayframe.model.jit import njit
 from wayframe.model.systems.perceptron import PerceptronState, SparseVector, train_perceptron
@@ -38,6 +38,10 @@ class _Item:
     encoded: tuple[np.ndarray, np.ndarray]
     y: tuple[int, ...]
     succ: np.ndarray | None
+
+
+_NO_MAP = np.zeros((1, N_FRAMES), np.int64)
+"""The pose table `best_tags` takes without a map (unread)."""
 
 
 def weight_dim(n_features: int) -> int:
@@ -99,7 +103,8 @@ class ChainPerceptron:
         self.backend = bool(backend)
         self.epochs = int(epochs)
         self._averaged: ChainScorer | None = None
-        self._last: dict[int, tuple[int, ...]] = {}  # training: the last prediction per item (by id)
+        # training: per item (by id), its gold tags and its last prediction, as search hints
+        self._hints: dict[int, np.ndarray] = {}
 
     @property
     def system(self) -> str:
@@ -144,22 +149,32 @@ class ChainPerceptron:
             state=model.state,
             progress=progress,
         )
-        model._last.clear()
+        model._hints.clear()
         return model
 
     def _scorer(self, w: np.ndarray) -> ChainScorer:
         state, trans, start = split_weights(w, len(self.vocabulary))
         return ChainScorer(self.vocabulary, state, trans, start, self.labels)
 
-    def _decode_raw(self, w: np.ndarray, item: _Item) -> tuple[int, ...]:
-        if item.succ is None:
-            return self._scorer(w).best(item.encoded, None, 1)[0][1]
-        # the gold tags and this item's last prediction are feasible (or repaired) sequences whose
-        # scores make a close pruning floor for the map-aware search; the result does not change
-        hints = (item.y, self._last.get(id(item), ()))
-        pred = self._scorer(w).best(item.encoded, item.succ, 1, hints)[0][1]
-        self._last[id(item)] = pred
-        return pred
+    def _decode_raw(self, w: np.ndarray, item: _Item, remember: bool = True) -> tuple[int, ...]:
+        """The best tags under the raw weights `w` (training). With the map, the gold tags and this
+        item's last prediction are feasible (or repaired) sequences whose scores make a close
+        pruning floor for the map-aware search; the result does not change. `remember`: keep this
+        prediction as the item's next hint."""
+        state, trans, start = split_weights(w, len(self.vocabulary))
+        n = len(item.y)
+        hints = self._hints.get(id(item)) if remember else None
+        if hints is None or hints.shape[1] != n:
+            hints = np.array([item.y], np.int64).reshape(1, n)
+        succ = item.succ if item.succ is not None else _NO_MAP
+        tags = best_tags(state, trans, start, self.labels, *item.encoded, succ, hints, item.succ is not None)
+        if remember and item.succ is not None:
+            if hints.shape[0] == 1:
+                hints = np.vstack([hints, tags[None, :]])
+            else:
+                hints[1] = tags
+            self._hints[id(item)] = hints
+        return tuple(tags.tolist())
 
     def _phi(self, item: _Item, y: tuple[int, ...]) -> SparseVector:
         return chain_phi(item.encoded, y, len(self.vocabulary))
@@ -179,7 +194,7 @@ class ChainPerceptron:
         succ = sim.pose_graph(start).succ if self.backend else None
         item = _Item(self.vocabulary.encode_tokens(tokens), tags_to_ids(segments_to_bio(gold, len(tokens))), succ)
         self._averaged = None
-        pred = self._decode_raw(self.state.w, item)
+        pred = self._decode_raw(self.state.w, item, remember=False)
         if pred == item.y:
             self.state.tick()
             return False

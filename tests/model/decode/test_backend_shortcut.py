@@ -51,18 +51,22 @@ def test_the_shortcut_returns_what_the_full_search_returns(integer: bool) -> Non
 
 
 def test_perceptron_backend_trains_to_the_same_weights_without_shortcut_or_hints(monkeypatch) -> None:
+    """Training's one-call decode (`best_tags`: shortcut, gold and last-prediction hints) against
+    the public `decode_backend` with neither, step by step through 4 epochs: identical weights."""
+    import wayframe.model.systems.chain_perceptron as chain_perceptron
+
     examples = toy_examples(80)
     maps = {"toy": toy_map()}
     fast = train_system("perceptron-backend", examples, maps, epochs=4)
-    full_decode = chain.decode_backend
     calls = []
 
-    def no_shortcut(*args, **kwargs):
+    def full_search(state, trans, start, labels, indptr, indices, succ, hints, backend):
         calls.append(1)
-        kwargs.pop("hints", None)
-        return full_decode(*args, **kwargs, shortcut=False)
+        emit = chain.emissions(state, indptr, indices)
+        emit[:, ~labels] = -np.inf
+        return np.array(decode_backend(emit, trans, start, succ, 1, shortcut=False)[0][1], np.int64)
 
-    monkeypatch.setattr(chain, "decode_backend", no_shortcut)
+    monkeypatch.setattr(chain_perceptron, "best_tags", full_search)
     full = train_system("perceptron-backend", examples, maps, epochs=4)
     assert len(calls) >= 4 * 80
     a, meta_a = fast.to_arrays()
@@ -107,3 +111,38 @@ def test_the_one_best_search_is_the_k_best_search_at_k_1_bit_for_bit(integer: bo
             assert one[0].tobytes() == k1[0].tobytes() and np.array_equal(one[1], k1[1]), (trial, floor)
             pruned += bool(np.isfinite(floor))
     assert pruned == 600
+
+
+@pytest.mark.parametrize("integer", [True, False])
+def test_the_one_call_decode_is_the_scorers_best(integer: bool) -> None:
+    """`best_tags` (training's decode) against `ChainScorer.best(..., k=1)`, with and without the
+    map, with hints and with labels the model does not know: the same tags."""
+    from wayframe.model.decode.chain import ChainScorer, best_tags, frames_to_mask
+    from wayframe.model.features.tokens import Vocabulary, token_features
+
+    rng = np.random.default_rng(5 if integer else 6)
+    words = [ex.instruction.words for ex in toy_examples(40, seed=3)]
+    vocab = Vocabulary.fit([token_features(list(w)) for w in words])
+    tables = _tables()
+    for trial, w in enumerate(words):
+        f = len(vocab)
+        if integer:
+            state = rng.integers(-2, 3, (f, N_TAGS)).astype(float)
+            trans = rng.integers(-1, 2, (N_TAGS, N_TAGS)).astype(float)
+            start = rng.integers(-1, 2, N_TAGS).astype(float)
+        else:
+            state, trans, start = (
+                rng.normal(size=(f, N_TAGS)),
+                rng.normal(size=(N_TAGS, N_TAGS)),
+                rng.normal(size=N_TAGS),
+            )
+        labels = frames_to_mask(set(rng.choice(18, size=int(rng.integers(1, 19)), replace=False).tolist()))
+        scorer = ChainScorer(vocab, state, trans, start, labels)
+        encoded = scorer.encode(list(w))
+        n = len(w)
+        hints = np.array([rng.integers(0, N_TAGS, n), np.zeros(n)], np.int64)
+        succ = tables[trial % len(tables)]
+        want_free = scorer.best(encoded, None, 1)[0][1]
+        want_map = scorer.best(encoded, succ, 1)[0][1]
+        assert tuple(best_tags(state, trans, start, labels, *encoded, succ, hints, False).tolist()) == want_free
+        assert tuple(best_tags(state, trans, start, labels, *encoded, succ, hints, True).tolist()) == want_map
