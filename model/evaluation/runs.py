@@ -156,16 +156,17 @@ def plan_tasks(jobs: Sequence[Job], settings: Mapping[str, Mapping[str, Any]]) -
 
 
 TRAINING_COST: Mapping[str, float] = {
-    "crf": 7.0,
-    "perceptron-backend": 5.5,
-    "semimarkov": 3.5,
-    "fs-backend": 3.0,
-    "fs": 2.5,
-    "perceptron": 1.5,
+    "crf": 25.0,
+    "perceptron-backend": 8.0,
+    "fs-backend": 8.0,
+    "semimarkov": 7.0,
+    "fs": 6.0,
+    "perceptron": 3.0,
     "heuristic": 0.05,
 }
-"""Seconds one fold's training took on the bundled corpus, by `training_key` (a system not named
-counts as 1): only the order tasks are handed to the workers in, never what they compute."""
+"""CPU seconds one fold's training took on the bundled corpus (630 instructions, default settings,
+commit 3c5eed9, the README's Performance machine), by `training_key` (a system not named counts
+as 1): only the order tasks are handed to the workers in, never what they compute."""
 
 
 def longest_first(tasks: Sequence[tuple[Job, ...]]) -> list[tuple[Job, ...]]:
