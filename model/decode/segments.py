@@ -98,6 +98,39 @@ def _outside_o(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray) -> np.ndarra
 
 
 @njit(cache=True)
+def _beam_poses(top, active, m_act, out_q, out_o_q, dead, keep, keep_score) -> int:
+    """The beam step of the searches at position q: of the poses `active[:m_act]`, the
+    `keep.shape[0]` whose best entry (`top[c, p]`: the best score of class c at pose p) plus its
+    completion bound is highest go to `keep`, best first (ties keep the earlier pose); returns how
+    many were kept."""
+    beam = keep.shape[0]
+    for i in range(beam):
+        keep_score[i] = NEG
+    for a in range(m_act):
+        p = active[a]
+        bp = NEG
+        for c in range(top.shape[0]):
+            v = top[c, p]
+            if v > NEG:
+                v += out_o_q[c] if dead[p] else out_q[c]
+                if v > bp:
+                    bp = v
+        if bp > keep_score[beam - 1]:
+            i = beam - 1
+            while i > 0 and keep_score[i - 1] < bp:
+                keep_score[i] = keep_score[i - 1]
+                keep[i] = keep[i - 1]
+                i -= 1
+            keep_score[i] = bp
+            keep[i] = p
+    kept = 0
+    for i in range(beam):
+        if keep_score[i] > NEG:
+            kept += 1
+    return kept
+
+
+@njit(cache=True)
 def _search(seg, cls, trans, succ, k, floor, prune, out, edge, out_o, dead, beam):
     """The k-best DP. Returns (best scores (k,), their final entries, back pointers)."""
     n, dmax, nl = seg.shape
@@ -127,29 +160,7 @@ def _search(seg, cls, trans, succ, k, floor, prune, out, edge, out_o, dead, beam
     for q in range(n):
         m_act = n_active[q]
         if beam > 0 and m_act > beam:
-            for i in range(beam):
-                keep_score[i] = NEG
-            for a in range(m_act):
-                p = active[q, a]
-                bp = NEG
-                for c in range(nc1):
-                    v = val[q, c, p, 0]
-                    if v > NEG:
-                        v += out_o[q, c] if dead[p] else out[q, c]
-                        if v > bp:
-                            bp = v
-                if bp > keep_score[beam - 1]:
-                    i = beam - 1
-                    while i > 0 and keep_score[i - 1] < bp:
-                        keep_score[i] = keep_score[i - 1]
-                        keep[i] = keep[i - 1]
-                        i -= 1
-                    keep_score[i] = bp
-                    keep[i] = p
-            m_act = 0
-            for i in range(beam):
-                if keep_score[i] > NEG:
-                    m_act += 1
+            m_act = _beam_poses(val[q, :, :, 0], active[q], m_act, out[q], out_o[q], dead, keep, keep_score)
         for a in range(m_act):
             p = keep[a] if beam > 0 and n_active[q] > beam else active[q, a]
             if prune:
@@ -273,29 +284,7 @@ def _search_k1(seg, cls, trans, succ, floor, prune, out, edge, out_o, dead, beam
         m_act = n_active[q]
         beamed = beam > 0 and m_act > beam
         if beamed:
-            for i in range(beam):
-                keep_score[i] = NEG
-            for a in range(m_act):
-                p = active[q, a]
-                bp = NEG
-                for c in range(nc1):
-                    v = val[q, c, p]
-                    if v > NEG:
-                        v += out_o[q, c] if dead[p] else out[q, c]
-                        if v > bp:
-                            bp = v
-                if bp > keep_score[beam - 1]:
-                    i = beam - 1
-                    while i > 0 and keep_score[i - 1] < bp:
-                        keep_score[i] = keep_score[i - 1]
-                        keep[i] = keep[i - 1]
-                        i -= 1
-                    keep_score[i] = bp
-                    keep[i] = p
-            m_act = 0
-            for i in range(beam):
-                if keep_score[i] > NEG:
-                    m_act += 1
+            m_act = _beam_poses(val[q], active[q], m_act, out[q], out_o[q], dead, keep, keep_score)
         for a in range(m_act):
             p = keep[a] if beamed else active[q, a]
             if prune:

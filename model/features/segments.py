@@ -242,23 +242,16 @@ def _absence_rows(found: np.ndarray, specified: bool, cued: bool, exit_first: in
 
 
 @njit(cache=True)
-def segment_scores_kernel(
-    bptr: np.ndarray,
-    bidx: np.ndarray,
-    has_prefix: np.ndarray,
-    period_prefix: np.ndarray,
-    exits: np.ndarray,
-    weights: np.ndarray,
-    nb: int,
-    dmax: int,
-) -> np.ndarray:
-    """(n, dmax, columns) segment scores; -inf past the end. See `segment_scores`."""
+def _boundary_scores(
+    bptr: np.ndarray, bidx: np.ndarray, weights: np.ndarray, nb: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(first, last, before, after), each (n, columns): the boundary rows a segment turns on by
+    its first token q (`first[q]`), its last token r - 1 (`last[r - 1]`), the token before it
+    (`before[q]`, `before:<start>` at 0) and the token after it (`after[r - 1]`, `after:<end>`
+    at n - 1)."""
     n = bptr.shape[0] - 1
     ncol = weights.shape[1]
     nfix = N_FIXED
-    ngroups = NO_CUE_ROW - LACK_ROW
-    found = np.zeros(ngroups, np.int64)
-    absent = np.zeros(N_FIXED, np.int64)
     first = np.zeros((n, ncol))
     last = np.zeros((n, ncol))
     before = np.zeros((n, ncol))  # [q]: token q-1
@@ -277,6 +270,27 @@ def segment_scores_kernel(
         if n > 0:
             before[0, col] += weights[BEFORE_START_ROW, col]
             after[n - 1, col] += weights[AFTER_END_ROW, col]
+    return first, last, before, after
+
+
+@njit(cache=True)
+def segment_scores_kernel(
+    bptr: np.ndarray,
+    bidx: np.ndarray,
+    has_prefix: np.ndarray,
+    period_prefix: np.ndarray,
+    exits: np.ndarray,
+    weights: np.ndarray,
+    nb: int,
+    dmax: int,
+) -> np.ndarray:
+    """(n, dmax, columns) segment scores; -inf past the end. See `segment_scores`."""
+    n = bptr.shape[0] - 1
+    ncol = weights.shape[1]
+    ngroups = NO_CUE_ROW - LACK_ROW
+    found = np.zeros(ngroups, np.int64)
+    absent = np.zeros(N_FIXED, np.int64)
+    first, last, before, after = _boundary_scores(bptr, bidx, weights, nb)
     out = np.full((n, dmax, ncol), -np.inf)
     nbk = _BUCKET.shape[0]
     ncls = has_prefix.shape[0]
@@ -336,31 +350,11 @@ def segment_scores_integral_kernel(
     sums of integer counts over at most epochs x examples updates, far below that."""
     n = bptr.shape[0] - 1
     ncol = weights.shape[1]
-    nfix = N_FIXED
     ngroups = NO_CUE_ROW - LACK_ROW
     # per start q: first(q) + before(q) + seg-bias; per end r - 1: last(r - 1) + after(r - 1)
-    opening = np.zeros((n, ncol))
-    closing = np.zeros((n, ncol))
-    for t in range(n):
-        for col in range(ncol):
-            opening[t, col] = weights[0, col]
-        for a in range(bptr[t], bptr[t + 1]):
-            b = bidx[a]
-            for col in range(ncol):
-                opening[t, col] += weights[nfix + b, col]
-                closing[t, col] += weights[nfix + nb + b, col]
-    for t in range(n):
-        for a in range(bptr[t], bptr[t + 1]):
-            b = bidx[a]
-            for col in range(ncol):
-                if t + 1 < n:
-                    opening[t + 1, col] += weights[nfix + 2 * nb + b, col]
-                if t > 0:
-                    closing[t - 1, col] += weights[nfix + 3 * nb + b, col]
-    for col in range(ncol):
-        if n > 0:
-            opening[0, col] += weights[BEFORE_START_ROW, col]
-            closing[n - 1, col] += weights[AFTER_END_ROW, col]
+    first, last, before, after = _boundary_scores(bptr, bidx, weights, nb)
+    opening = first + before + weights[0]
+    closing = last + after
     # the keyword classes each token brings (from the prefix counts)
     ncls = has_prefix.shape[0]
     cptr = np.zeros(n + 1, np.int64)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import wayframe.model.decode.chain as chain
+from tests.helpers.chain_scores import random_chain_scores
 from tests.helpers.toydata import START, toy_examples, toy_map
 from wayframe.corpus.world.simulator import Simulator
 from wayframe.model.decode.chain import N_TAGS, decode_backend
@@ -26,14 +27,7 @@ def test_the_shortcut_returns_what_the_full_search_returns(integer: bool) -> Non
     taken = 0
     for trial in range(300):
         n = int(rng.integers(1, 14))
-        if integer:  # perceptron-like weights: small integers, so ties are common
-            emit = rng.integers(-2, 3, (n, N_TAGS)).astype(float)
-            trans = rng.integers(-1, 2, (N_TAGS, N_TAGS)).astype(float)
-            start = rng.integers(-1, 2, N_TAGS).astype(float)
-        else:
-            emit = rng.normal(0, 2, (n, N_TAGS))
-            trans = rng.normal(0, 1, (N_TAGS, N_TAGS))
-            start = rng.normal(0, 1, N_TAGS)
+        emit, trans, start = random_chain_scores(rng, n, integer)
         emit[:, rng.random(N_TAGS) < 0.3] = -np.inf  # labels the model does not know
         emit[:, 0] = np.maximum(emit[:, 0], -1.0)  # O stays possible
         if trial % 3 == 0:  # a strong O bias: the plain best is all O, always feasible
@@ -89,14 +83,7 @@ def test_the_one_best_search_is_the_k_best_search_at_k_1_bit_for_bit(integer: bo
     pruned = 0
     for trial in range(300):
         n = int(rng.integers(1, 16))
-        if integer:
-            emit = rng.integers(-2, 3, (n, N_TAGS)).astype(float)
-            trans = rng.integers(-1, 2, (N_TAGS, N_TAGS)).astype(float)
-            start = rng.integers(-1, 2, N_TAGS).astype(float)
-        else:
-            emit = rng.normal(0, 2, (n, N_TAGS))
-            trans = rng.normal(0, 1, (N_TAGS, N_TAGS))
-            start = rng.normal(0, 1, N_TAGS)
+        emit, trans, start = random_chain_scores(rng, n, integer)
         emit[:, rng.random(N_TAGS) < 0.3] = -np.inf
         emit[rng.random((n, N_TAGS)) < 0.05] = -np.inf  # a tag forbidden at one token only
         emit[:, 0] = np.maximum(emit[:, 0], -1.0)  # O stays possible: all-O gives a finite floor
@@ -126,16 +113,7 @@ def test_the_one_call_decode_is_the_scorers_best(integer: bool) -> None:
     tables = _tables()
     for trial, w in enumerate(words):
         f = len(vocab)
-        if integer:
-            state = rng.integers(-2, 3, (f, N_TAGS)).astype(float)
-            trans = rng.integers(-1, 2, (N_TAGS, N_TAGS)).astype(float)
-            start = rng.integers(-1, 2, N_TAGS).astype(float)
-        else:
-            state, trans, start = (
-                rng.normal(size=(f, N_TAGS)),
-                rng.normal(size=(N_TAGS, N_TAGS)),
-                rng.normal(size=N_TAGS),
-            )
+        state, trans, start = random_chain_scores(rng, f, integer)
         labels = frames_to_mask(set(rng.choice(18, size=int(rng.integers(1, 19)), replace=False).tolist()))
         scorer = ChainScorer(vocab, state, trans, start, labels)
         encoded = scorer.encode(list(w))

@@ -7,6 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
+from tests.helpers.chain_scores import random_chain_scores
 from wayframe.model.decode.chain import (
     N_FRAMES,
     N_TAGS,
@@ -158,14 +159,7 @@ def test_the_one_best_viterbi_is_the_first_of_the_two_best_bit_for_bit(integer: 
     rng = np.random.default_rng(21 if integer else 22)
     for trial in range(300):
         n = int(rng.integers(1, 20))
-        if integer:
-            emit = rng.integers(-2, 3, (n, N_TAGS)).astype(float)
-            trans = rng.integers(-1, 2, (N_TAGS, N_TAGS)).astype(float)
-            start = rng.integers(-1, 2, N_TAGS).astype(float)
-        else:
-            emit = rng.normal(0, 2, (n, N_TAGS))
-            trans = rng.normal(0, 1, (N_TAGS, N_TAGS))
-            start = rng.normal(0, 1, N_TAGS)
+        emit, trans, start = random_chain_scores(rng, n, integer)
         emit[:, rng.random(N_TAGS) < 0.3] = -np.inf
         emit[rng.random((n, N_TAGS)) < 0.05] = -np.inf
         trans = trans + chain.BIO_TRANS_MASK
