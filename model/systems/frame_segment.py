@@ -134,11 +134,9 @@ class FrameSegmentModel(SegmentModel):
         table, prune = search_inputs(N_LABELS, succ)
         a, b, c = self._offsets()
         w = np.require(w, np.float64, ["C", "W"])
+        kbest = _kbest_integral if integral else _kbest
         return unpack(
-            x.n,
-            *_kbest(
-                *kernel_inputs(x), w, a, b, c, self._longest(x), FRAME_COLUMNS, CLASSES, table, k, prune, bool(integral)
-            ),
+            x.n, *kbest(*kernel_inputs(x), w, a, b, c, self._longest(x), FRAME_COLUMNS, CLASSES, table, k, prune)
         )
 
     def predict(self, tokens: Sequence[str], start: Pose, sim: Simulator, k: int = 1) -> list[Analysis]:
@@ -156,7 +154,7 @@ class FrameSegmentModel(SegmentModel):
             table, prune = search_inputs(N_LABELS, succ)
             w = np.require(w, np.float64, ["C", "W"])
             arrays = (rows, layout.boundary, layout.keyword, layout.period, len(KEYWORD_CLASSES), layout.n_boundary)
-            kbest = _kbest_of_rows(*arrays, w, a, b, c, dmax, FRAME_COLUMNS, CLASSES, table, m, prune, False)
+            kbest = _kbest_of_rows(*arrays, w, a, b, c, dmax, FRAME_COLUMNS, CLASSES, table, m, prune)
             return unpack(n, *kbest)
 
         return self._analyses(decode_items, start, sim, k)
@@ -187,22 +185,49 @@ def _kbest(
     succ,
     k,
     prune,
-    integral,
 ):
     """`kbest_segments` of `FrameSegmentModel._scores`' tables (see `decode_items`)."""
     state = csr_rows_sum(indptr, indices, w[:a].reshape((a // N_COLUMNS, N_COLUMNS)))
     seg_weights = w[b:c].reshape(((c - b) // N_COLUMNS, N_COLUMNS))
-    if integral:
-        seg_state = segment_scores_integral_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
-    else:
-        seg_state = segment_scores_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
+    seg_state = segment_scores_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
+    seg = frame_segment_scores(state, w[a:b], seg_state, frame_columns)
+    return kbest_segments(seg, classes, w[c : c + 9].reshape((3, 3)), succ, k, prune)
+
+
+@njit(cache=True)
+def _kbest_integral(
+    indptr,
+    indices,
+    bptr,
+    bidx,
+    has_prefix,
+    period_prefix,
+    exits,
+    nb,
+    w,
+    a,
+    b,
+    c,
+    dmax,
+    frame_columns,
+    classes,
+    succ,
+    k,
+    prune,
+):
+    """`_kbest` for integer weights (training's raw weights): the segment scores from
+    `segment_scores_integral_kernel`, the same floats. A kernel of its own, so that prediction
+    does not compile it."""
+    state = csr_rows_sum(indptr, indices, w[:a].reshape((a // N_COLUMNS, N_COLUMNS)))
+    seg_weights = w[b:c].reshape(((c - b) // N_COLUMNS, N_COLUMNS))
+    seg_state = segment_scores_integral_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
     seg = frame_segment_scores(state, w[a:b], seg_state, frame_columns)
     return kbest_segments(seg, classes, w[c : c + 9].reshape((3, 3)), succ, k, prune)
 
 
 @njit(cache=True)
 def _kbest_of_rows(
-    rows, boundary, keyword, period, n_classes, nb, w, a, b, c, dmax, frame_columns, classes, succ, k, prune, integral
+    rows, boundary, keyword, period, n_classes, nb, w, a, b, c, dmax, frame_columns, classes, succ, k, prune
 ):
     """`_kbest` from `Vocabulary.token_rows` alone: the token CSR and `segment_inputs`' arrays
     made here (see `predict`)."""
@@ -229,7 +254,6 @@ def _kbest_of_rows(
         succ,
         k,
         prune,
-        integral,
     )
 
 
