@@ -44,6 +44,12 @@ _NO_MAP = np.zeros((1, N_FRAMES), np.int64)
 """The pose table `best_tags` takes without a map (unread)."""
 
 
+def _pose_table(succ: np.ndarray | None) -> np.ndarray | None:
+    """A pose table as `best_tags` takes it: int64, C order, writable (one array type, so the
+    kernel is compiled once; `PoseGraph.succ` is a read-only int32 table)."""
+    return None if succ is None else np.require(succ, np.int64, ["C", "W"])
+
+
 def weight_dim(n_features: int) -> int:
     return n_features * N_TAGS + N_TAGS * N_TAGS + N_TAGS
 
@@ -136,7 +142,7 @@ class ChainPerceptron:
         items = []
         for ex, f, succ in zip(examples, feats, example_pose_tables(examples, maps, backend)):
             y = tags_to_ids(segments_to_bio(ex.segments, len(f)))
-            items.append(_Item(vocabulary.encode(f), y, succ))
+            items.append(_Item(vocabulary.encode(f), y, _pose_table(succ)))
         labels = frames_to_mask({s.frame.index for ex in examples for s in ex.segments})
         model = cls(vocabulary, PerceptronState.zeros(weight_dim(len(vocabulary))), labels, backend, epochs)
         train_perceptron(
@@ -191,7 +197,7 @@ class ChainPerceptron:
         tokens = list(tokens)
         for s in gold:
             self.labels[1 + 2 * s.frame.index] = self.labels[2 + 2 * s.frame.index] = True
-        succ = sim.pose_graph(start).succ if self.backend else None
+        succ = _pose_table(sim.pose_graph(start).succ) if self.backend else None
         item = _Item(self.vocabulary.encode_tokens(tokens), tags_to_ids(segments_to_bio(gold, len(tokens))), succ)
         self._averaged = None
         pred = self._decode_raw(self.state.w, item, remember=False)
