@@ -22,7 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="wayframe",
         description="Route instructions in free English -> action frames -> a destination on the map.",
     )
-    parser.add_argument("--version", action="version", version=f"wayframe {version()}")
+    parser.add_argument("--version", action=_VersionAction)
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(wayframe.commands.__path__), key=lambda m: m.name):
         module = importlib.import_module(f"wayframe.commands.{info.name}")
@@ -30,6 +30,18 @@ def build_parser() -> argparse.ArgumentParser:
         if register is not None:
             register(subparsers)
     return parser
+
+
+class _VersionAction(argparse.Action):
+    """`--version`, looked up only when asked for: reading the installed metadata costs about
+    30 ms, which every `follow` would otherwise pay (bench/bench_startup.py)."""
+
+    def __init__(self, option_strings: list[str], dest: str = argparse.SUPPRESS, **kwargs: object) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help="show the version and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: object) -> None:
+        print(f"wayframe {version()}")
+        parser.exit()
 
 
 def version() -> str:

@@ -35,3 +35,21 @@ def test_closed_pipe_is_not_reported_as_success() -> None:
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 141, err.decode()
     assert b"Traceback" not in err
+
+
+def test_version_prints_the_installed_version_and_exits_0() -> None:
+    from importlib.metadata import version
+
+    done = subprocess.run([sys.executable, "-m", "wayframe.cli", "--version"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == f"wayframe {version('wayframe')}\n"
+
+
+def test_parsing_a_command_does_not_read_the_package_metadata() -> None:
+    # --version is looked up only when asked for: every `follow` would otherwise pay for it.
+    code = (
+        "import sys; from wayframe.cli import build_parser; "
+        "build_parser().parse_args(['map', 'show']); print('importlib.metadata' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stdout.strip() == "False", done.stderr
