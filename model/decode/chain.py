@@ -49,6 +49,10 @@ TAG_KIND = np.array([0] + [1, 2] * N_FRAMES, dtype=np.int64)
 """0 = O, 1 = B-, 2 = I-."""
 TAG_FRAME = np.array([-1] + [f for f in range(N_FRAMES) for _ in (0, 1)], dtype=np.int64)
 """The frame index of each B-/I- tag, -1 for O."""
+# Read-only, as a compiled kernel sees a global array: a call from Python then has the argument
+# type of a call from another kernel, and each kernel is compiled once (tests/model/test_jit.py).
+TAG_KIND.setflags(write=False)
+TAG_FRAME.setflags(write=False)
 TAG_ID = {tag: i for i, tag in enumerate(TAGS)}
 
 
@@ -564,7 +568,7 @@ def best_tags(
     masked_trans = trans + BIO_TRANS_MASK
     masked_start = start + BIO_START_MASK
     if backend:
-        best, paths = _decode_backend1(emit, masked_trans, masked_start, succ, hints, True)
+        best, paths = _decode_backend1(emit, masked_trans, masked_start, succ, hints, np.bool_(True))
     else:
         best, paths = _viterbi1(emit, masked_trans, masked_start)
     return paths[0].copy()
@@ -713,7 +717,8 @@ def _decode_backend1(
     plain_best, plain_paths = _viterbi1(emit, trans, start)
     if plain_best[0] > -np.inf:
         if _same(_repaired(plain_paths[0], emit, trans, TAG_KIND, TAG_FRAME, succ), plain_paths[0]):
-            plain_best, plain_paths = _viterbi(emit, trans, start, 2)
+            # np.int64 / np.bool_ arguments: run-time values; a literal would compile another copy
+            plain_best, plain_paths = _viterbi(emit, trans, start, np.int64(2))
     floor = -np.inf  # at k = 1 the floor is the best of the known feasible scores
     feasible_first = 0
     for a in range(plain_best.shape[0]):
@@ -722,7 +727,7 @@ def _decode_backend1(
             floor = max(floor, _score(emit, trans, start, fixed))
             if feasible_first == a and _same(fixed, plain_paths[a]):
                 feasible_first += 1
-    if shortcut and feasible_first >= 1 and _separated(plain_best, 1):
+    if shortcut and feasible_first >= 1 and _separated(plain_best, np.int64(1)):
         best = np.full(1, _search_order_score(emit, trans, start, plain_paths[0]))
         return best, plain_paths[:1].copy()
     for h in range(hints.shape[0]):

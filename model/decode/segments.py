@@ -97,7 +97,7 @@ def _outside_o(seg: np.ndarray, cls: np.ndarray, trans: np.ndarray) -> np.ndarra
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: its two callers pass `top` in two layouts
 def _beam_poses(top, active, m_act, out_q, out_o_q, dead, keep, keep_score) -> int:
     """The beam step of the searches at position q: of the poses `active[:m_act]`, the
     `keep.shape[0]` whose best entry (`top[c, p]`: the best score of class c at pose p) plus its

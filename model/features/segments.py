@@ -222,7 +222,7 @@ def segment_inputs(tokens: tuple[np.ndarray, np.ndarray], layout: SegmentLayout)
     return SegmentInputs(indptr.shape[0] - 1, bptr, bidx, has, per, exits, layout.n_boundary)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: a call with constant flags would compile a copy of its own
 def _absence_rows(found: np.ndarray, specified: bool, cued: bool, exit_first: int, rows: np.ndarray) -> int:
     """The fixed rows a segment turns on by what it lacks (`lacks:` groups not found, `lacks:cue`,
     `bare-after-exit`), written to `rows`; returns how many. One rule for `segment_scores_kernel`

@@ -73,10 +73,12 @@ print(json.dumps(counts))
 """
 
 
-def test_every_kernel_is_compiled_once_across_all_systems() -> None:
+def test_every_kernel_is_compiled_once_across_all_systems(tmp_path) -> None:
     """Training and decoding with all eight systems (k = 1 and 3, map or not) compiles each kernel
-    for one signature only: fixed dtypes and layouts at the call sites, no literal arguments."""
-    counts = json.loads(_python(_WORKLOAD).strip().splitlines()[-1])
+    for one signature only: fixed dtypes and layouts at the call sites, no literal arguments. With
+    an empty cache, so that every kernel a kernel calls is compiled here too (a cached caller
+    brings its callees' code along, and their duplicates would go unseen)."""
+    counts = json.loads(_python(_WORKLOAD, WAYFRAME_CACHE=str(tmp_path)).strip().splitlines()[-1])
     assert len(counts) >= 15  # the kernels of decode/, features/ and the segment systems were found
     assert {name: n for name, n in counts.items() if n > 1} == {}
     assert any(n == 1 for n in counts.values())
