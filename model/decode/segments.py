@@ -352,9 +352,11 @@ def _search_k1(seg, cls, trans, succ, floor, prune, out, edge, out_o, dead, beam
 @njit(cache=True)
 def _search1(seg, cls, trans, succ):
     """`_search` for one pose, k = 1 and no pruning (the map-free systems' decode, in training and
-    prediction), over (position, class) arrays: the same candidates in the same order, the same
-    sums and the same strict comparisons (ties keep the earlier item), so the same best score and
-    back pointers, shaped as `_search` returns them."""
+    prediction), over (position, class) arrays: the same candidates, the same sums and the same
+    strict comparisons (ties keep the earlier item), so the same best score and back pointers,
+    shaped as `_search` returns them. The items from q are walked by length, then label: a cell
+    (r, class) still sees its candidates in label order (all from the one length r - q), and the
+    scores of one length are a contiguous row."""
     n, dmax, nl = seg.shape
     nc1 = trans.shape[0]
     nc = nc1 - 1
@@ -364,6 +366,10 @@ def _search1(seg, cls, trans, succ):
     val[0, nc] = 0.0
     ent = np.empty(nc)
     ent_prev = np.zeros(nc, np.int64)
+    allowed = np.ones(nl, np.bool_)
+    for lab in range(1, nl):
+        allowed[lab] = succ[0, lab - 1] >= 0
+    lab_ent = np.empty(nl)  # per label: the best entry score of its class, NEG if it cannot start
     for q in range(n):
         reached = False
         for c in range(nc1):
@@ -382,17 +388,16 @@ def _search1(seg, cls, trans, succ):
                     ent[c2] = v
                     ent_prev[c2] = c
         for lab in range(nl):
-            if lab > 0 and succ[0, lab - 1] < 0:
-                continue
-            c2 = cls[lab]
-            e = ent[c2]
-            if e == NEG:
-                continue
-            for d in range(1, min(dmax, n - q) + 1):
-                s = seg[q, d - 1, lab]
-                if s == NEG:
+            lab_ent[lab] = ent[cls[lab]] if allowed[lab] else NEG
+        for d in range(1, min(dmax, n - q) + 1):
+            r = q + d
+            scores = seg[q, d - 1]
+            for lab in range(nl):
+                e = lab_ent[lab]
+                s = scores[lab]
+                if e == NEG or s == NEG:
                     continue
-                r = q + d
+                c2 = cls[lab]
                 v = e + s
                 if v > val[r, c2]:
                     val[r, c2] = v

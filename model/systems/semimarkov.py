@@ -19,8 +19,14 @@ from typing import ClassVar
 
 import numpy as np
 
-from wayframe.model.decode.segments import NEG, Items
-from wayframe.model.features.segments import csr_rows_sum, max_segment_rows, segment_scores, write_segment_rows
+from wayframe.model.decode.segments import NEG, Items, kbest_segments, search_inputs, unpack
+from wayframe.model.features.segments import (
+    csr_rows_sum,
+    max_segment_rows,
+    segment_scores,
+    segment_scores_integral_kernel,
+    write_segment_rows,
+)
 from wayframe.model.jit import njit
 from wayframe.model.systems.perceptron import SparseVector
 from wayframe.model.systems.segment_model import N_LABELS, Encoded, SegmentModel, kernel_inputs
@@ -50,6 +56,19 @@ class SemiMarkovModel(SegmentModel):
         seg = segment_scores(x.segments, w[a:b].reshape(-1, N_LABELS), self._longest(x), integral)
         return with_inside(seg, state, NEG), CLASSES, w[b : b + N_TRANS * N_TRANS].reshape(N_TRANS, N_TRANS)
 
+    def decode_items(
+        self, w: np.ndarray, x: Encoded, succ: np.ndarray | None, k: int = 1, *, integral: bool = False
+    ) -> list[tuple[float, Items]]:
+        """Training's decode (integer weights) as one compiled call (`_kbest_integral`): the same
+        kernels on the same arrays as `_scores` then `decode`, without four numba dispatches and
+        their argument checks in between. Prediction keeps the separate kernels."""
+        if not integral or x.n == 0 or not 1 <= k <= 64:
+            return super().decode_items(w, x, succ, k, integral=integral)
+        table, prune = search_inputs(N_LABELS, succ)
+        a, b = self._offsets()
+        w = np.require(w, np.float64, ["C", "W"])
+        return unpack(x.n, *_kbest_integral(*kernel_inputs(x), w, a, b, self._longest(x), CLASSES, table, k, prune))
+
     def _phi_items(self, x: Encoded, items: Items) -> SparseVector:
         a, b = self._offsets()
         arr = np.array(items, dtype=np.int64).reshape(-1, 3)
@@ -76,6 +95,19 @@ def with_inside(seg: np.ndarray, state: np.ndarray, neg: float) -> np.ndarray:
             if d >= 1:
                 out[q, d, 0] = neg
     return out
+
+
+@njit(cache=True)
+def _kbest_integral(
+    indptr, indices, bptr, bidx, has_prefix, period_prefix, exits, nb, w, a, b, dmax, classes, succ, k, prune
+):
+    """`kbest_segments` of `SemiMarkovModel._scores(w, x, integral=True)`' tables (see `decode_items`;
+    `classes` is `CLASSES`, passed in: a global array is read-only in a kernel, another argument type)."""
+    state = csr_rows_sum(indptr, indices, w[:a].reshape((a // N_LABELS, N_LABELS)))
+    seg_weights = w[a:b].reshape(((b - a) // N_LABELS, N_LABELS))
+    seg = segment_scores_integral_kernel(bptr, bidx, has_prefix, period_prefix, exits, seg_weights, nb, dmax)
+    trans = w[b : b + N_TRANS * N_TRANS].reshape((N_TRANS, N_TRANS))
+    return kbest_segments(with_inside(seg, state, NEG), classes, trans, succ, k, prune)
 
 
 @njit(cache=True)

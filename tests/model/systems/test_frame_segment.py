@@ -178,3 +178,25 @@ def test_empty_instruction():
 def test_o_items_are_single_tokens():
     items = segments_to_items([Segment(2, 4, Frame.parse("EDL1"))], 6)
     assert items == ((0, 1, 0), (1, 2, 0), (2, 4, 1 + Frame.parse("EDL1").index), (4, 5, 0), (5, 6, 0))
+
+
+@pytest.mark.parametrize("cls,backend", SYSTEMS)
+def test_training_decode_in_one_call_is_the_separate_kernels_bit_for_bit(trained, cls, backend):
+    """`decode_items(..., integral=True)` (training's decode, one compiled call for fs and
+    semimarkov) gives what `_scores` then `decode` give on the raw integer weights: the same
+    score bytes and the same structures, k = 1 and k = 3."""
+    from wayframe.model.decode.segments import decode
+
+    exs, models, _ = trained
+    model = models[(cls, backend)]
+    w = model.state.w
+    assert np.array_equal(w, np.round(w)) and np.any(w != 0)  # raw perceptron weights: integers
+    for ex in exs:
+        x = model.encode(ex.instruction.words)
+        succ = SIM.pose_graph(ex.instruction.start).succ if backend else None
+        for k in (1, 3):
+            fused = model.decode_items(w, x, succ, k, integral=True)
+            separate = decode(*model._scores(w, x, True), succ, k)
+            assert [(np.float64(s).tobytes(), items) for s, items in fused] == [
+                (np.float64(s).tobytes(), items) for s, items in separate
+            ]
