@@ -3,8 +3,10 @@
 same partition, (c) the full evaluation: eight systems x three partitions x four folds + the
 learning curve. Numba kernels are compiled (or loaded) once before, so compile time is not counted.
 
-Targets (issue 13): (b) <= 2 x (a); (c) <= 60 s on the 2-core machine.
-Run: `.venv/bin/python bench/bench_evaluate.py [--jobs N] [--skip-full]`
+Targets (issue 13): (b) <= 2 x (a); (c) <= 60 s on the 2-core machine. `--epochs N` passes
+`--epochs N` to every evaluation (the perceptron systems' passes; crf does not take it): the
+targets were set when the systems trained 10 epochs, the default is 30 since c64e2c9.
+Run: `.venv/bin/python bench/bench_evaluate.py [--jobs N] [--epochs N] [--skip-full]`
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from wayframe.model.systems.settings import DEFAULT_EPOCHS
 
 WARM = """
 from wayframe.corpus.datasets.dataset import load_dataset
@@ -45,10 +49,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2, help="--jobs of every evaluation (default 2)")
     parser.add_argument("--skip-full", action="store_true", help="only (a) and (b)")
+    parser.add_argument("--epochs", type=int, default=None, help="--epochs of every evaluation (default: the systems')")
     args = parser.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="wayframe-bench-evaluate-"))
     warm_wall, _ = measure([sys.executable, "-c", WARM])
     cli = [sys.executable, "-m", "wayframe.cli", "evaluate", "--jobs", str(args.jobs)]
+    if args.epochs is not None:
+        cli += ["--epochs", str(args.epochs)]
     runs = [
         ("(a) crf, mixed partition", ["--systems", "crf", "--partitions", "mixed"]),
         ("(b) all 8 systems, mixed partition", ["--partitions", "mixed"]),
@@ -60,7 +67,8 @@ def main(argv: list[str] | None = None) -> int:
         results[label] = measure([*cli, *extra, "--out", str(tmp / f"run{i}")])
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     print(
-        f"bench_evaluate: commit {commit}, --jobs {args.jobs}, {os.cpu_count()} CPUs, "
+        f"bench_evaluate: commit {commit}, --jobs {args.jobs}, "
+        f"epochs {args.epochs or DEFAULT_EPOCHS}, {os.cpu_count()} CPUs, "
         f"load average {os.getloadavg()[0]:.2f}; kernels warmed first ({warm_wall:.1f} s)"
     )
     print(f"{'':46} {'wall s':>7} {'CPU s':>7}")
