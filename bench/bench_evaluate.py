@@ -4,7 +4,7 @@ same partition, (c) the full evaluation: eight systems x three partitions x four
 learning curve. Numba kernels are compiled (or loaded) once before, so compile time is not counted.
 
 Targets (issue 13): (b) <= 2 x (a); (c) <= 60 s on the 2-core machine. `--epochs N` passes
-`--epochs N` to every evaluation (the perceptron systems' passes; crf does not take it): the
+`--epochs N` to (b) and (c) (the perceptron systems' passes; crf does not take it): the
 targets were set when the systems trained 10 epochs, the default is 30 since c64e2c9.
 Run: `.venv/bin/python bench/bench_evaluate.py [--jobs N] [--epochs N] [--skip-full]`
 """
@@ -49,19 +49,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2, help="--jobs of every evaluation (default 2)")
     parser.add_argument("--skip-full", action="store_true", help="only (a) and (b)")
-    parser.add_argument("--epochs", type=int, default=None, help="--epochs of every evaluation (default: the systems')")
+    parser.add_argument("--epochs", type=int, default=None, help="--epochs of (b) and (c) (default: the systems')")
     args = parser.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="wayframe-bench-evaluate-"))
     warm_wall, _ = measure([sys.executable, "-c", WARM])
     cli = [sys.executable, "-m", "wayframe.cli", "evaluate", "--jobs", str(args.jobs)]
-    if args.epochs is not None:
-        cli += ["--epochs", str(args.epochs)]
+    epochs = [] if args.epochs is None else ["--epochs", str(args.epochs)]
     runs = [
         ("(a) crf, mixed partition", ["--systems", "crf", "--partitions", "mixed"]),
-        ("(b) all 8 systems, mixed partition", ["--partitions", "mixed"]),
+        ("(b) all 8 systems, mixed partition", ["--partitions", "mixed", *epochs]),
     ]
     if not args.skip_full:
-        runs.append(("(c) all 8 x 3 partitions x 4 folds + curve", ["--learning-curve"]))
+        runs.append(("(c) all 8 x 3 partitions x 4 folds + curve", ["--learning-curve", *epochs]))
     results = {}
     for i, (label, extra) in enumerate(runs):
         results[label] = measure([*cli, *extra, "--out", str(tmp / f"run{i}")])
