@@ -60,8 +60,8 @@ class SemiMarkovModel(SegmentModel):
         self, w: np.ndarray, x: Encoded, succ: np.ndarray | None, k: int = 1, *, integral: bool = False
     ) -> list[tuple[float, Items]]:
         """Training's decode (integer weights) as one compiled call (`_kbest_integral`): the same
-        kernels on the same arrays as `_scores` then `decode`, without four numba dispatches and
-        their argument checks in between. Prediction keeps the separate kernels."""
+        kernels on the same arrays as `_scores` then `decode`, one numba dispatch instead of four
+        and no argument checks in between. Prediction keeps the separate kernels."""
         if not integral or x.n == 0 or not 1 <= k <= 64:
             return super().decode_items(w, x, succ, k, integral=integral)
         table, prune = search_inputs(N_LABELS, succ)
